@@ -1,0 +1,41 @@
+# Set-up and everyday commands. Each target installs what it needs on a fresh machine.
+SHELL := /bin/bash
+PY ?= python3
+VENV := .venv
+STAMP := .stamps
+PKGS := $(wildcard src/*/package.xml)
+SRC := $(shell find src -name '*.py' -o -name '*.yaml' -o -name 'package.xml' -o -name 'setup.cfg' 2>/dev/null)
+ROS_ENV := source $(VENV)/bin/activate && source install/setup.bash
+
+.PHONY: all setup build test lint demo clean
+
+all: build
+
+$(STAMP)/venv: requirements.txt
+	@mkdir -p $(STAMP)
+	test -x $(VENV)/bin/python || $(PY) -m venv $(VENV)
+	$(VENV)/bin/python -m pip install --quiet --upgrade pip
+	$(VENV)/bin/python -m pip install --quiet -r requirements.txt
+	@touch $@
+
+setup: $(STAMP)/venv
+
+$(STAMP)/build: $(STAMP)/venv $(SRC)
+	source $(VENV)/bin/activate && python -m colcon build --base-paths src \
+	  --event-handlers console_cohesion- summary- 2>&1 | tail -n 3
+	@touch $@
+
+build: $(STAMP)/build
+
+lint: $(STAMP)/venv
+	$(VENV)/bin/ruff check src test
+	$(VENV)/bin/ruff format --check src test
+
+test: build lint
+	$(ROS_ENV) && python -m pytest -q
+
+demo: build
+	$(ROS_ENV) && python -m prr_sim.demo
+
+clean:
+	rm -rf build install log $(STAMP)

@@ -1,0 +1,1 @@
+"""Cartesian impedance controller in operational space."""

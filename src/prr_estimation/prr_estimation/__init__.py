@@ -1,0 +1,1 @@
+"""Momentum observer: platform pose, twist and external wrench from proprioception."""

@@ -1,0 +1,1 @@
+"""Planar 3-RRR robot model: parameters, kinematics, operational-space dynamics (pure numpy/scipy)."""

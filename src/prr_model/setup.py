@@ -1,0 +1,23 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE = "prr_model"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
+        ("share/" + PACKAGE, ["package.xml"]),
+        ("share/" + PACKAGE + "/config", glob("config/*.yaml")),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="prr developers",
+    maintainer_email="prr@example.org",
+    description="Planar 3-RRR robot model: parameters, kinematics, operational-space dynamics (pure numpy/scipy).",
+    license="Apache-2.0",
+    entry_points={"console_scripts": []},
+)

@@ -1,0 +1,1 @@
+"""Reactive motion planner and collision/clamping classifiers."""

@@ -1,0 +1,19 @@
+"""Shared fixtures and DDS isolation for the whole test tree."""
+
+import os
+import random
+import tempfile
+
+import pytest
+
+# DDS isolation for every test session: loopback only, a random domain, logs in a temp dir.
+os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+os.environ.setdefault("ROS_DOMAIN_ID", str(random.SystemRandom().randint(1, 101)))
+os.environ["ROS_LOG_DIR"] = tempfile.mkdtemp(prefix="prr_ros_log_")
+
+
+@pytest.fixture(scope="session")
+def params():
+    from prr_model.params import load_params
+
+    return load_params()
