@@ -12,6 +12,7 @@ setup(
         ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
         ("share/" + PACKAGE, ["package.xml"]),
         ("share/" + PACKAGE + "/config", glob("config/*.yaml")),
+        ("share/" + PACKAGE + "/scenarios", glob("scenarios/*.yaml")),
     ],
     install_requires=["setuptools"],
     zip_safe=True,
@@ -19,5 +20,9 @@ setup(
     maintainer_email="prr@example.org",
     description="MuJoCo plant of the planar 3-RRR robot: MJCF generated from prr_model, lockstep and real-time ROS node.",
     license="Apache-2.0",
-    entry_points={"console_scripts": []},
+    entry_points={
+        "console_scripts": [
+            "mujoco_plant = prr_sim.plant_node:main",
+        ]
+    },
 )

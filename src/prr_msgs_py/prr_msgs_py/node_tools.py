@@ -1,0 +1,106 @@
+"""Plumbing every prr node shares: ranged parameters, a counted-and-logged-once error
+tally, and a Jazzy-style main() that shuts down cleanly."""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable
+
+import rclpy
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+
+
+class ParameterError(ValueError):
+    """A parameter value the node refuses to start with."""
+
+
+def declare(
+    node: Node,
+    name: str,
+    default,
+    description: str,
+    lo: float | None = None,
+    hi: float | None = None,
+    choices: tuple[str, ...] | None = None,
+):
+    """Declare a parameter with a descriptor (and range) and return its checked value.
+
+    Raises :class:`ParameterError` naming the parameter when the value (from YAML or
+    ``--ros-args -p``) is outside ``[lo, hi]`` or not one of ``choices``.
+    """
+    desc = ParameterDescriptor(name=name, description=description)
+    if lo is not None and hi is not None:
+        if isinstance(default, bool):
+            pass
+        elif isinstance(default, int):
+            desc.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=0)]
+        elif isinstance(default, float):
+            desc.floating_point_range = [
+                FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)
+            ]
+    if choices:
+        desc.additional_constraints = "one of: " + ", ".join(choices)
+    try:
+        value = node.declare_parameter(name, default, desc).value
+    except Exception as exc:  # rclpy raises several types for a bad override
+        raise ParameterError(f"parameter '{name}': {exc}") from exc
+    if lo is not None and hi is not None and not isinstance(value, bool | str):
+        vals = value if isinstance(value, list | tuple) else [value]
+        for v in vals:
+            if not lo <= v <= hi:
+                raise ParameterError(
+                    f"parameter '{name}' = {value} is outside [{lo}, {hi}]: {description}"
+                )
+    if choices and value not in choices:
+        raise ParameterError(f"parameter '{name}' = {value!r} must be one of {choices}")
+    return value
+
+
+class FaultCounter:
+    """Counts rejected inputs per reason and logs each reason once (then every 1000th)."""
+
+    def __init__(self, logger):
+        self._logger = logger
+        self.counts: dict[str, int] = {}
+
+    def __call__(self, reason: str, detail: str = "") -> None:
+        n = self.counts.get(reason, 0) + 1
+        self.counts[reason] = n
+        if n == 1 or n % 1000 == 0:
+            self._logger.warning(f"{reason} (#{n}){': ' + detail if detail else ''}")
+
+    @property
+    def total(self) -> int:
+        """All faults counted so far."""
+        return sum(self.counts.values())
+
+
+def run_node(
+    factory: Callable[[], Node], spin: Callable[[Node], None] | None = None, args=None
+) -> int:
+    """Init rclpy, build the node, spin it, and shut down the Jazzy way.
+
+    ``spin`` replaces ``rclpy.spin`` for nodes with their own loop. Returns the exit code:
+    1 (with one clear line on stderr) when the node refuses its parameters.
+    """
+    rclpy.init(args=args if args is not None else sys.argv)
+    node = None
+    code = 0
+    try:
+        node = factory()
+        (spin or rclpy.spin)(node)
+    except ParameterError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        code = 1
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            close = getattr(node, "close", None)
+            if close is not None:
+                close()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code

@@ -1,0 +1,60 @@
+"""QoS profiles of the prr graph.
+
+The graph runs a lockstep control loop on simulated time: the simulator publishes a state,
+the estimator and controller answer, and the simulator steps only when the command arrived.
+A dropped sample stalls the loop or silently corrupts a recording, so every data stream is
+reliable. Treat these profiles as read-only; copy one before changing it.
+"""
+
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+STATE_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=100,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+"""Measured and estimated state streams (joint states, ground truth, estimates).
+
+RELIABLE so that no sample is lost and the recorder sees every one. KEEP_LAST depth 100 is the
+slack a slow reader (e.g. the recorder) gets: 100 ms at 1 kHz before the oldest unread samples
+are overwritten. VOLATILE because a late joiner must not receive stale states.
+"""
+
+COMMAND_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=100,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+"""Command streams (joint torque command, desired trajectory).
+
+Same policies as ``STATE_QOS``: the simulator steps once per command, so a lost command
+stalls the lockstep loop; a stale command from before a subscriber joined must never be
+applied, hence VOLATILE.
+"""
+
+CLOCK_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+"""Publisher profile of ``/clock``.
+
+Only the latest time matters, hence depth 1. A RELIABLE publisher matches both reliable
+subscribers and rclpy's own time source, which subscribes BEST_EFFORT with depth 1; a
+BEST_EFFORT publisher would be incompatible with reliable subscribers.
+"""
+
+LATCHED_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+"""Configuration-like topics published once or rarely.
+
+TRANSIENT_LOCAL with depth 1 keeps the last value for late-joining subscribers (which must
+request TRANSIENT_LOCAL as well to receive it).
+"""

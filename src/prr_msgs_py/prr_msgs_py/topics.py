@@ -1,0 +1,65 @@
+"""Topic names of the prr graph, with their message types and QoS profiles.
+
+Stamps are simulated time; all quantities are SI (m, rad, s, N, N m).
+
+- ``CLOCK`` (rosgraph_msgs/Clock): simulated time.
+- ``JOINT_STATES`` (sensor_msgs/JointState): all 6 joints in ``JOINT_NAMES`` order; position
+  [rad], velocity [rad/s], effort [N m] (measured motor torque of the active joints, 0 for the
+  elbows).
+- ``JOINT_COMMAND`` (sensor_msgs/JointState): name = ``ACTIVE_JOINT_NAMES``, effort [N m] only.
+- ``GT_PLATFORM_POSE`` (geometry_msgs/PoseStamped, world): true platform pose.
+- ``GT_PLATFORM_TWIST`` (geometry_msgs/TwistStamped, world): true platform twist.
+- ``GT_CONTACT_WRENCH`` (geometry_msgs/WrenchStamped, fts): the wrench the robot exerts on the
+  contact partner, full 6-vector.
+- ``EST_PLATFORM_POSE`` (geometry_msgs/PoseStamped, world): estimated platform pose.
+- ``EST_PLATFORM_TWIST`` (geometry_msgs/TwistStamped, world): estimated platform twist.
+- ``EST_EXTERNAL_WRENCH`` (geometry_msgs/WrenchStamped, platform_aligned): estimated external
+  wrench ``F^_ext = (f_x, f_y, m_z)``.
+- ``DESIRED_TRAJECTORY`` (trajectory_msgs/MultiDOFJointTrajectory, world): one point holding
+  the desired platform pose, twist and acceleration at the header stamp.
+"""
+
+from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
+from rclpy.qos import QoSProfile
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import MultiDOFJointTrajectory
+
+from prr_msgs_py.qos import CLOCK_QOS, COMMAND_QOS, STATE_QOS
+
+CLOCK = "/clock"
+JOINT_STATES = "/prr/joint_states"
+JOINT_COMMAND = "/prr/joint_torque_command"
+GT_PLATFORM_POSE = "/prr/ground_truth/platform_pose"
+GT_PLATFORM_TWIST = "/prr/ground_truth/platform_twist"
+GT_CONTACT_WRENCH = "/prr/ground_truth/contact_wrench"
+EST_PLATFORM_POSE = "/prr/estimation/platform_pose"
+EST_PLATFORM_TWIST = "/prr/estimation/platform_twist"
+EST_EXTERNAL_WRENCH = "/prr/estimation/external_wrench"
+DESIRED_TRAJECTORY = "/prr/planner/desired_trajectory"
+
+TOPIC_TYPES: dict[str, type] = {
+    CLOCK: Clock,
+    JOINT_STATES: JointState,
+    JOINT_COMMAND: JointState,
+    GT_PLATFORM_POSE: PoseStamped,
+    GT_PLATFORM_TWIST: TwistStamped,
+    GT_CONTACT_WRENCH: WrenchStamped,
+    EST_PLATFORM_POSE: PoseStamped,
+    EST_PLATFORM_TWIST: TwistStamped,
+    EST_EXTERNAL_WRENCH: WrenchStamped,
+    DESIRED_TRAJECTORY: MultiDOFJointTrajectory,
+}
+
+TOPIC_QOS: dict[str, QoSProfile] = {
+    CLOCK: CLOCK_QOS,
+    JOINT_STATES: STATE_QOS,
+    JOINT_COMMAND: COMMAND_QOS,
+    GT_PLATFORM_POSE: STATE_QOS,
+    GT_PLATFORM_TWIST: STATE_QOS,
+    GT_CONTACT_WRENCH: STATE_QOS,
+    EST_PLATFORM_POSE: STATE_QOS,
+    EST_PLATFORM_TWIST: STATE_QOS,
+    EST_EXTERNAL_WRENCH: STATE_QOS,
+    DESIRED_TRAJECTORY: COMMAND_QOS,
+}

@@ -1,0 +1,13 @@
+# ros2 run prr_sim mujoco_plant --ros-args --params-file config/mujoco_plant.yaml
+mujoco_plant:
+  ros__parameters:
+    use_sim_time: false        # the plant is the clock
+    scenario: free_motion      # shipped scenario name or a YAML path
+    mode: lockstep             # lockstep | realtime
+    lockstep_timeout: 1.0      # wall s to wait for each sample's command
+    startup_timeout: 60.0      # wall s to wait for the first command (0: forever)
+    command_timeout: 0.005     # realtime: wall s without a command before zero torque
+    duration: -1.0             # simulated s (-1: the scenario's, 0: forever)
+    realism: true              # encoder quantization, torque noise, friction error, cogging
+    seed: -1                   # -1: the scenario's seed
+    publish_ground_truth: true

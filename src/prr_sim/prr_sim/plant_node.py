@@ -1,0 +1,326 @@
+"""ROS node ``mujoco_plant``: the simulated robot on the plant's topics.
+
+Consumes ``JOINT_COMMAND`` (active torques for a sample), publishes ``/clock``,
+``JOINT_STATES`` and the ground truth (platform pose and twist, contact wrench at the
+partner's force-torque sensor), every message stamped with the sample it belongs to.
+
+Modes:
+- ``lockstep`` (default): after publishing sample k the plant waits for the command
+  stamped k, then steps. The first sample is re-sent until a command answers it (so
+  discovery cannot lose it). A command that does not come within ``lockstep_timeout``
+  (wall s) is a counted miss: the plant then steps with zero torque and says so.
+- ``realtime``: one step per ``sample_time`` of wall clock with the latest command; no
+  valid command for ``command_timeout`` (wall s) means zero torque, logged.
+
+Bad commands (NaN, wrong size, wrong names, stale or future stamps) are rejected and
+counted, never applied. Torques are clipped to the torque limit.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+
+from prr_model.params import load_params
+from prr_msgs_py import convert, qos, stamps, topics
+from prr_msgs_py.names import FRAME_FTS
+from prr_msgs_py.node_tools import FaultCounter, ParameterError, declare, run_node
+
+from .plant import Plant, Realism
+from .scenario import ScenarioError, load_scenario
+
+
+class PlantNode(Node):
+    """The MuJoCo plant behind the plant topics."""
+
+    def __init__(self, **kwargs):
+        super().__init__("mujoco_plant", **kwargs)
+        self.scenario_name = declare(self, "scenario", "free_motion", "scenario name or YAML path")
+        self.mode = declare(
+            self, "mode", "lockstep", "stepping mode", choices=("lockstep", "realtime")
+        )
+        self.lockstep_timeout = declare(
+            self,
+            "lockstep_timeout",
+            1.0,
+            "wall s to wait for a sample's command (lockstep)",
+            1e-4,
+            60.0,
+        )
+        self.startup_timeout = declare(
+            self,
+            "startup_timeout",
+            60.0,
+            "wall s to wait for the first command (0: forever)",
+            0.0,
+            3600.0,
+        )
+        self.command_timeout = declare(
+            self,
+            "command_timeout",
+            0.005,
+            "wall s without a valid command before zero torque (realtime)",
+            1e-4,
+            1.0,
+        )
+        self.duration = declare(
+            self, "duration", -1.0, "simulated s to run (-1: the scenario's, 0: forever)", -1.0, 1e6
+        )
+        self.realism_on = declare(self, "realism", True, "sensor and plant imperfections on/off")
+        self.seed = declare(
+            self, "seed", -1, "realism random seed (-1: the scenario's)", -1, 2**31 - 1
+        )
+        self.publish_ground_truth = declare(
+            self, "publish_ground_truth", True, "publish ground-truth topics"
+        )
+        try:
+            self.scenario = load_scenario(self.scenario_name)
+        except (ScenarioError, FileNotFoundError) as exc:
+            raise ParameterError(f"parameter 'scenario': {exc}") from exc
+        realism = self.scenario.realism if self.realism_on else Realism.off()
+        if self.seed >= 0:
+            realism = dataclasses.replace(realism, seed=self.seed)
+        self.params = load_params()
+        self.plant = Plant(self.params, realism, self.scenario.partner)
+        self.plant.reset(self.scenario.start_pose)
+        self.dt_ns = round(self.plant.dt * 1e9)
+        if self.duration < 0:
+            self.duration = self.scenario.duration
+        self.max_samples = round(self.duration / self.plant.dt) if self.duration > 0 else None
+
+        self.faults = FaultCounter(self.get_logger())
+        self.pub_clock = self.create_publisher(
+            topics.TOPIC_TYPES[topics.CLOCK], topics.CLOCK, qos.CLOCK_QOS
+        )
+        self.pub_js = self.create_publisher(
+            topics.TOPIC_TYPES[topics.JOINT_STATES], topics.JOINT_STATES, qos.STATE_QOS
+        )
+        self.pub_pose = self.create_publisher(
+            topics.TOPIC_TYPES[topics.GT_PLATFORM_POSE], topics.GT_PLATFORM_POSE, qos.STATE_QOS
+        )
+        self.pub_twist = self.create_publisher(
+            topics.TOPIC_TYPES[topics.GT_PLATFORM_TWIST], topics.GT_PLATFORM_TWIST, qos.STATE_QOS
+        )
+        self.pub_wrench = self.create_publisher(
+            topics.TOPIC_TYPES[topics.GT_CONTACT_WRENCH], topics.GT_CONTACT_WRENCH, qos.STATE_QOS
+        )
+        self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self.sub_cmd = self.create_subscription(
+            topics.TOPIC_TYPES[topics.JOINT_COMMAND],
+            topics.JOINT_COMMAND,
+            self._on_command,
+            qos.COMMAND_QOS,
+        )
+        self._msgs = {
+            "clock": topics.TOPIC_TYPES[topics.CLOCK](),
+            "js": topics.TOPIC_TYPES[topics.JOINT_STATES](),
+            "pose": topics.TOPIC_TYPES[topics.GT_PLATFORM_POSE](),
+            "twist": topics.TOPIC_TYPES[topics.GT_PLATFORM_TWIST](),
+            "wrench": topics.TOPIC_TYPES[topics.GT_CONTACT_WRENCH](),
+        }
+        self.cmd: np.ndarray | None = None  # command for the current sample (lockstep)
+        self.latest_cmd = np.zeros(3)  # latest valid command (realtime)
+        self.latest_cmd_wall = -np.inf
+        self.steps = 0
+        self.misses = 0
+        self.zero_torque_steps = 0
+        self._in_timeout = False
+        self.executor_ = SingleThreadedExecutor()
+        self.executor_.add_node(self)
+        self.get_logger().info(
+            f"scenario '{self.scenario.name}', mode {self.mode}, realism {'on' if self.realism_on else 'off'}, "
+            f"dt {self.plant.dt * 1e3:.3f} ms, duration {self.duration:g} s"
+        )
+
+    # ------------------------------------------------------------------ I/O
+    @property
+    def stamp_ns(self) -> int:
+        """Stamp of the current sample (simulated ns)."""
+        return self.plant.sample * self.dt_ns
+
+    def _on_command(self, msg) -> None:
+        try:
+            stamp, tau = convert.torque_command_from_msg(msg)
+        except convert.MessageError as exc:
+            self.faults("rejected torque command", str(exc))
+            return
+        if self.mode == "lockstep":
+            if stamp < self.stamp_ns:
+                self.faults(
+                    "stale torque command ignored", f"stamp {stamp} ns < sample {self.stamp_ns} ns"
+                )
+                return
+            if stamp > self.stamp_ns:
+                self.faults(
+                    "future torque command ignored", f"stamp {stamp} ns > sample {self.stamp_ns} ns"
+                )
+                return
+            self.cmd = tau
+        else:
+            if stamp > self.stamp_ns:
+                self.faults(
+                    "future torque command ignored", f"stamp {stamp} ns > sample {self.stamp_ns} ns"
+                )
+                return
+            self.latest_cmd = tau
+            self.latest_cmd_wall = time.monotonic()
+
+    def publish_sample(self) -> None:
+        """Publish clock, joint states and ground truth of the current sample."""
+        ns = self.stamp_ns
+        m = self._msgs
+        self.pub_clock.publish(stamps.clock_msg(ns, m["clock"]))
+        meas = self.plant.measure()
+        self.pub_js.publish(convert.joint_state_to_msg(ns, meas.q, meas.qd, meas.tau, m["js"]))
+        if self.publish_ground_truth:
+            gt = self.plant.ground_truth()
+            self.pub_pose.publish(convert.pose_to_msg(ns, gt.pose, msg=m["pose"]))
+            self.pub_twist.publish(convert.twist_to_msg(ns, gt.twist, msg=m["twist"]))
+            w = np.zeros(6)
+            if gt.sensor is not None:
+                w[:2] = gt.sensor.force
+                w[5] = gt.sensor.torque
+            self.pub_wrench.publish(
+                convert.wrench6_to_msg(ns, w, frame_id=FRAME_FTS, msg=m["wrench"])
+            )
+
+    def _step(self, tau: np.ndarray | None) -> None:
+        if tau is None:
+            tau = np.zeros(3)
+            self.zero_torque_steps += 1
+        self.plant.step(tau)
+        self.steps += 1
+        if self.steps % 1000 == 0:
+            self.publish_diagnostics()
+
+    def publish_diagnostics(self) -> None:
+        """Counters on /diagnostics (steps, misses, zero-torque steps, rejected inputs)."""
+        values = {
+            "sample": self.plant.sample,
+            "steps": self.steps,
+            "lockstep_misses": self.misses,
+            "zero_torque_steps": self.zero_torque_steps,
+            "loop_error_m": f"{self.plant.loop_error():.3e}",
+            **{k: v for k, v in self.faults.counts.items()},
+        }
+        level = (
+            DiagnosticStatus.OK
+            if self.faults.total == 0 and self.misses == 0
+            else DiagnosticStatus.WARN
+        )
+        st = DiagnosticStatus(
+            level=level,
+            name="prr_sim/mujoco_plant",
+            message="running",
+            values=[KeyValue(key=k, value=str(v)) for k, v in values.items()],
+        )
+        arr = DiagnosticArray(status=[st])
+        arr.header.stamp = stamps.ns_to_stamp(self.stamp_ns)
+        self.pub_diag.publish(arr)
+
+    def done(self) -> bool:
+        """True when the configured duration has been simulated."""
+        return self.max_samples is not None and self.plant.sample >= self.max_samples
+
+    # ------------------------------------------------------------------ loops
+    def run_lockstep(self) -> None:
+        """Lockstep: one step per received command of the current sample."""
+        ex = self.executor_
+        t0 = time.monotonic()
+        last_send = -np.inf
+        while rclpy.ok() and self.cmd is None:  # start-up: re-send sample 0 until answered
+            now = time.monotonic()
+            if now - last_send > 0.1:
+                self.publish_sample()
+                last_send = now
+            if self.startup_timeout > 0 and now - t0 > self.startup_timeout:
+                self.get_logger().error(
+                    f"no command within startup_timeout {self.startup_timeout} s: giving up"
+                )
+                return
+            ex.spin_once(timeout_sec=0.01)
+        while rclpy.ok() and not self.done():
+            tau, self.cmd = self.cmd, None
+            if tau is None:
+                tau = self._wait_command()
+            if tau is None:
+                self.misses += 1
+                if not self._in_timeout:
+                    self.get_logger().warning(
+                        f"no command for sample {self.plant.sample} within {self.lockstep_timeout} s: zero torque"
+                    )
+                self._in_timeout = True
+            elif self._in_timeout:
+                self.get_logger().info(f"commands back at sample {self.plant.sample}")
+                self._in_timeout = False
+            self._step(tau)
+            self.publish_sample()
+        self.get_logger().info(self.summary())
+
+    def _wait_command(self) -> np.ndarray | None:
+        deadline = time.monotonic() + self.lockstep_timeout
+        ex = self.executor_
+        while self.cmd is None and rclpy.ok():
+            left = deadline - time.monotonic()
+            if left <= 0:
+                return None
+            ex.spin_once(timeout_sec=min(left, 0.1))
+        tau, self.cmd = self.cmd, None
+        return tau
+
+    def run_realtime(self) -> None:
+        """Real time: step on the wall clock with the latest command (held)."""
+        ex = self.executor_
+        dt = self.plant.dt
+        self.publish_sample()
+        nxt = time.monotonic() + dt
+        while rclpy.ok() and not self.done():
+            while True:  # drain incoming commands until the sample's deadline
+                left = nxt - time.monotonic()
+                if left <= 0:
+                    break
+                ex.spin_once(timeout_sec=left)
+            fresh = time.monotonic() - self.latest_cmd_wall <= self.command_timeout
+            if not fresh and not self._in_timeout:
+                self.get_logger().warning(
+                    f"no valid command for {self.command_timeout * 1e3:.1f} ms: zero torque"
+                )
+            elif fresh and self._in_timeout:
+                self.get_logger().info("commands back")
+            self._in_timeout = not fresh
+            self._step(self.latest_cmd if fresh else None)
+            self.publish_sample()
+            nxt += dt
+            if time.monotonic() - nxt > 0.1:  # fell far behind: resynchronise, do not burst
+                nxt = time.monotonic() + dt
+        self.get_logger().info(self.summary())
+
+    def spin(self) -> None:
+        """Run the configured mode until the duration is reached or shutdown."""
+        if self.mode == "lockstep":
+            self.run_lockstep()
+        else:
+            self.run_realtime()
+        self.publish_diagnostics()
+
+    def summary(self) -> str:
+        """One line of counters for the log."""
+        return (
+            f"simulated {self.plant.time:.3f} s in {self.steps} steps; lockstep misses {self.misses}, "
+            f"zero-torque steps {self.zero_torque_steps}, rejected {self.faults.counts or 0}"
+        )
+
+
+def main(args=None) -> int:
+    """Entry point of ``ros2 run prr_sim mujoco_plant``."""
+    return run_node(PlantNode, spin=lambda n: n.spin(), args=args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,171 @@
+"""Scenarios as data: start pose, task, contact partner, realism and reaction settings.
+
+A scenario YAML (see ``scenarios/*.yaml`` in this package) has the keys::
+
+    name: platform_collision
+    start_pose: [x, y, x_r_deg]          # m, m, deg
+    task: {speed: 0.25, waypoints: [[x, y, x_r_deg], ...]}
+    contact: {type: obstacle|clamp|none, ...}   # see Obstacle / ClampObject
+    realism: {quantization: true, ...}          # overrides of prr_sim.plant.Realism
+    reaction: {...}                             # read by the reactive planner
+    duration: 2.0                               # s of simulated time
+
+Unknown keys are an error, so a typo never silently falls back to a default.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from .contact import ClampObject, Obstacle
+from .plant import Realism
+
+_TOP_KEYS = {
+    "name",
+    "description",
+    "start_pose",
+    "task",
+    "contact",
+    "realism",
+    "reaction",
+    "duration",
+    "seed",
+}
+
+
+class ScenarioError(ValueError):
+    """A scenario file that cannot be used; the message names the file and the key."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Task:
+    """Task trajectory: waypoints (n, 3) in (m, m, rad), translational speed (m/s)."""
+
+    waypoints: np.ndarray
+    speed: float
+    angular_speed: float  # rad/s
+    acceleration: float  # m/s^2
+    jerk: float  # m/s^3
+
+
+@dataclasses.dataclass(frozen=True)
+class Scenario:
+    """A loaded, validated scenario."""
+
+    name: str
+    start_pose: np.ndarray
+    task: Task
+    partner: Obstacle | ClampObject | None
+    realism: Realism
+    reaction: dict
+    duration: float
+    source: str = ""
+
+
+def scenario_dir() -> Path:
+    """Directory of the shipped scenarios (installed share dir or source tree)."""
+    here = Path(__file__).resolve().parent
+    candidates = [here.parent / "scenarios"]
+    candidates += [p / "share" / "prr_sim" / "scenarios" for p in here.parents]
+    for c in candidates:
+        if c.is_dir():
+            return c
+    raise FileNotFoundError("prr_sim scenarios directory not found")
+
+
+def resolve(name_or_path: str | os.PathLike) -> Path:
+    """A scenario path from a file path or the name of a shipped scenario."""
+    p = Path(name_or_path)
+    if p.suffix in (".yaml", ".yml") and p.is_file():
+        return p
+    shipped = scenario_dir() / f"{p.stem}.yaml"
+    if shipped.is_file():
+        return shipped
+    raise ScenarioError(
+        f"scenario '{name_or_path}' not found (no such file, no shipped scenario {p.stem})"
+    )
+
+
+def _pose(v, where: str) -> np.ndarray:
+    a = np.asarray(v, dtype=float)
+    if a.shape != (3,) or not np.all(np.isfinite(a)):
+        raise ScenarioError(f"{where}: expected [x m, y m, x_r deg], got {v!r}")
+    return np.array([a[0], a[1], np.deg2rad(a[2])])
+
+
+def _kwargs(cls, raw: dict, where: str, drop=("type",)) -> dict:
+    fields = {f.name for f in dataclasses.fields(cls)}
+    out = {}
+    for k, v in raw.items():
+        if k in drop:
+            continue
+        if k not in fields:
+            raise ScenarioError(f"{where}: unknown key '{k}' (known: {sorted(fields)})")
+        out[k] = tuple(v) if isinstance(v, list) else v
+    return out
+
+
+def load_scenario(name_or_path: str | os.PathLike) -> Scenario:
+    """Load and validate a scenario; raises :class:`ScenarioError` naming what is wrong."""
+    path = resolve(name_or_path)
+    try:
+        raw = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
+    except yaml.YAMLError as exc:
+        raise ScenarioError(f"{path}: not valid YAML: {exc}") from exc
+    where = str(path)
+    unknown = set(raw) - _TOP_KEYS
+    if unknown:
+        raise ScenarioError(f"{where}: unknown keys {sorted(unknown)}")
+    start = _pose(raw.get("start_pose", [0, 0, 0]), f"{where}: start_pose")
+    t = raw.get("task", {}) or {}
+    wps = [_pose(w, f"{where}: task.waypoints[{i}]") for i, w in enumerate(t.get("waypoints", []))]
+    speed = float(t.get("speed", 0.25))
+    if not 0 < speed <= 2.0:
+        raise ScenarioError(f"{where}: task.speed must be in (0, 2] m/s, got {speed}")
+    task = Task(
+        waypoints=np.array(wps).reshape(-1, 3),
+        speed=speed,
+        angular_speed=np.deg2rad(float(t.get("angular_speed_deg", 60.0))),
+        acceleration=float(t.get("acceleration", 2.0)),
+        jerk=float(t.get("jerk", 100.0)),
+    )
+    c = raw.get("contact", {"type": "none"}) or {"type": "none"}
+    kind = c.get("type", "none")
+    try:
+        if kind == "none":
+            partner = None
+        elif kind == "obstacle":
+            partner = Obstacle(**_kwargs(Obstacle, c, f"{where}: contact"))
+        elif kind == "clamp":
+            kw = _kwargs(ClampObject, c, f"{where}: contact")
+            kw["chain"] = int(kw.get("chain", 1)) - 1  # YAML counts chains from 1
+            partner = ClampObject(**kw)
+        else:
+            raise ScenarioError(
+                f"{where}: contact.type must be none, obstacle or clamp, got {kind!r}"
+            )
+        realism = Realism(**_kwargs(Realism, raw.get("realism", {}) or {}, f"{where}: realism"))
+    except (TypeError, ValueError) as exc:
+        if isinstance(exc, ScenarioError):
+            raise
+        raise ScenarioError(f"{where}: {exc}") from exc
+    if "seed" in raw:
+        realism = dataclasses.replace(realism, seed=int(raw["seed"]))
+    duration = float(raw.get("duration", 2.0))
+    if not duration > 0:
+        raise ScenarioError(f"{where}: duration must be positive, got {duration}")
+    return Scenario(
+        name=str(raw.get("name", path.stem)),
+        start_pose=start,
+        task=task,
+        partner=partner,
+        realism=realism,
+        reaction=dict(raw.get("reaction", {}) or {}),
+        duration=duration,
+        source=where,
+    )

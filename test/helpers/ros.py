@@ -1,0 +1,65 @@
+"""Test helpers for the ROS graph: executables, processes, waiting for matches."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+
+MODULES = {("prr_sim", "mujoco_plant"): "prr_sim.plant_node"}
+
+
+def executable(package: str, name: str) -> list[str]:
+    """The command of ``ros2 run package name``: the colcon-installed script if there is one."""
+    for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
+        exe = Path(prefix) / "lib" / package / name
+        if prefix and exe.is_file():
+            return [sys.executable, str(exe)]
+    return [sys.executable, "-m", MODULES[(package, name)]]
+
+
+def start(package: str, name: str, params: dict | None = None, log_dir: Path | None = None):
+    """Start a node process with ``--ros-args -p k:=v`` parameters; stdout/stderr to a file."""
+    cmd = [*executable(package, name), "--ros-args"]
+    for k, v in (params or {}).items():
+        if isinstance(v, bool):
+            v = "true" if v else "false"
+        cmd += ["-p", f"{k}:={v}"]
+    log_dir = Path(log_dir or os.environ.get("ROS_LOG_DIR", "/tmp"))
+    out = open(log_dir / f"{name}.out", "w")
+    proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, env=os.environ.copy())
+    proc.log_path = log_dir / f"{name}.out"
+    return proc
+
+
+def output(proc) -> str:
+    """What a started process printed so far."""
+    return Path(proc.log_path).read_text()
+
+
+def wait_for(pred, timeout: float, spin=None, what: str = "condition") -> None:
+    """Spin (if given) until ``pred()`` holds; fail after ``timeout`` wall seconds."""
+    end = time.monotonic() + timeout
+    while not pred():
+        if time.monotonic() > end:
+            raise TimeoutError(f"timed out after {timeout} s waiting for {what}")
+        if spin is not None:
+            spin()
+        else:
+            time.sleep(0.005)
+
+
+def stop(proc, timeout: float = 10.0) -> int:
+    """SIGINT the process and wait for it; kill if it hangs."""
+    if proc.poll() is None:
+        proc.send_signal(2)
+        try:
+            proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+    return proc.returncode

@@ -1,0 +1,137 @@
+"""Topic table, QoS profiles, names and frames; importing the package stays off DDS."""
+
+import os
+import subprocess
+import sys
+
+import pytest
+from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
+from rclpy.qos import (
+    DurabilityPolicy,
+    HistoryPolicy,
+    QoSCompatibility,
+    QoSProfile,
+    ReliabilityPolicy,
+    qos_check_compatible,
+)
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import MultiDOFJointTrajectory
+
+import prr_msgs_py as pm
+
+EXPECTED_TOPICS = {
+    "/clock": (Clock, pm.CLOCK_QOS),
+    "/prr/joint_states": (JointState, pm.STATE_QOS),
+    "/prr/joint_torque_command": (JointState, pm.COMMAND_QOS),
+    "/prr/ground_truth/platform_pose": (PoseStamped, pm.STATE_QOS),
+    "/prr/ground_truth/platform_twist": (TwistStamped, pm.STATE_QOS),
+    "/prr/ground_truth/contact_wrench": (WrenchStamped, pm.STATE_QOS),
+    "/prr/estimation/platform_pose": (PoseStamped, pm.STATE_QOS),
+    "/prr/estimation/platform_twist": (TwistStamped, pm.STATE_QOS),
+    "/prr/estimation/external_wrench": (WrenchStamped, pm.STATE_QOS),
+    "/prr/planner/desired_trajectory": (MultiDOFJointTrajectory, pm.COMMAND_QOS),
+}
+
+
+def test_topic_constants():
+    assert pm.CLOCK == "/clock"
+    assert pm.JOINT_STATES == "/prr/joint_states"
+    assert pm.JOINT_COMMAND == "/prr/joint_torque_command"
+    assert pm.GT_PLATFORM_POSE == "/prr/ground_truth/platform_pose"
+    assert pm.GT_PLATFORM_TWIST == "/prr/ground_truth/platform_twist"
+    assert pm.GT_CONTACT_WRENCH == "/prr/ground_truth/contact_wrench"
+    assert pm.EST_PLATFORM_POSE == "/prr/estimation/platform_pose"
+    assert pm.EST_PLATFORM_TWIST == "/prr/estimation/platform_twist"
+    assert pm.EST_EXTERNAL_WRENCH == "/prr/estimation/external_wrench"
+    assert pm.DESIRED_TRAJECTORY == "/prr/planner/desired_trajectory"
+
+
+def test_every_topic_has_type_and_qos():
+    assert set(pm.TOPIC_TYPES) == set(EXPECTED_TOPICS)
+    assert set(pm.TOPIC_QOS) == set(pm.TOPIC_TYPES)
+    for topic, (msg_type, qos) in EXPECTED_TOPICS.items():
+        assert pm.TOPIC_TYPES[topic] is msg_type, topic
+        assert pm.TOPIC_QOS[topic] is qos, topic
+        assert isinstance(pm.TOPIC_QOS[topic], QoSProfile)
+
+
+@pytest.mark.parametrize("name", ["STATE_QOS", "COMMAND_QOS"])
+def test_stream_qos(name):
+    qos = getattr(pm, name)
+    assert qos.reliability == ReliabilityPolicy.RELIABLE
+    assert qos.durability == DurabilityPolicy.VOLATILE
+    assert qos.history == HistoryPolicy.KEEP_LAST
+    assert qos.depth == 100
+
+
+def test_clock_qos():
+    qos = pm.CLOCK_QOS
+    assert qos.reliability == ReliabilityPolicy.RELIABLE
+    assert qos.history == HistoryPolicy.KEEP_LAST
+    assert qos.depth == 1
+    assert qos.durability == DurabilityPolicy.VOLATILE
+
+
+def test_clock_qos_matches_rclpy_time_source_and_reliable_subscribers():
+    time_source_sub = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
+    for sub in (time_source_sub, pm.STATE_QOS):
+        compatibility, reason = qos_check_compatible(pm.CLOCK_QOS, sub)
+        assert compatibility != QoSCompatibility.ERROR, reason
+
+
+def test_latched_qos():
+    qos = pm.LATCHED_QOS
+    assert qos.reliability == ReliabilityPolicy.RELIABLE
+    assert qos.durability == DurabilityPolicy.TRANSIENT_LOCAL
+    assert qos.history == HistoryPolicy.KEEP_LAST
+    assert qos.depth == 1
+    compatibility, reason = qos_check_compatible(qos, qos)
+    assert compatibility != QoSCompatibility.ERROR, reason
+
+
+def test_stream_profiles_are_distinct_objects():
+    profiles = [pm.STATE_QOS, pm.COMMAND_QOS, pm.CLOCK_QOS, pm.LATCHED_QOS]
+    assert len({id(p) for p in profiles}) == 4
+
+
+def test_joint_names():
+    assert pm.JOINT_NAMES == (
+        "chain1_active",
+        "chain2_active",
+        "chain3_active",
+        "chain1_elbow",
+        "chain2_elbow",
+        "chain3_elbow",
+    )
+    assert pm.ACTIVE_JOINT_NAMES == pm.JOINT_NAMES[:3]
+    assert pm.ELBOW_JOINT_NAMES == pm.JOINT_NAMES[3:]
+    assert len(set(pm.JOINT_NAMES)) == 6
+
+
+def test_frame_ids():
+    assert pm.FRAME_WORLD == "world"
+    assert pm.FRAME_PLATFORM == "platform"
+    assert pm.FRAME_PLATFORM_ALIGNED == "platform_aligned"
+    assert pm.FRAME_FTS == "fts"
+    assert pm.PLATFORM_JOINT_NAME == "platform"
+
+
+def test_all_exports_exist():
+    missing = [name for name in pm.__all__ if not hasattr(pm, name)]
+    assert missing == []
+
+
+def test_import_creates_no_node_and_no_context():
+    code = (
+        "import sys, prr_msgs_py, rclpy\n"
+        "assert 'rclpy.node' not in sys.modules, 'rclpy.node imported'\n"
+        "assert not rclpy.ok(), 'rclpy initialised'\n"
+        "print('clean')\n"
+    )
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
+    result = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=60
+    )
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == "clean"

@@ -1,0 +1,154 @@
+"""The mujoco_plant node in its own process, commanded over topics (DDS on loopback)."""
+
+import numpy as np
+import pytest
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from helpers import ros
+from rclpy.executors import SingleThreadedExecutor
+
+from prr_model.kinematics import Kinematics
+from prr_msgs_py import convert, qos, stamps, topics
+from prr_sim.scenario import load_scenario
+
+
+class Commander:
+    """Echoes a torque command for every joint state, or stays silent when told."""
+
+    def __init__(self, node, torque=(0.0, 0.0, 0.0)):
+        self.node = node
+        self.torque = np.asarray(torque, dtype=float)
+        self.states, self.clock, self.diag = [], [], []
+        self.silent_from = None
+        self.silent_until = None
+        self.nan_at = None
+        self.pub = node.create_publisher(
+            topics.TOPIC_TYPES[topics.JOINT_COMMAND], topics.JOINT_COMMAND, qos.COMMAND_QOS
+        )
+        node.create_subscription(
+            topics.TOPIC_TYPES[topics.JOINT_STATES],
+            topics.JOINT_STATES,
+            self.on_state,
+            qos.STATE_QOS,
+        )
+        node.create_subscription(
+            topics.TOPIC_TYPES[topics.CLOCK], topics.CLOCK, self.on_clock, qos.CLOCK_QOS
+        )
+        node.create_subscription(DiagnosticArray, "/diagnostics", self.diag.append, 10)
+
+    def on_clock(self, msg):
+        self.clock.append(stamps.stamp_to_ns(msg.clock))
+
+    def on_state(self, msg):
+        stamp, q, qd, tau = convert.joint_state_from_msg(msg)
+        self.states.append((stamp, q, qd, tau))
+        k = stamp // 1_000_000
+        if self.silent_from is not None and self.silent_from <= k < self.silent_until:
+            return
+        if self.nan_at is not None and k == self.nan_at:
+            bad = topics.TOPIC_TYPES[topics.JOINT_COMMAND]()
+            bad.header.stamp = stamps.ns_to_stamp(stamp)
+            bad.name = ["chain1_active", "chain2_active", "chain3_active"]
+            bad.effort = [float("nan"), 0.0, 0.0]
+            self.pub.publish(bad)
+        self.pub.publish(convert.torque_command_to_msg(stamp, self.torque))
+
+
+@pytest.fixture
+def ros_node():
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    node = rclpy.create_node("plant_test_commander", context=ctx)
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(node)
+    yield node, ex
+    node.destroy_node()
+    ex.shutdown()
+    rclpy.try_shutdown(context=ctx)
+
+
+def run_plant(ros_node, commander_setup, params):
+    node, ex = ros_node
+    cmd = Commander(node)
+    commander_setup(cmd)
+    proc = ros.start("prr_sim", "mujoco_plant", params)
+    try:
+        ros.wait_for(
+            lambda: (
+                node.count_publishers(topics.JOINT_STATES) > 0
+                and cmd.pub.get_subscription_count() > 0
+            ),
+            30.0,
+            lambda: ex.spin_once(timeout_sec=0.01),
+            "the plant to match",
+        )
+        ros.wait_for(
+            lambda: proc.poll() is not None,
+            60.0,
+            lambda: ex.spin_once(timeout_sec=0.01),
+            "plant exit",
+        )
+        for _ in range(50):  # collect what is still in flight
+            ex.spin_once(timeout_sec=0.01)
+    finally:
+        code = ros.stop(proc)
+    return cmd, code, ros.output(proc)
+
+
+def test_lockstep_clock_stamps_and_states(ros_node):
+    cmd, code, out = run_plant(
+        ros_node, lambda c: None, {"scenario": "free_motion", "realism": False, "duration": 0.5}
+    )
+    assert code == 0, out
+    stamps_ = sorted({s[0] for s in cmd.states})
+    assert stamps_ == [k * 1_000_000 for k in range(501)]  # samples 0..500, none missing
+    clock = sorted(set(cmd.clock))
+    assert clock[0] == 0 and clock[-1] == 500_000_000
+    assert np.all(np.diff(clock) == 1_000_000)
+    # at rest with zero torque and no gravity in the plane: the pose stays the start pose
+    start = load_scenario("free_motion").start_pose
+    cfg = Kinematics(_params()).inverse(start)
+    _, q, qd, tau = cmd.states[-1]
+    np.testing.assert_allclose(q[:3], cfg.qa, atol=1e-9)
+    np.testing.assert_allclose(q[3:], cfg.qp, atol=1e-9)
+    np.testing.assert_allclose(qd, 0.0, atol=1e-9)
+    np.testing.assert_allclose(tau, 0.0, atol=0.0)
+    assert "lockstep misses 0" in out
+
+
+def test_nan_command_rejected_and_missed_samples_counted(ros_node):
+    def setup(c):
+        c.torque = np.array([0.5, 0.5, 0.5])
+        c.nan_at = 20
+        c.silent_from, c.silent_until = 100, 103
+
+    cmd, code, out = run_plant(
+        ros_node,
+        setup,
+        {"scenario": "free_motion", "realism": False, "duration": 0.3, "lockstep_timeout": 0.05},
+    )
+    assert code == 0, out
+    assert "rejected torque command" in out
+    assert "lockstep misses 3" in out
+    assert "zero-torque steps 3" in out
+    final = cmd.diag[-1].status[0]
+    values = {kv.key: kv.value for kv in final.values}
+    assert values["lockstep_misses"] == "3"
+    assert values["rejected torque command"] == "1"
+    assert np.all(np.isfinite(np.array([s[1] for s in cmd.states])))
+
+
+def test_bad_parameter_refuses_to_start(tmp_path):
+    proc = ros.start("prr_sim", "mujoco_plant", {"scenario": "does_not_exist"}, tmp_path)
+    assert proc.wait(30) == 1
+    text = ros.output(proc)
+    assert "parameter 'scenario'" in text and "not found" in text
+    proc = ros.start("prr_sim", "mujoco_plant", {"lockstep_timeout": -1.0}, tmp_path)
+    assert proc.wait(30) == 1
+    assert "lockstep_timeout" in ros.output(proc)
+
+
+def _params():
+    from prr_model.params import load_params
+
+    return load_params()
