@@ -19,5 +19,9 @@ setup(
     maintainer_email="prr@example.org",
     description="Cartesian impedance controller in operational space.",
     license="Apache-2.0",
-    entry_points={"console_scripts": []},
+    entry_points={
+        "console_scripts": [
+            "impedance_controller = prr_control.controller_node:main",
+        ]
+    },
 )

@@ -19,5 +19,9 @@ setup(
     maintainer_email="prr@example.org",
     description="Momentum observer: platform pose, twist and external wrench from proprioception.",
     license="Apache-2.0",
-    entry_points={"console_scripts": []},
+    entry_points={
+        "console_scripts": [
+            "momentum_observer = prr_estimation.observer_node:main",
+        ]
+    },
 )

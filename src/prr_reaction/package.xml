@@ -10,6 +10,11 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>prr_model</exec_depend>
   <exec_depend>prr_msgs_py</exec_depend>
+  <exec_depend>prr_sim</exec_depend>
+  <exec_depend>prr_estimation</exec_depend>
+  <exec_depend>prr_control</exec_depend>
+  <exec_depend>python3-torch</exec_depend>
+  <exec_depend>ruckig</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

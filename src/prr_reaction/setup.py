@@ -19,5 +19,9 @@ setup(
     maintainer_email="prr@example.org",
     description="Reactive motion planner and collision/clamping classifiers.",
     license="Apache-2.0",
-    entry_points={"console_scripts": []},
+    entry_points={
+        "console_scripts": [
+            "reactive_planner = prr_reaction.planner_node:main",
+        ]
+    },
 )

@@ -16,16 +16,24 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectory
 
 from prr_msgs_py import (
     ACTIVE_JOINT_NAMES,
+    CONTROLLER_MODES,
     FRAME_FTS,
     FRAME_PLATFORM_ALIGNED,
     FRAME_WORLD,
+    IMPEDANCE_JOINT_NAME,
     JOINT_NAMES,
+    MODE_NORMAL,
+    MODE_REDUCED,
+    MODE_ZERO_G,
+    PLATFORM_JOINT_NAME,
     MessageError,
+    impedance_from_msg,
     joint_state_from_msg,
     joint_state_to_msg,
     ns_to_stamp,
     pose_from_msg,
     pose_to_msg,
+    setpoint_from_msg,
     torque_command_from_msg,
     torque_command_to_msg,
     trajectory_from_msg,
@@ -51,6 +59,9 @@ W6 = np.array([1.0, -2.0, 3.0, -0.4, 0.5, -0.6])
 YAWS = [0.0, 0.3, -2.0, math.pi / 2, -math.pi / 2, math.pi, -math.pi]
 YAWS += [math.pi - 1e-12, -math.pi + 1e-12, math.pi - 1e-6, -math.pi + 1e-6]
 BAD = [math.nan, math.inf, -math.inf]
+K = np.array([800.0, 1200.0, 35.0])
+ZETA = np.array([0.7, 1.0, 0.85])
+IMP = (MODE_REDUCED, K, ZETA)
 
 
 def raises_field(field: str):
@@ -680,3 +691,334 @@ def test_trajectory_to_msg_rejects_bad_input():
         trajectory_to_msg(STAMP, X, XD, np.zeros(6))
     with raises_field("x[2]"):
         trajectory_to_msg(STAMP, [0.0, 0.0, -math.inf], XD, XDD)
+
+
+# ---- desired trajectory with the impedance command
+
+
+def _assert_impedance(got, mode, k, zeta):
+    assert got is not None
+    got_mode, got_k, got_zeta = got
+    assert got_mode == mode and type(got_mode) is int
+    for arr, want in ((got_k, k), (got_zeta, zeta)):
+        assert arr.dtype == np.float64 and arr.shape == (3,)
+        np.testing.assert_array_equal(arr, want)
+
+
+def test_controller_mode_constants():
+    assert (MODE_NORMAL, MODE_REDUCED, MODE_ZERO_G) == (0, 1, 2)
+    assert CONTROLLER_MODES == (MODE_NORMAL, MODE_REDUCED, MODE_ZERO_G)
+    assert (PLATFORM_JOINT_NAME, IMPEDANCE_JOINT_NAME) == ("platform", "impedance")
+
+
+@pytest.mark.parametrize("mode", CONTROLLER_MODES)
+def test_setpoint_to_msg_fields(mode, field_checks):
+    msg = trajectory_to_msg(STAMP, X, XD, XDD, impedance=(mode, K, ZETA))
+    assert msg.header.frame_id == FRAME_WORLD
+    assert msg.joint_names == ["platform", "impedance"]
+    assert len(msg.points) == 1
+    point = msg.points[0]
+    assert len(point.transforms) == len(point.velocities) == len(point.accelerations) == 2
+    assert (point.time_from_start.sec, point.time_from_start.nanosec) == (0, 0)
+    single = trajectory_to_msg(STAMP, X, XD, XDD).points[0]
+    assert point.transforms[0] == single.transforms[0]
+    assert point.velocities[0] == single.velocities[0]
+    assert point.accelerations[0] == single.accelerations[0]
+    t, v, a = point.transforms[1], point.velocities[1], point.accelerations[1]
+    assert (t.translation.x, t.translation.y, t.translation.z) == tuple(K)
+    assert (t.rotation.x, t.rotation.y, t.rotation.z, t.rotation.w) == (0.0, 0.0, 0.0, 1.0)
+    assert (v.linear.x, v.linear.y, v.linear.z) == tuple(ZETA)
+    assert (v.angular.x, v.angular.y, v.angular.z) == (0.0, 0.0, float(mode))
+    assert type(v.angular.z) is float
+    assert a == Twist()
+
+
+@pytest.mark.parametrize("mode", CONTROLLER_MODES)
+@pytest.mark.parametrize("yaw", [0.3, -math.pi])
+def test_setpoint_round_trip_numpy_msg_numpy(mode, yaw, field_checks):
+    x = np.array([X[0], X[1], yaw])
+    msg = trajectory_to_msg(STAMP, x, XD, XDD, impedance=(mode, K, ZETA))
+    for m in (msg, wire(msg)):
+        stamp, x2, xd2, xdd2, impedance = setpoint_from_msg(m, frame_id=FRAME_WORLD)
+        assert stamp == STAMP
+        np.testing.assert_array_equal(x2[:2], X[:2])
+        assert abs(x2[2] - yaw) <= 1e-12
+        np.testing.assert_array_equal(xd2, XD)
+        np.testing.assert_array_equal(xdd2, XDD)
+        _assert_impedance(impedance, mode, K, ZETA)
+        _assert_impedance(impedance_from_msg(m), mode, K, ZETA)
+        stamp3, x3, xd3, xdd3 = trajectory_from_msg(m, frame_id=FRAME_WORLD)
+        assert stamp3 == STAMP
+        for got, want in ((x3, x2), (xd3, xd2), (xdd3, xdd2)):
+            np.testing.assert_array_equal(got, want)
+
+
+def test_setpoint_of_one_joint_message_has_no_impedance(field_checks):
+    msg = trajectory_to_msg(STAMP, X, XD, XDD)
+    assert trajectory_to_msg(STAMP, X, XD, XDD, impedance=None) == msg
+    assert msg.joint_names == ["platform"]
+    for m in (msg, wire(msg)):
+        assert impedance_from_msg(m) is None
+        stamp, x, xd, xdd, impedance = setpoint_from_msg(m)
+        assert impedance is None and stamp == STAMP
+        np.testing.assert_allclose(x, X, rtol=0, atol=1e-12)
+        np.testing.assert_array_equal(xd, XD)
+        np.testing.assert_array_equal(xdd, XDD)
+
+
+@pytest.mark.parametrize("impedance", [None, IMP], ids=["one_joint", "impedance"])
+def test_setpoint_round_trip_msg_numpy_msg(impedance, field_checks):
+    original = trajectory_to_msg(STAMP, X, XD, XDD, impedance=impedance)
+    again = trajectory_to_msg(*setpoint_from_msg(original))
+    assert again.header == original.header
+    assert again.joint_names == original.joint_names
+    p, q = again.points[0], original.points[0]
+    assert p.velocities == q.velocities and p.accelerations == q.accelerations
+    assert p.transforms[0].translation == q.transforms[0].translation
+    assert p.transforms[1:] == q.transforms[1:]
+    r, s = p.transforms[0].rotation, q.transforms[0].rotation
+    np.testing.assert_allclose([r.z, r.w], [s.z, s.w], rtol=0, atol=1e-12)
+
+
+def test_setpoint_to_msg_accepts_array_likes_and_any_finite_values():
+    mode = np.int64(MODE_ZERO_G)
+    k, zeta = [0, -1, 2.5], np.float32([0.0, 1e9, -0.5])
+    msg = trajectory_to_msg(STAMP, X, XD, XDD, impedance=(mode, k, zeta))
+    _assert_impedance(impedance_from_msg(msg), MODE_ZERO_G, [0.0, -1.0, 2.5], zeta)
+    msg = trajectory_to_msg(STAMP, X, XD, XDD, impedance=[MODE_NORMAL, tuple(K), list(ZETA)])
+    _assert_impedance(impedance_from_msg(msg), MODE_NORMAL, K, ZETA)
+
+
+def test_setpoint_reuse_switches_shape_both_ways(field_checks):
+    one = trajectory_to_msg(STAMP, X, XD, XDD)
+    two = trajectory_to_msg(STAMP, X, XD, XDD, impedance=IMP)
+    msg = trajectory_to_msg(STAMP, X, XD, XDD)
+    point, transform = msg.points[0], msg.points[0].transforms[0]
+    for impedance, want in ((IMP, two), (None, one), (IMP, two), (IMP, two), (None, one)):
+        assert trajectory_to_msg(STAMP, X, XD, XDD, impedance=impedance, msg=msg) is msg
+        assert msg == want
+        assert msg.points[0] is point and point.transforms[0] is transform
+        if impedance is None:
+            assert impedance_from_msg(msg) is None
+        else:
+            _assert_impedance(impedance_from_msg(msg), *IMP)
+        assert wire(msg) == want
+
+
+def test_setpoint_reuse_keeps_impedance_entry_and_updates_it(field_checks):
+    msg = trajectory_to_msg(STAMP, X, XD, XDD, impedance=IMP)
+    point = msg.points[0]
+    entries = (point.transforms[1], point.velocities[1], point.accelerations[1])
+    out = trajectory_to_msg(
+        STAMP + 1, -X, -XD, -XDD, impedance=(MODE_ZERO_G, -K, 2 * ZETA), msg=msg
+    )
+    assert out is msg and msg.points[0] is point
+    assert point.transforms[1] is entries[0]
+    assert point.velocities[1] is entries[1]
+    assert point.accelerations[1] is entries[2]
+    stamp, x, xd, xdd, impedance = setpoint_from_msg(msg)
+    assert stamp == STAMP + 1
+    np.testing.assert_allclose(x, -X, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(xd, -XD)
+    np.testing.assert_array_equal(xdd, -XDD)
+    _assert_impedance(impedance, MODE_ZERO_G, -K, 2 * ZETA)
+
+
+def test_setpoint_reuse_normalizes_foreign_content():
+    msg = MultiDOFJointTrajectory(joint_names=["a", "b", "c"])
+    msg.header.frame_id = "map"
+    point = MultiDOFJointTrajectoryPoint(time_from_start=Duration(sec=3))
+    t = Transform()
+    t.translation.z, t.rotation.x, t.rotation.w = 5.0, 1.0, 0.0
+    point.transforms = [Transform(), t, Transform()]
+    point.velocities = [Twist()]
+    junk = Twist()
+    junk.linear.z = junk.angular.x = 7.0
+    point.accelerations = [Twist(), junk, Twist(), Twist()]
+    msg.points = [point]
+    trajectory_to_msg(STAMP, X, XD, XDD, impedance=IMP, msg=msg)
+    assert msg == trajectory_to_msg(STAMP, X, XD, XDD, impedance=IMP)
+
+
+def test_setpoint_failed_fill_leaves_message_untouched():
+    for impedance in (None, IMP):
+        msg = trajectory_to_msg(STAMP, X, XD, XDD, impedance=impedance)
+        before = copy.deepcopy(msg)
+        with raises_field("impedance.mode"):
+            trajectory_to_msg(STAMP + 1, -X, -XD, -XDD, impedance=(3, K, ZETA), msg=msg)
+        with raises_field("impedance.stiffness[2] (k_r)"):
+            trajectory_to_msg(
+                STAMP + 1, -X, XD, XDD, impedance=(0, [1, 2, math.nan], ZETA), msg=msg
+            )
+        with raises_field("xdd[0]"):
+            trajectory_to_msg(STAMP + 1, X, XD, [math.inf, 0, 0], impedance=IMP, msg=msg)
+        assert msg == before
+
+
+@pytest.mark.parametrize(
+    "impedance, field, problem",
+    [
+        ((3, K, ZETA), "impedance.mode", "not a controller mode"),
+        ((-1, K, ZETA), "impedance.mode", "not a controller mode"),
+        ((1.5, K, ZETA), "impedance.mode", "expected an int"),
+        ((1.0, K, ZETA), "impedance.mode", "expected an int"),
+        ((True, K, ZETA), "impedance.mode", "expected an int"),
+        ((np.bool_(False), K, ZETA), "impedance.mode", "expected an int"),
+        (("1", K, ZETA), "impedance.mode", "expected an int"),
+        ((None, K, ZETA), "impedance.mode", "expected an int"),
+        ((0, [math.nan, 1.0, 1.0], ZETA), "impedance.stiffness[0] (k_x)", "not finite"),
+        ((0, [1.0, 1.0, -math.inf], ZETA), "impedance.stiffness[2] (k_r)", "not finite"),
+        ((0, K, [1.0, math.inf, 1.0]), "impedance.damping_ratio[1] (D_xi_y)", "not finite"),
+        ((0, K[:2], ZETA), "impedance.stiffness", "expected shape (3,)"),
+        ((0, K, np.zeros(4)), "impedance.damping_ratio", "expected shape (3,)"),
+        ((0, K, ["a", "b", "c"]), "impedance.damping_ratio", "not convertible"),
+        ((0, K), "impedance", "expected (mode, stiffness (3,), damping_ratio (3,))"),
+        ((0, K, ZETA, 1.0), "impedance", "expected (mode"),
+        (1, "impedance", "expected (mode"),
+        (MultiDOFJointTrajectory(), "impedance", "pass the message to reuse as msg="),
+    ],
+)
+def test_setpoint_to_msg_rejects_bad_impedance(impedance, field, problem):
+    with raises_field(field) as info:
+        trajectory_to_msg(STAMP, X, XD, XDD, impedance=impedance)
+    assert problem in str(info.value)
+
+
+def _mutated_setpoint(mutate):
+    msg = trajectory_to_msg(STAMP, X, XD, XDD, impedance=IMP)
+    mutate(msg)
+    return msg
+
+
+def _set(path: str, value):
+    """A mutation setting ``msg.<path>`` (dots and [i] indices) to ``value``."""
+
+    def mutate(msg):
+        *parents, leaf = re.findall(r"\w+|\[\d+\]", path)
+        obj = msg
+        for part in parents:
+            obj = obj[int(part[1:-1])] if part.startswith("[") else getattr(obj, part)
+        setattr(obj, leaf, value)
+
+    return mutate
+
+
+IMPEDANCE_REJECTS = [
+    (_set("joint_names", ["impedance", "platform"]), "joint_names", "expected ['platform']"),
+    (_set("joint_names", ["platform", "stiffness"]), "joint_names", "or ['platform', 'impedance']"),
+    (_set("joint_names", ["platform", "impedance", "x"]), "joint_names", "got"),
+    (_set("joint_names", ["platform"]), "points[0].transforms", "expected 1"),
+    (
+        lambda m: m.points[0].transforms.append(Transform()),
+        "points[0].transforms",
+        "expected 2 (one per joint name), got 3",
+    ),
+    (lambda m: m.points[0].velocities.pop(), "points[0].velocities", "got 1"),
+    (lambda m: m.points[0].accelerations.pop(), "points[0].accelerations", "got 1"),
+    (lambda m: setattr(m, "points", []), "points", "exactly one point"),
+    (_set("points[0].time_from_start.sec", 1), "points[0].time_from_start", "must be 0"),
+    (_set("points[0].velocities[1].angular.z", 3.0), "points[0].velocities[1].angular.z", "3.0"),
+    (_set("points[0].velocities[1].angular.z", 1.5), "points[0].velocities[1].angular.z", "1.5"),
+    (_set("points[0].velocities[1].angular.z", -1.0), "points[0].velocities[1].angular.z", "mode"),
+    (
+        _set("points[0].velocities[1].angular.z", 1.0 + 1e-12),
+        "points[0].velocities[1].angular.z",
+        "not a controller mode",
+    ),
+    (
+        _set("points[0].velocities[1].angular.z", math.nan),
+        "points[0].velocities[1].angular.z",
+        "not finite (controller mode)",
+    ),
+    (_set("points[0].velocities[1].angular.x", 0.5), "points[0].velocities[1].angular.x", "not 0"),
+    (_set("points[0].velocities[1].angular.y", -1e-12), "points[0].velocities[1].angular.y", "0"),
+    (
+        _set("points[0].transforms[1].translation.y", math.nan),
+        "points[0].transforms[1].translation.y",
+        "not finite (k_y)",
+    ),
+    (
+        _set("points[0].transforms[1].translation.z", -math.inf),
+        "points[0].transforms[1].translation.z",
+        "not finite (k_r)",
+    ),
+    (
+        _set("points[0].velocities[1].linear.x", math.inf),
+        "points[0].velocities[1].linear.x",
+        "not finite (D_xi_x)",
+    ),
+    (
+        _set("points[0].transforms[1].rotation.z", 0.1),
+        "points[0].transforms[1].rotation",
+        "identity",
+    ),
+    (
+        _set("points[0].transforms[1].rotation.w", -1.0),
+        "points[0].transforms[1].rotation",
+        "identity",
+    ),
+    (
+        _set("points[0].transforms[1].rotation.x", math.nan),
+        "points[0].transforms[1].rotation.x",
+        "not finite",
+    ),
+    (
+        _set("points[0].accelerations[1].linear.y", 1e-9),
+        "points[0].accelerations[1].linear.y",
+        "not 0",
+    ),
+    (
+        _set("points[0].accelerations[1].angular.z", math.nan),
+        "points[0].accelerations[1].angular.z",
+        "not finite",
+    ),
+    (
+        _set("points[0].transforms[0].translation.z", 0.1),
+        "points[0].transforms[0].translation.z",
+        "not planar",
+    ),
+    (
+        _set("points[0].velocities[0].angular.x", 1.0),
+        "points[0].velocities[0].angular.x",
+        "not planar",
+    ),
+]
+
+
+@pytest.mark.parametrize("mutate, field, problem", IMPEDANCE_REJECTS)
+@pytest.mark.parametrize(
+    "read",
+    [setpoint_from_msg, trajectory_from_msg, impedance_from_msg],
+    ids=["setpoint", "trajectory", "impedance"],
+)
+def test_setpoint_readers_reject(read, mutate, field, problem, field_checks):
+    msg = _mutated_setpoint(mutate)
+    with raises_field(field) as info:
+        read(msg)
+    assert problem in str(info.value)
+    with raises_field(field):
+        read(wire(msg))
+
+
+@pytest.mark.parametrize(
+    "mutate, field",
+    [
+        (_set("joint_names", ["platform", "impedance"]), "points[0].transforms"),
+        (lambda m: m.joint_names.append("impedance"), "points[0].transforms"),
+        (_set("joint_names", ["impedance"]), "joint_names"),
+    ],
+)
+def test_one_joint_message_rejects_impedance_names_without_entries(mutate, field):
+    msg = _mutated_trajectory(mutate)
+    for read in (setpoint_from_msg, trajectory_from_msg, impedance_from_msg):
+        with raises_field(field):
+            read(msg)
+
+
+def test_setpoint_readers_accept_tolerated_values():
+    msg = trajectory_to_msg(STAMP, X, XD, XDD, impedance=(MODE_NORMAL, -K, np.zeros(3)))
+    msg.points[0].velocities[1].angular.z = -0.0
+    msg.points[0].accelerations[1].linear.x = -0.0
+    _assert_impedance(impedance_from_msg(msg), MODE_NORMAL, -K, np.zeros(3))
+    with raises_field("header.frame_id"):
+        setpoint_from_msg(msg, frame_id="map")

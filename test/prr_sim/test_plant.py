@@ -29,7 +29,8 @@ T_MOVE = 1.875 * np.linalg.norm(X1[:2] - X0[:2]) / 0.4  # peak speed 0.4 m/s
 
 def run_feedforward(params, realism, seconds=1.0):
     plant = Plant(params, realism)
-    dyn = Dynamics(params, friction=realism.friction_scale > 0)
+    # the plant's dry friction (MuJoCo frictionloss) is closest to a sharp sign function
+    dyn = Dynamics(params, friction=realism.friction_scale > 0, coulomb_eps=1e-3)
     plant.reset(X0)
     err, loop, speed = 0.0, 0.0, 0.0
     for k in range(round(seconds / plant.dt)):
@@ -44,8 +45,9 @@ def run_feedforward(params, realism, seconds=1.0):
     return err, loop, speed
 
 
-def test_feedforward_follows_planned_trajectory(params):
-    err, loop, speed = run_feedforward(params, Realism.off(friction=True))
+@pytest.mark.parametrize("friction", [False, True])
+def test_feedforward_follows_planned_trajectory(params, friction):
+    err, loop, speed = run_feedforward(params, Realism.off(friction=friction))
     print(f"feed-forward: max position error {err * 1e3:.3f} mm, loop error {loop * 1e3:.5f} mm")
     assert speed > 0.39  # the test reaches 0.4 m/s
     assert err < 1e-3

@@ -20,6 +20,8 @@ import numpy as np
 from .kinematics import Configuration, Kinematics, cross2, perp
 from .params import RobotParams
 
+COULOMB_EPS = 0.01  # rad/s: sgn(qdot) ~ tanh(qdot / COULOMB_EPS) in the friction model
+
 
 @dataclasses.dataclass
 class OperationalTerms:
@@ -70,7 +72,7 @@ class Dynamics:
         self,
         params: RobotParams,
         kinematics: Kinematics | None = None,
-        coulomb_eps: float = 1e-3,
+        coulomb_eps: float = COULOMB_EPS,
         friction: bool = True,
     ):
         self.params = params

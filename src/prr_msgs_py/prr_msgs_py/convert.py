@@ -14,6 +14,23 @@ Planar conventions (all in the frame named by the message header):
 - acceleration ``xdd = (a_x [m/s^2], a_y [m/s^2], alpha_z [rad/s^2])``.
 - wrench ``F = (f_x [N], f_y [N], m_z [N m])``; full wrench ``w = (f_x, f_y, f_z [N],
   t_x, t_y, t_z [N m])``.
+
+Desired trajectory (``trajectory_to_msg``; decoded by ``setpoint_from_msg``, or in parts by
+``trajectory_from_msg`` and ``impedance_from_msg``): one ``MultiDOFJointTrajectory`` point, the
+setpoint at the header stamp, so that the controller receives all of it atomically. Entry 0
+(``joint_names[0] = "platform"``) is the platform's ``x``, ``xd``, ``xdd`` in ``transforms[0]``,
+``velocities[0]``, ``accelerations[0]``. The optional entry 1 (``joint_names[1] = "impedance"``)
+is the impedance controller's command ``(mode, stiffness, damping_ratio)`` for the same sample:
+
+- ``transforms[1].translation = (k_x [N/m], k_y [N/m], k_r [N m/rad])`` (stiffness),
+  ``transforms[1].rotation`` the identity;
+- ``velocities[1].linear = (D_xi_x, D_xi_y, D_xi_r)`` (damping ratios [-]),
+  ``velocities[1].angular = (0, 0, mode)``, the mode as a float holding one of
+  ``CONTROLLER_MODES``;
+- ``accelerations[1]`` all zero.
+
+Only shape and finiteness of stiffness and damping ratio are checked here; which values it
+accepts is the controller's decision.
 """
 
 import math
@@ -21,7 +38,7 @@ from array import array
 from collections.abc import Sequence
 from functools import lru_cache
 from math import isfinite
-from numbers import Real
+from numbers import Integral, Real
 
 import numpy as np
 from geometry_msgs.msg import (
@@ -41,9 +58,11 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectory
 
 from prr_msgs_py.names import (
     ACTIVE_JOINT_NAMES,
+    CONTROLLER_MODES,
     FRAME_FTS,
     FRAME_PLATFORM_ALIGNED,
     FRAME_WORLD,
+    IMPEDANCE_JOINT_NAME,
     JOINT_NAMES,
     PLATFORM_JOINT_NAME,
 )
@@ -53,10 +72,18 @@ PLANAR_TOL = 1e-9
 UNIT_QUATERNION_TOL = 1e-6
 
 Vec = NDArray[np.float64]
+Impedance = tuple[int, Vec, Vec]
+"""``(mode, stiffness (3,) [N/m, N/m, N m/rad], damping_ratio (3,) [-])``."""
 
 _JOINT_NAMES_LIST = list(JOINT_NAMES)
 _ACTIVE_JOINT_NAMES_LIST = list(ACTIVE_JOINT_NAMES)
 _TRAJECTORY_JOINT_NAMES = [PLATFORM_JOINT_NAME]
+_SETPOINT_JOINT_NAMES = [PLATFORM_JOINT_NAME, IMPEDANCE_JOINT_NAME]
+_STIFFNESS_LABELS = ("k_x", "k_y", "k_r")
+_DAMPING_LABELS = ("D_xi_x", "D_xi_y", "D_xi_r")
+_MODE_LABELS = ("reserved, 0", "reserved, 0", "controller mode")
+_MODE_OF_WIRE = {float(mode): mode for mode in CONTROLLER_MODES}
+_MODES_TEXT = "0 normal, 1 reduced, 2 zero-g"
 _XYZ = ("x", "y", "z")
 _XYZW = ("x", "y", "z", "w")
 
@@ -470,13 +497,15 @@ def wrench6_from_msg(msg: WrenchStamped, frame_id: str | None = None) -> tuple[i
     return stamp_ns, np.array(force + torque)
 
 
-def _single(point: MultiDOFJointTrajectoryPoint, attr: str, cls: type):
+def _items(point: MultiDOFJointTrajectoryPoint, attr: str, cls: type, n: int) -> list:
+    """Return ``point.<attr>`` as ``n`` instances of ``cls``, reusing the existing ones."""
     items = getattr(point, attr)
-    if len(items) == 1 and isinstance(items[0], cls):
-        return items[0]
-    item = cls()
-    setattr(point, attr, [item])
-    return item
+    if len(items) == n and all(isinstance(item, cls) for item in items):
+        return items
+    fresh = [item if isinstance(item, cls) else cls() for item in items[:n]]
+    fresh.extend(cls() for _ in range(n - len(fresh)))
+    setattr(point, attr, fresh)
+    return getattr(point, attr)
 
 
 def _only(items, field: str, what: str):
@@ -485,11 +514,41 @@ def _only(items, field: str, what: str):
     return items[0]
 
 
+def _per_joint(items, n: int, field: str) -> None:
+    if len(items) != n:
+        raise MessageError(field, f"expected {n} (one per joint name), got {len(items)}")
+
+
+def _impedance_values(impedance) -> tuple[float, list[float], list[float]]:
+    """Validate ``(mode, stiffness, damping_ratio)``; return the mode as its float wire value."""
+    try:
+        mode, stiffness, damping_ratio = impedance
+    except (TypeError, ValueError):
+        hint = (
+            "; pass the message to reuse as msg=..."
+            if isinstance(impedance, MultiDOFJointTrajectory)
+            else ""
+        )
+        raise MessageError(
+            "impedance",
+            "expected (mode, stiffness (3,), damping_ratio (3,)), "
+            f"got {type(impedance).__name__}{hint}",
+        ) from None
+    if isinstance(mode, bool) or not isinstance(mode, Integral):
+        raise MessageError("impedance.mode", f"expected an int, got {type(mode).__name__} {mode!r}")
+    if mode not in CONTROLLER_MODES:
+        raise MessageError("impedance.mode", f"{mode} is not a controller mode ({_MODES_TEXT})")
+    k = _vector(stiffness, 3, "impedance.stiffness", _STIFFNESS_LABELS)
+    zeta = _vector(damping_ratio, 3, "impedance.damping_ratio", _DAMPING_LABELS)
+    return float(mode), k, zeta
+
+
 def trajectory_to_msg(
     stamp_ns: int,
     x: ArrayLike,
     xd: ArrayLike,
     xdd: ArrayLike,
+    impedance: tuple[int, ArrayLike, ArrayLike] | None = None,
     msg: MultiDOFJointTrajectory | None = None,
 ) -> MultiDOFJointTrajectory:
     """Return the one-point desired trajectory of the platform in ``FRAME_WORLD``.
@@ -497,31 +556,149 @@ def trajectory_to_msg(
     ``x = (x [m], y [m], yaw [rad])`` goes to ``transforms[0]`` (translation z = 0, rotation
     about z), ``xd = (v_x [m/s], v_y [m/s], w_z [rad/s])`` to ``velocities[0]`` and
     ``xdd = (a_x [m/s^2], a_y [m/s^2], alpha_z [rad/s^2])`` to ``accelerations[0]``.
-    ``joint_names = ["platform"]``; ``time_from_start`` is 0: the point is the desired state at
-    ``stamp_ns`` [ns].
+    ``time_from_start`` is 0: the point is the desired state at ``stamp_ns`` [ns].
+
+    Without ``impedance``, ``joint_names = ["platform"]`` and the point has one transform,
+    velocity and acceleration. With ``impedance = (mode, stiffness, damping_ratio)`` (``mode``
+    an int in ``CONTROLLER_MODES``, ``stiffness = (k_x [N/m], k_y [N/m], k_r [N m/rad])``,
+    ``damping_ratio = (D_xi_x, D_xi_y, D_xi_r)`` [-], both finite, any sign),
+    ``joint_names = ["platform", "impedance"]`` and entry 1 carries the impedance as described
+    in the module docstring. ``msg`` is refilled in either shape; pass it by keyword.
     """
     px, py, yaw = _vector(x, 3, "x")
     vx, vy, wz = _vector(xd, 3, "xd")
     ax, ay, alpha = _vector(xdd, 3, "xdd")
+    if impedance is None:
+        names = _TRAJECTORY_JOINT_NAMES
+    else:
+        mode, (kx, ky, kr), (zx, zy, zr) = _impedance_values(impedance)
+        names = _SETPOINT_JOINT_NAMES
+    n = len(names)
     if msg is None:
         msg = MultiDOFJointTrajectory()
     _write_header(msg.header, stamp_ns, FRAME_WORLD)
-    if msg.joint_names != _TRAJECTORY_JOINT_NAMES:
-        msg.joint_names = [PLATFORM_JOINT_NAME]
+    if msg.joint_names != names:
+        msg.joint_names = list(names)
     points = msg.points
     if len(points) == 1 and isinstance(points[0], MultiDOFJointTrajectoryPoint):
         point = points[0]
     else:
         point = MultiDOFJointTrajectoryPoint()
         msg.points = [point]
-    transform = _single(point, "transforms", Transform)
+    transforms = _items(point, "transforms", Transform, n)
+    velocities = _items(point, "velocities", Twist, n)
+    accelerations = _items(point, "accelerations", Twist, n)
+    transform = transforms[0]
     _write_planar_pose(transform.translation, transform.rotation, px, py, yaw)
-    _write_planar_twist(_single(point, "velocities", Twist), vx, vy, wz)
-    _write_planar_twist(_single(point, "accelerations", Twist), ax, ay, alpha)
+    _write_planar_twist(velocities[0], vx, vy, wz)
+    _write_planar_twist(accelerations[0], ax, ay, alpha)
+    if impedance is not None:
+        transform = transforms[1]
+        _set_xyz(transform.translation, kx, ky, kr)
+        rotation = transform.rotation
+        rotation.x = 0.0
+        rotation.y = 0.0
+        rotation.z = 0.0
+        rotation.w = 1.0
+        velocity = velocities[1]
+        _set_xyz(velocity.linear, zx, zy, zr)
+        _set_xyz(velocity.angular, 0.0, 0.0, mode)
+        acceleration = accelerations[1]
+        _set_xyz(acceleration.linear, 0.0, 0.0, 0.0)
+        _set_xyz(acceleration.angular, 0.0, 0.0, 0.0)
     time_from_start = point.time_from_start
     time_from_start.sec = 0
     time_from_start.nanosec = 0
     return msg
+
+
+def _labelled_xyz(v: Vector3, field: str, labels: Sequence[str]) -> tuple[float, float, float]:
+    try:
+        return _xyz(v, field)
+    except MessageError as err:
+        axis = err.field.rpartition(".")[2]
+        if axis not in _XYZ:
+            raise
+        raise MessageError(err.field, f"{err.problem} ({labels[_XYZ.index(axis)]})") from None
+
+
+def _require_zero(values: tuple[float, ...], names: tuple[str, ...], field: str) -> None:
+    for name, value in zip(names, values, strict=True):
+        if value != 0.0:
+            raise MessageError(f"{field}.{name}", f"{value} is not 0 in the impedance entry")
+
+
+def _read_impedance(transform: Transform, velocity: Twist, acceleration: Twist) -> Impedance:
+    k = _labelled_xyz(
+        transform.translation, "points[0].transforms[1].translation", _STIFFNESS_LABELS
+    )
+    field = "points[0].transforms[1].rotation"
+    rotation = _xyzw(transform.rotation, field)
+    if rotation != (0.0, 0.0, 0.0, 1.0):
+        raise MessageError(field, f"expected the identity (0, 0, 0, 1), got {rotation}")
+    zeta = _labelled_xyz(velocity.linear, "points[0].velocities[1].linear", _DAMPING_LABELS)
+    field = "points[0].velocities[1].angular"
+    wx, wy, wire_mode = _labelled_xyz(velocity.angular, field, _MODE_LABELS)
+    _require_zero((wx, wy), ("x", "y"), field)
+    mode = _MODE_OF_WIRE.get(wire_mode)
+    if mode is None:
+        raise MessageError(f"{field}.z", f"{wire_mode} is not a controller mode ({_MODES_TEXT})")
+    field = "points[0].accelerations[1]"
+    _require_zero(_xyz(acceleration.linear, f"{field}.linear"), _XYZ, f"{field}.linear")
+    _require_zero(_xyz(acceleration.angular, f"{field}.angular"), _XYZ, f"{field}.angular")
+    return mode, np.array(k), np.array(zeta)
+
+
+def setpoint_from_msg(
+    msg: MultiDOFJointTrajectory, frame_id: str | None = None
+) -> tuple[int, Vec, Vec, Vec, Impedance | None]:
+    """Return ``(stamp_ns, x, xd, xdd, impedance)`` of a desired-trajectory message.
+
+    ``impedance`` is ``(mode, stiffness (3,), damping_ratio (3,))`` (``mode`` an int in
+    ``CONTROLLER_MODES``) or None for the one-joint message; the rest as in
+    ``trajectory_from_msg``. Validates the whole message in one pass:
+    ``joint_names`` must be ``["platform"]`` or ``["platform", "impedance"]``, exactly one point
+    with one transform, velocity and acceleration per joint name, ``time_from_start`` 0, finite
+    and planar platform values, and an impedance entry laid out as in the module docstring (mode
+    exactly one of the integer wire values, identity rotation, zero accelerations). If
+    ``frame_id`` is given, ``header.frame_id`` must equal it.
+    """
+    names = list(msg.joint_names)
+    if names == _TRAJECTORY_JOINT_NAMES:
+        n = 1
+    elif names == _SETPOINT_JOINT_NAMES:
+        n = 2
+    else:
+        raise MessageError(
+            "joint_names",
+            f"expected {_TRAJECTORY_JOINT_NAMES} or {_SETPOINT_JOINT_NAMES}, got {names}",
+        )
+    stamp_ns = _read_stamp(msg, frame_id)
+    point = _only(msg.points, "points", "point")
+    transforms = point.transforms
+    velocities = point.velocities
+    accelerations = point.accelerations
+    _per_joint(transforms, n, "points[0].transforms")
+    _per_joint(velocities, n, "points[0].velocities")
+    _per_joint(accelerations, n, "points[0].accelerations")
+    t = point.time_from_start
+    if t.sec != 0 or t.nanosec != 0:
+        raise MessageError(
+            "points[0].time_from_start",
+            f"must be 0 (the point is the state at header.stamp), got {t.sec} s {t.nanosec} ns",
+        )
+    transform = transforms[0]
+    x = _read_planar_pose(
+        transform.translation,
+        transform.rotation,
+        "points[0].transforms[0].translation",
+        "points[0].transforms[0].rotation",
+    )
+    xd = _read_planar_twist(velocities[0], "points[0].velocities[0]")
+    xdd = _read_planar_twist(accelerations[0], "points[0].accelerations[0]")
+    if n == 1:
+        return stamp_ns, x, xd, xdd, None
+    return stamp_ns, x, xd, xdd, _read_impedance(transforms[1], velocities[1], accelerations[1])
 
 
 def trajectory_from_msg(
@@ -529,32 +706,19 @@ def trajectory_from_msg(
 ) -> tuple[int, Vec, Vec, Vec]:
     """Return ``(stamp_ns, x, xd, xdd)`` of a one-point platform trajectory.
 
-    Units as in ``trajectory_to_msg``; yaw in [-pi, pi]. Requires ``joint_names ==
-    ["platform"]``, exactly one point with one transform, velocity and acceleration each,
-    ``time_from_start`` 0, finite and planar values. If ``frame_id`` is given,
-    ``header.frame_id`` must equal it.
+    Units as in ``trajectory_to_msg``; yaw in [-pi, pi]. Accepts both shapes and validates the
+    whole message, the impedance entry included, exactly as ``setpoint_from_msg`` does (see
+    there for the requirements); the impedance is discarded.
     """
-    if list(msg.joint_names) != _TRAJECTORY_JOINT_NAMES:
-        raise MessageError(
-            "joint_names", f"expected {_TRAJECTORY_JOINT_NAMES}, got {list(msg.joint_names)}"
-        )
-    stamp_ns = _read_stamp(msg, frame_id)
-    point = _only(msg.points, "points", "point")
-    transform = _only(point.transforms, "points[0].transforms", "transform")
-    velocity = _only(point.velocities, "points[0].velocities", "velocity")
-    acceleration = _only(point.accelerations, "points[0].accelerations", "acceleration")
-    t = point.time_from_start
-    if t.sec != 0 or t.nanosec != 0:
-        raise MessageError(
-            "points[0].time_from_start",
-            f"must be 0 (the point is the state at header.stamp), got {t.sec} s {t.nanosec} ns",
-        )
-    x = _read_planar_pose(
-        transform.translation,
-        transform.rotation,
-        "points[0].transforms[0].translation",
-        "points[0].transforms[0].rotation",
-    )
-    xd = _read_planar_twist(velocity, "points[0].velocities[0]")
-    xdd = _read_planar_twist(acceleration, "points[0].accelerations[0]")
-    return stamp_ns, x, xd, xdd
+    return setpoint_from_msg(msg, frame_id)[:4]
+
+
+def impedance_from_msg(msg: MultiDOFJointTrajectory) -> Impedance | None:
+    """Return the impedance command ``(mode, stiffness (3,), damping_ratio (3,))`` or None.
+
+    None for the one-joint message (``joint_names = ["platform"]``). ``mode`` is an int in
+    ``CONTROLLER_MODES``, ``stiffness = (k_x [N/m], k_y [N/m], k_r [N m/rad])``,
+    ``damping_ratio = (D_xi_x, D_xi_y, D_xi_r)`` [-]. Validates the whole message as
+    ``setpoint_from_msg`` does.
+    """
+    return setpoint_from_msg(msg)[4]

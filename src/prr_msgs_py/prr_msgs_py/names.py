@@ -15,6 +15,11 @@ Frames (REP 103, right-handed, the robot plane is the world x-y plane, z up):
   axes [N], moment about the platform centre [N m].
 - ``FRAME_FTS``: the force-torque sensor of the contact partner, axes parallel to world, origin
   at the sensor.
+
+The desired trajectory names its entries by ``PLATFORM_JOINT_NAME`` (the platform's desired
+pose, twist and acceleration) and ``IMPEDANCE_JOINT_NAME`` (the impedance controller's command
+for the same sample). ``MODE_*`` are the controller modes as sent on the wire;
+``CONTROLLER_MODES`` lists all of them.
 """
 
 ACTIVE_JOINT_NAMES: tuple[str, str, str] = ("chain1_active", "chain2_active", "chain3_active")
@@ -22,6 +27,16 @@ ELBOW_JOINT_NAMES: tuple[str, str, str] = ("chain1_elbow", "chain2_elbow", "chai
 JOINT_NAMES: tuple[str, ...] = ACTIVE_JOINT_NAMES + ELBOW_JOINT_NAMES
 
 PLATFORM_JOINT_NAME: str = "platform"
+IMPEDANCE_JOINT_NAME: str = "impedance"
+
+MODE_NORMAL: int = 0
+"""Normal impedance control with the nominal stiffness."""
+MODE_REDUCED: int = 1
+"""Impedance control with the reaction's lower stiffness."""
+MODE_ZERO_G: int = 2
+"""Zero-g: the motor wrench only compensates gravity, ``F_m = g_x``; the pose is held."""
+CONTROLLER_MODES: tuple[int, int, int] = (MODE_NORMAL, MODE_REDUCED, MODE_ZERO_G)
+"""All controller modes, in wire-value order."""
 
 FRAME_WORLD: str = "world"
 FRAME_PLATFORM: str = "platform"

@@ -51,8 +51,8 @@ class Realism:
     seed: int = 0
 
     @classmethod
-    def off(cls, friction: bool = True) -> Realism:
-        """Ideal sensors and a plant equal to the model (friction kept unless told)."""
+    def off(cls, friction: bool = False) -> Realism:
+        """Ideal sensors, no friction (unless told), a plant equal to the model."""
         return cls(
             quantization=False,
             torque_noise=0.0,
@@ -69,6 +69,20 @@ class Realism:
             raise ValueError(f"realism.inertia_scale must be > 0, got {self.inertia_scale}")
         if self.cogging_periods < 1:
             raise ValueError("realism.cogging_periods must be >= 1")
+
+
+@dataclasses.dataclass
+class BodyForce:
+    """A force held on a point of a robot body until removed (tests, pushes).
+
+    ``body`` is ``platform`` or ``chainI_linkJ``; ``offset`` (2,) is the point in the body
+    frame (links: along the link from its proximal joint, then to its left), m;
+    ``force`` (2,) is in world axes, N.
+    """
+
+    body: str
+    offset: tuple[float, float]
+    force: tuple[float, float]
 
 
 @dataclasses.dataclass
@@ -140,6 +154,7 @@ class Plant:
         self._cog_phase = self.rng.uniform(0, 2 * np.pi, 3)
         self.tau_applied = np.zeros(3)
         self.contacts: list[ContactForce] = []
+        self.body_forces: list[BodyForce] = []
         self.sample = 0
         self._q_prev: np.ndarray | None = None
         self.reset(params.home_pose)
@@ -183,7 +198,7 @@ class Plant:
         if r.cogging > 0:
             qa = d.qpos[self._qa]
             d.qfrc_applied[self._qa] += r.cogging * np.sin(r.cogging_periods * qa + self._cog_phase)
-        for c in self.contacts:
+        for c in self.contacts + self._held_forces():
             mujoco.mj_applyFT(
                 self.model,
                 d,
@@ -194,6 +209,9 @@ class Plant:
                 d.qfrc_applied,
             )
         mujoco.mj_step(self.model, d)
+        # mj_step leaves positions of the pre-step state: refresh them for the sensors
+        mujoco.mj_kinematics(self.model, d)
+        mujoco.mj_comPos(self.model, d)
         self.sample += 1
         self.contacts = self._compute_contacts()
 
@@ -249,6 +267,15 @@ class Plant:
         return np.zeros(2)
 
     # ------------------------------------------------------------------ contacts
+    def _held_forces(self) -> list[ContactForce]:
+        out = []
+        for bf in self.body_forces:
+            bid = self._body[bf.body]
+            R = self.data.xmat[bid].reshape(3, 3)
+            p = self.data.xpos[bid] + R @ np.array([bf.offset[0], bf.offset[1], 0.0])
+            out.append(ContactForce(bf.body, p[:2].copy(), np.asarray(bf.force, dtype=float), 0.0))
+        return out
+
     def _segments(self):
         d = self.data
         qa, qp = d.qpos[self._qa], d.qpos[self._qp]
@@ -292,7 +319,7 @@ class Plant:
         x = self.data.qpos[self._x]
         cfg = self.kin.inverse(x, check=False)
         F = np.zeros(3)
-        for c in self.contacts:
+        for c in self.contacts + self._held_forces():
             if c.body == "platform":
                 F += np.array([c.force[0], c.force[1], cross2(c.point - x[:2], c.force)])
                 continue

@@ -129,6 +129,7 @@ class PlantNode(Node):
         self.latest_cmd_wall = -np.inf
         self.steps = 0
         self.misses = 0
+        self.duplicates = 0
         self.zero_torque_steps = 0
         self._in_timeout = False
         self.executor_ = SingleThreadedExecutor()
@@ -151,6 +152,9 @@ class PlantNode(Node):
             self.faults("rejected torque command", str(exc))
             return
         if self.mode == "lockstep":
+            if stamp == self.stamp_ns - self.dt_ns and self.steps > 0:
+                self.duplicates += 1  # the controller answering a re-sent sample again
+                return
             if stamp < self.stamp_ns:
                 self.faults(
                     "stale torque command ignored", f"stamp {stamp} ns < sample {self.stamp_ns} ns"
@@ -171,24 +175,33 @@ class PlantNode(Node):
             self.latest_cmd = tau
             self.latest_cmd_wall = time.monotonic()
 
-    def publish_sample(self) -> None:
-        """Publish clock, joint states and ground truth of the current sample."""
-        ns = self.stamp_ns
+    def publish_sample(self, fill: bool = True) -> None:
+        """Publish clock, joint states and ground truth of the current sample.
+
+        ``fill=False`` re-sends the messages of the sample without measuring again, so a
+        re-send draws no new sensor noise.
+        """
         m = self._msgs
-        self.pub_clock.publish(stamps.clock_msg(ns, m["clock"]))
-        meas = self.plant.measure()
-        self.pub_js.publish(convert.joint_state_to_msg(ns, meas.q, meas.qd, meas.tau, m["js"]))
-        if self.publish_ground_truth:
-            gt = self.plant.ground_truth()
-            self.pub_pose.publish(convert.pose_to_msg(ns, gt.pose, msg=m["pose"]))
-            self.pub_twist.publish(convert.twist_to_msg(ns, gt.twist, msg=m["twist"]))
-            w = np.zeros(6)
-            if gt.sensor is not None:
-                w[:2] = gt.sensor.force
-                w[5] = gt.sensor.torque
-            self.pub_wrench.publish(
+        if fill:
+            ns = self.stamp_ns
+            stamps.clock_msg(ns, m["clock"])
+            meas = self.plant.measure()
+            convert.joint_state_to_msg(ns, meas.q, meas.qd, meas.tau, m["js"])
+            if self.publish_ground_truth:
+                gt = self.plant.ground_truth()
+                convert.pose_to_msg(ns, gt.pose, msg=m["pose"])
+                convert.twist_to_msg(ns, gt.twist, msg=m["twist"])
+                w = np.zeros(6)
+                if gt.sensor is not None:
+                    w[:2] = gt.sensor.force
+                    w[5] = gt.sensor.torque
                 convert.wrench6_to_msg(ns, w, frame_id=FRAME_FTS, msg=m["wrench"])
-            )
+        self.pub_clock.publish(m["clock"])
+        self.pub_js.publish(m["js"])
+        if self.publish_ground_truth:
+            self.pub_pose.publish(m["pose"])
+            self.pub_twist.publish(m["twist"])
+            self.pub_wrench.publish(m["wrench"])
 
     def _step(self, tau: np.ndarray | None) -> None:
         if tau is None:
@@ -234,10 +247,12 @@ class PlantNode(Node):
         ex = self.executor_
         t0 = time.monotonic()
         last_send = -np.inf
+        filled = False
         while rclpy.ok() and self.cmd is None:  # start-up: re-send sample 0 until answered
             now = time.monotonic()
             if now - last_send > 0.1:
-                self.publish_sample()
+                self.publish_sample(fill=not filled)
+                filled = True
                 last_send = now
             if self.startup_timeout > 0 and now - t0 > self.startup_timeout:
                 self.get_logger().error(

@@ -1,0 +1,225 @@
+"""ROS node ``impedance_controller``: joint torque commands from joint states and set-points.
+
+The only node on the plant's critical path. For joint-state sample k it commands the
+torques of sample k, from the measurement of k and the set-point (desired pose, twist,
+acceleration, mode and stiffness) stamped k that the planner sent one sample ahead.
+
+``sync``:
+- ``lockstep``: wait for the set-point of sample k (deterministic; the plant waits too).
+  No set-point within ``setpoint_timeout`` wall seconds: command the safe state.
+- ``latest``: use the newest set-point not after k (real time); older than
+  ``setpoint_timeout``: the safe state.
+
+Safe state = zero-g (F_m = g_x, which is zero torque for the horizontal robot). It is
+commanded, counted and logged whenever an input is NaN, malformed, stale or missing, or a
+mode/stiffness command is invalid; a NaN never reaches the torque command.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+
+from prr_model.dynamics import COULOMB_EPS
+from prr_model.kinematics import WorkspaceError
+from prr_model.params import load_params
+from prr_msgs_py import convert, qos, stamps, topics
+from prr_msgs_py.node_tools import FaultCounter, declare, run_node
+
+from .impedance import (
+    MAX_STIFFNESS,
+    CommandError,
+    Compensation,
+    Impedance,
+    ImpedanceController,
+)
+
+
+class ControllerNode(Node):
+    """Thin adapter around :class:`ImpedanceController`."""
+
+    def __init__(self, **kwargs):
+        super().__init__("impedance_controller", **kwargs)
+        self.sync = declare(
+            self, "sync", "lockstep", "set-point synchronisation", choices=("lockstep", "latest")
+        )
+        self.timeout = declare(
+            self,
+            "setpoint_timeout",
+            0.5,
+            "wall s without a set-point before the safe state",
+            1e-4,
+            60.0,
+        )
+        self.startup_timeout = declare(
+            self, "startup_timeout", 30.0, "wall s to wait for the first set-point", 1e-4, 3600.0
+        )
+        comp = Compensation(
+            coriolis=declare(self, "compensate_coriolis", True, "compensate c_x"),
+            gravity=declare(self, "compensate_gravity", True, "compensate g_x"),
+            inertia=declare(self, "compensate_inertia", True, "feed forward M_x xdd_d"),
+            friction=declare(self, "compensate_friction", True, "compensate F_fr,x"),
+        )
+        zg_fr = declare(self, "zero_g_friction", False, "friction compensation in zero-g mode")
+        eps = declare(
+            self, "coulomb_eps", COULOMB_EPS, "Coulomb smoothing velocity (rad/s)", 1e-6, 10.0
+        )
+        path = declare(self, "robot_params", "", "robot parameter file (empty: the installed one)")
+        params = load_params(path or None)
+        lim = declare(
+            self, "torque_limit", params.torque_limit, "N m per active joint", 0.0, 1000.0
+        )
+        max_k = declare(
+            self,
+            "max_stiffness",
+            list(MAX_STIFFNESS),
+            "largest accepted stiffness (N/m, N/m, N m/rad)",
+            0.0,
+            1e6,
+        )
+        self.ctl = ImpedanceController(
+            params,
+            comp,
+            zero_g_friction=zg_fr,
+            coulomb_eps=eps,
+            torque_limit=lim or None,
+            max_stiffness=max_k,
+        )
+        self.faults = FaultCounter(self.get_logger())
+        self.setpoints: dict[int, tuple | None] = {}  # stamp -> (x, xd, xdd, Impedance) or None
+        self.pending: tuple | None = None  # (stamp, q, qd, wall time) waiting for its set-point
+        self.last_js = -1
+        self.safe_count = 0
+        self.commanded = False
+        self.pub = self.create_publisher(
+            topics.TOPIC_TYPES[topics.JOINT_COMMAND], topics.JOINT_COMMAND, qos.COMMAND_QOS
+        )
+        self.create_subscription(
+            topics.TOPIC_TYPES[topics.JOINT_STATES],
+            topics.JOINT_STATES,
+            self.on_joint_state,
+            qos.STATE_QOS,
+        )
+        self.create_subscription(
+            topics.TOPIC_TYPES[topics.DESIRED_TRAJECTORY],
+            topics.DESIRED_TRAJECTORY,
+            self.on_setpoint,
+            qos.COMMAND_QOS,
+        )
+        self.create_timer(0.01, self.check_timeout, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self._cmd = topics.TOPIC_TYPES[topics.JOINT_COMMAND]()
+        self.get_logger().info(f"sync {self.sync}; adds no delay (commands the sample it measured)")
+
+    # ------------------------------------------------------------------ inputs
+    def on_setpoint(self, msg) -> None:
+        """Store a set-point by its stamp (None if invalid: that sample goes safe)."""
+        try:
+            stamp = stamps.stamp_to_ns(msg.header.stamp)
+        except (ValueError, TypeError) as exc:
+            self.faults("rejected set-point stamp", str(exc))
+            return
+        waiting = self.pending is not None and self.pending[0] == stamp
+        if self.sync == "lockstep" and stamp == self.last_js and not waiting:
+            return  # the planner answering a re-sent sample again: already commanded
+        if stamp < self.last_js and self.sync == "lockstep":
+            self.faults(
+                "stale set-point ignored", f"stamp {stamp} ns, sample {self.last_js} ns done"
+            )
+            return
+        try:
+            _, x, xd, xdd, imp = convert.setpoint_from_msg(msg)
+            impedance = (
+                Impedance() if imp is None else Impedance(imp[0], tuple(imp[1]), tuple(imp[2]))
+            )
+            impedance = impedance.validated(self.ctl.max_stiffness)
+            entry = (x, xd, xdd, impedance)
+        except (convert.MessageError, CommandError) as exc:
+            self.faults("rejected set-point", str(exc))
+            entry = None
+        self.setpoints[stamp] = entry
+        if self.pending is not None and self.pending[0] == stamp:
+            s, q, qd, _ = self.pending
+            self.pending = None
+            self.command(s, q, qd, entry)
+
+    def on_joint_state(self, msg) -> None:
+        """Command the sample of this joint state (now, or when its set-point arrives)."""
+        try:
+            stamp = stamps.stamp_to_ns(msg.header.stamp)
+        except (ValueError, TypeError) as exc:
+            self.faults("rejected joint-state stamp", str(exc))
+            return
+        if stamp == self.last_js:  # a re-sent sample (start-up handshake): answer again
+            if self.pending is None:
+                self.pub.publish(self._cmd)
+            return
+        if stamp < self.last_js:
+            self.faults("stale joint state ignored", f"stamp {stamp} ns after {self.last_js} ns")
+            return
+        self.last_js = stamp
+        try:
+            _, q, qd, _ = convert.joint_state_from_msg(msg)
+        except convert.MessageError as exc:
+            self.faults("rejected joint state: safe state", str(exc))
+            self.publish(stamp, None)
+            return
+        if self.sync == "lockstep":
+            if stamp in self.setpoints:
+                self.command(stamp, q, qd, self.setpoints[stamp])
+            else:
+                self.pending = (stamp, q, qd, time.monotonic())
+            self._prune(stamp)
+            return
+        older = [s for s in self.setpoints if s <= stamp]
+        self.command(stamp, q, qd, self.setpoints[max(older)] if older else None)
+        self._prune(max(older) if older else stamp)
+
+    def _prune(self, stamp: int) -> None:
+        for s in [s for s in self.setpoints if s < stamp]:
+            del self.setpoints[s]
+
+    def check_timeout(self) -> None:
+        """Safe state for a sample whose set-point has not come in time."""
+        limit = self.timeout if self.commanded else self.startup_timeout
+        if self.pending is not None and time.monotonic() - self.pending[3] > limit:
+            stamp = self.pending[0]
+            self.pending = None
+            self.faults("no set-point in time: safe state", f"sample {stamp} ns")
+            self.publish(stamp, None)
+
+    # ------------------------------------------------------------------ output
+    def command(self, stamp: int, q, qd, setpoint) -> None:
+        """Compute and publish the torque of one sample (safe state if it cannot)."""
+        if setpoint is None:
+            self.publish(stamp, None)
+            return
+        x, xd, xdd, imp = setpoint
+        try:
+            out = self.ctl.command(q, qd, x, xd, xdd, imp)
+        except (ValueError, WorkspaceError, np.linalg.LinAlgError) as exc:
+            self.faults("controller cannot compute: safe state", str(exc))
+            self.publish(stamp, None)
+            return
+        if out.saturated:
+            self.faults("torque saturated", f"sample {stamp} ns")
+        self.publish(stamp, out.tau)
+
+    def publish(self, stamp: int, tau) -> None:
+        """Publish ``tau`` (or the safe state if None) stamped with the sample."""
+        if tau is None or not np.all(np.isfinite(tau)):
+            tau = self.ctl.safe_command()
+            self.safe_count += 1
+        self.commanded = True
+        self.pub.publish(convert.torque_command_to_msg(stamp, tau, self._cmd))
+
+
+def main(args=None) -> int:
+    """Entry point of ``ros2 run prr_control impedance_controller``."""
+    return run_node(ControllerNode, args=args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

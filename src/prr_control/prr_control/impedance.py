@@ -1,0 +1,177 @@
+"""Cartesian impedance control in platform coordinates (paper section II-C, eq. 6-7).
+
+    F_m = c^_x + g^_x + M^_x xdd_d + F^_fr,x + K_d e_x + D_d de_x,   e_x = x_d - x,
+    D_d = M~ D_xi K~ + K~ D_xi M~,   M^_x = M~ M~,  K_d = K~ K~   (factorisation damping),
+    tau_a = J_x,qa^T F_m, clipped to the torque limit.
+
+Modes: ``NORMAL`` (the nominal stiffness), ``REDUCED`` (a commanded lower stiffness, the
+reaction's K~), ``ZERO_G`` (F_m = g^_x, plus friction compensation if enabled). Each
+compensation term can be switched off. Units: N/m and N m/rad for stiffness, pose in
+(m, m, rad), wrench (N, N, N m) about the platform centre in world axes.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+
+import numpy as np
+
+from prr_model.dynamics import COULOMB_EPS, Dynamics
+from prr_model.fast import FastModel, ModelState
+from prr_model.kinematics import Kinematics
+from prr_model.params import RobotParams
+
+NOMINAL_STIFFNESS = (2000.0, 2000.0, 85.0)  # the paper's K_d
+MAX_STIFFNESS = (20000.0, 20000.0, 1000.0)
+
+
+class Mode(enum.IntEnum):
+    """Controller modes (the integer is the wire value in the trajectory message)."""
+
+    NORMAL = 0
+    REDUCED = 1
+    ZERO_G = 2
+
+
+class CommandError(ValueError):
+    """A mode or stiffness command the controller refuses; the text gives the reason."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Impedance:
+    """Mode, stiffness (3,) and modal damping ratios D_xi (3,) for one sample."""
+
+    mode: Mode = Mode.NORMAL
+    stiffness: tuple[float, float, float] = NOMINAL_STIFFNESS
+    damping_ratio: tuple[float, float, float] = (1.0, 1.0, 1.0)
+
+    def validated(self, max_stiffness=MAX_STIFFNESS) -> Impedance:
+        """This command if it is valid, else :class:`CommandError` with the reason."""
+        try:
+            mode = Mode(int(self.mode))
+        except (ValueError, TypeError) as exc:
+            raise CommandError(
+                f"unknown controller mode {self.mode!r} (0 normal, 1 reduced, 2 zero-g)"
+            ) from exc
+        K = np.asarray(self.stiffness, dtype=float)
+        D = np.asarray(self.damping_ratio, dtype=float)
+        if K.shape != (3,) or not np.all(np.isfinite(K)):
+            raise CommandError(f"stiffness must be 3 finite numbers, got {self.stiffness!r}")
+        if np.any(K < 0):
+            raise CommandError(f"stiffness must be >= 0, got {K.tolist()}")
+        if np.any(K > np.asarray(max_stiffness)):
+            raise CommandError(f"stiffness {K.tolist()} above the limit {list(max_stiffness)}")
+        if D.shape != (3,) or not np.all(np.isfinite(D)) or np.any(D <= 0) or np.any(D > 10):
+            raise CommandError(
+                f"damping ratio must be 3 numbers in (0, 10], got {self.damping_ratio!r}"
+            )
+        return Impedance(mode, tuple(K.tolist()), tuple(D.tolist()))
+
+
+@dataclasses.dataclass
+class ControlOutput:
+    """The command of one sample and what it was computed from."""
+
+    tau: np.ndarray  # active torques (3,), N m, clipped
+    F_m: np.ndarray  # commanded platform wrench before clipping (3,)
+    x: np.ndarray  # measured pose used
+    xd: np.ndarray  # measured twist used
+    mode: Mode
+    saturated: bool
+    terms: ModelState | None = None
+
+
+@dataclasses.dataclass(frozen=True)
+class Compensation:
+    """Which model terms eq. 6 compensates."""
+
+    coriolis: bool = True
+    gravity: bool = True
+    inertia: bool = True
+    friction: bool = True
+
+
+class ImpedanceController:
+    """Eq. 6 with full dynamics compensation; :meth:`command` once per sample."""
+
+    def __init__(
+        self,
+        params: RobotParams,
+        compensation: Compensation | None = None,
+        zero_g_friction: bool = False,
+        coulomb_eps: float = COULOMB_EPS,
+        torque_limit: float | None = None,
+        max_stiffness=MAX_STIFFNESS,
+    ):
+        self.params = params
+        self.comp = compensation or Compensation()
+        self.zero_g_friction = bool(zero_g_friction)
+        self.kin = Kinematics(params)
+        self.model = FastModel(params, coulomb_eps=coulomb_eps, friction=True)
+        self.dyn = Dynamics(params, self.kin, coulomb_eps=coulomb_eps, friction=True)
+        self.torque_limit = float(params.torque_limit if torque_limit is None else torque_limit)
+        if not self.torque_limit > 0:
+            raise ValueError(f"torque limit must be positive, got {self.torque_limit}")
+        self.max_stiffness = tuple(max_stiffness)
+        self._x: np.ndarray | None = None
+
+    def measured_state(self, q, qd) -> ModelState:
+        """Model terms at the measured joints (pose by warm-started direct kinematics)."""
+        q = np.asarray(q, dtype=float)
+        x0 = self.kin.forward(q[:3], q[3:6]) if self._x is None else self._x
+        t = self.model.evaluate(q[:3], np.asarray(qd, dtype=float)[:3], x0, qp_measured=q[3:6])
+        self._x = t.x
+        return t
+
+    @staticmethod
+    def damping(M: np.ndarray, stiffness, damping_ratio) -> np.ndarray:
+        """Factorisation damping D = M~ D_xi K~ + K~ D_xi M~ (eq. 7).
+
+        M~ is the symmetric square root of M; K~ and D_xi are diagonal, so the products
+        are column and row scalings of M~.
+        """
+        w, V = np.linalg.eigh(M)
+        Mt = (V * np.sqrt(w)) @ V.T
+        s = np.sqrt(np.asarray(stiffness, dtype=float)) * np.asarray(damping_ratio, dtype=float)
+        return Mt * s + s[:, None] * Mt
+
+    def wrench(self, t: ModelState, x, x_d, xd_d, xdd_d, imp: Impedance) -> np.ndarray:
+        """F_m of eq. 6 (or the zero-g wrench) at model terms ``t``."""
+        c = self.comp
+        F = t.g.copy() if c.gravity else np.zeros(3)
+        if imp.mode == Mode.ZERO_G:
+            if self.zero_g_friction:
+                F += t.friction
+            return F
+        if c.coriolis:
+            F += t.C @ t.xd
+        if c.inertia:
+            F += t.M @ xdd_d
+        if c.friction:
+            F += t.friction
+        e = x_d - x
+        e[2] = (e[2] + np.pi) % (2 * np.pi) - np.pi
+        F += np.asarray(imp.stiffness) * e + self.damping(t.M, imp.stiffness, imp.damping_ratio) @ (
+            xd_d - t.xd
+        )
+        return F
+
+    def command(self, q, qd, x_d, xd_d, xdd_d, impedance: Impedance) -> ControlOutput:
+        """Joint torques for one sample. Raises ValueError on non-finite input."""
+        arrays = [np.asarray(v, dtype=float) for v in (q, qd, x_d, xd_d, xdd_d)]
+        if not all(np.all(np.isfinite(a)) for a in arrays):
+            raise ValueError("controller input is not finite")
+        t = self.measured_state(arrays[0], arrays[1])
+        F = self.wrench(t, t.x, arrays[2], arrays[3], arrays[4], impedance)
+        tau = t.torques(F)
+        lim = self.torque_limit
+        sat = bool(np.any(np.abs(tau) > lim))
+        return ControlOutput(np.clip(tau, -lim, lim), F, t.x, t.xd, impedance.mode, sat, t)
+
+    def safe_command(self) -> np.ndarray:
+        """The torque of the safe state (zero-g without a valid state: g_x at the last pose)."""
+        if self._x is None or not np.any(self.dyn.g_plane):
+            return np.zeros(3)
+        t = self.dyn.terms(self.kin.inverse(self._x, check=False), np.zeros(3))
+        return np.clip(t.torques(t.g), -self.torque_limit, self.torque_limit)

@@ -1,0 +1,8 @@
+# ros2 run prr_estimation momentum_observer --ros-args --params-file <this file>
+momentum_observer:
+  ros__parameters:
+    use_sim_time: true
+    gain: [20.0, 20.0, 20.0]   # K_o (1/s): time constant 1/K_o = 50 ms (the paper)
+    coulomb_eps: 0.01          # rad/s, smoothing of sgn(qdot) in the friction model
+    friction: true             # friction model in beta
+    robot_params: ""           # model parameter file; empty: prr_model's robot.yaml

@@ -1,0 +1,108 @@
+"""Generalised-momentum observer in platform coordinates (paper section II-D, eq. 9-10).
+
+    F^_ext = K_o ( M^_x xdot - int (F_m - beta^ + F^_ext) dt ),
+    beta^  = g^_x + F^_fr,x - C^_x^T xdot.
+
+Discretised at the sample time dt so that the error dynamics are exactly the sampled
+first-order lag K_o^-1 dF^/dt + F^ = F_ext: with the effective gain
+k' = (1 - exp(-k_o dt)) / dt per axis, F^_k = e^(-k_o dt) F^_(k-1) + (1 - e^(-k_o dt)) F_ext.
+The measured torque of sample k is the one applied over (k-1, k]; beta and the
+Jacobian of F_m are averaged over the interval (trapezoid).
+
+Inputs are the drive measurements in joint order (qa1..3, qp1..3): the pose comes from
+direct kinematics of the measured joints, the twist from J_x,qa qa_dot, F_m from the
+measured active torques. The model (``RobotParams``) may differ from the plant's.
+Output wrench F^_ext = (f_x N, f_y N, m_z N m): world axes, moment about the platform
+centre (frame ``platform_aligned``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from prr_model.dynamics import COULOMB_EPS
+from prr_model.fast import FastModel, ModelState
+from prr_model.kinematics import Kinematics
+from prr_model.params import RobotParams
+
+DEFAULT_GAIN = (20.0, 20.0, 20.0)  # 1/s, the paper's 1 / (50 ms)
+
+
+@dataclasses.dataclass
+class ObserverOutput:
+    """One sample's estimate: pose (m, m, rad), twist, external wrench, model terms."""
+
+    x: np.ndarray
+    xd: np.ndarray
+    F_ext: np.ndarray
+    terms: ModelState
+
+
+class MomentumObserver:
+    """Momentum observer; call :meth:`update` once per sample with the measurements."""
+
+    def __init__(
+        self,
+        params: RobotParams,
+        gain=DEFAULT_GAIN,
+        dt: float | None = None,
+        coulomb_eps: float = COULOMB_EPS,
+        friction: bool = True,
+        exact_discretization: bool = True,
+    ):
+        gain = np.asarray(gain, dtype=float)
+        if gain.shape != (3,) or not np.all(np.isfinite(gain)) or np.any(gain <= 0):
+            raise ValueError(f"observer gain must be 3 positive numbers (1/s), got {gain!r}")
+        self.dt = float(params.sample_time if dt is None else dt)
+        if not self.dt > 0:
+            raise ValueError(f"observer sample time must be positive, got {self.dt}")
+        self.gain = gain
+        self.k_eff = (
+            (1.0 - np.exp(-gain * self.dt)) / self.dt if exact_discretization else gain.copy()
+        )
+        self.kin = Kinematics(params)
+        self.model = FastModel(params, coulomb_eps=coulomb_eps, friction=friction)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the past: the next update starts a new integration (F^ = 0)."""
+        self._x: np.ndarray | None = None
+        self._integral = np.zeros(3)
+        self._p0 = np.zeros(3)
+        self._F = np.zeros(3)
+        self._beta = np.zeros(3)
+        self._JT: np.ndarray | None = None
+        self.samples = 0
+
+    @property
+    def estimate(self) -> np.ndarray:
+        """The latest F^_ext (3,)."""
+        return self._F.copy()
+
+    def update(self, q, qd, tau) -> ObserverOutput:
+        """Advance one sample with measured angles (6,), rates (6,), torques (6 or 3,)."""
+        q, qd, tau = (np.asarray(v, dtype=float) for v in (q, qd, tau))
+        if q.shape != (6,) or qd.shape != (6,) or tau.shape[0] < 3:
+            raise ValueError("observer expects q (6,), qd (6,) and tau (>= 3,) in joint order")
+        if not (
+            np.all(np.isfinite(q)) and np.all(np.isfinite(qd)) and np.all(np.isfinite(tau[:3]))
+        ):
+            raise ValueError("observer input is not finite")
+        x0 = self.kin.forward(q[:3], q[3:6]) if self._x is None else self._x
+        t = self.model.evaluate(q[:3], qd[:3], x0, qp_measured=q[3:6])
+        xd = t.xd
+        p = t.M @ xd
+        beta = t.g + t.friction - t.C.T @ xd
+        JT = t.J[:, 0, :].T
+        if self._JT is None:
+            self._p0 = p
+            self._F = np.zeros(3)
+        else:
+            F_m = 0.5 * (JT + self._JT) @ tau[:3]
+            self._integral += self.dt * (F_m - 0.5 * (beta + self._beta) + self._F)
+            self._F = self.k_eff * (p - self._p0 - self._integral)
+        self._x, self._JT, self._beta = t.x, JT, beta
+        self.samples += 1
+        return ObserverOutput(x=t.x, xd=xd, F_ext=self._F.copy(), terms=t)

@@ -1,0 +1,105 @@
+"""ROS node ``momentum_observer``: platform pose, twist and F^_ext from joint states.
+
+For every joint-state sample k it publishes ``EST_PLATFORM_POSE`` (world),
+``EST_PLATFORM_TWIST`` (world) and ``EST_EXTERNAL_WRENCH`` (``platform_aligned``: force in
+world axes, moment about the platform centre), all stamped k. Duplicate, stale or
+out-of-order samples are ignored and counted; invalid ones (NaN, wrong size or names,
+outside the workspace) are rejected, counted and produce no output.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from rclpy.node import Node
+
+from prr_model.dynamics import COULOMB_EPS
+from prr_model.kinematics import WorkspaceError
+from prr_model.params import load_params
+from prr_msgs_py import convert, qos, topics
+from prr_msgs_py.node_tools import FaultCounter, declare, run_node
+
+from .observer import DEFAULT_GAIN, MomentumObserver
+
+
+class ObserverNode(Node):
+    """Thin adapter around :class:`MomentumObserver`."""
+
+    def __init__(self, **kwargs):
+        super().__init__("momentum_observer", **kwargs)
+        gain = declare(
+            self, "gain", list(DEFAULT_GAIN), "observer gain K_o per axis (1/s)", 0.1, 1000.0
+        )
+        eps = declare(
+            self, "coulomb_eps", COULOMB_EPS, "Coulomb smoothing velocity (rad/s)", 1e-6, 10.0
+        )
+        friction = declare(self, "friction", True, "model friction in beta")
+        path = declare(self, "robot_params", "", "robot parameter file (empty: the installed one)")
+        params = load_params(path or None)
+        self.observer = MomentumObserver(params, gain=gain, coulomb_eps=eps, friction=friction)
+        self.faults = FaultCounter(self.get_logger())
+        self.last_stamp = -1
+        self.pub_pose = self.create_publisher(
+            topics.TOPIC_TYPES[topics.EST_PLATFORM_POSE], topics.EST_PLATFORM_POSE, qos.STATE_QOS
+        )
+        self.pub_twist = self.create_publisher(
+            topics.TOPIC_TYPES[topics.EST_PLATFORM_TWIST], topics.EST_PLATFORM_TWIST, qos.STATE_QOS
+        )
+        self.pub_wrench = self.create_publisher(
+            topics.TOPIC_TYPES[topics.EST_EXTERNAL_WRENCH],
+            topics.EST_EXTERNAL_WRENCH,
+            qos.STATE_QOS,
+        )
+        self.create_subscription(
+            topics.TOPIC_TYPES[topics.JOINT_STATES],
+            topics.JOINT_STATES,
+            self.on_joint_state,
+            qos.STATE_QOS,
+        )
+        self._msgs = (
+            topics.TOPIC_TYPES[topics.EST_PLATFORM_POSE](),
+            topics.TOPIC_TYPES[topics.EST_PLATFORM_TWIST](),
+            topics.TOPIC_TYPES[topics.EST_EXTERNAL_WRENCH](),
+        )
+        self.get_logger().info(f"gain {gain} 1/s, model {params.source}; output delay 0 samples")
+
+    def on_joint_state(self, msg) -> None:
+        """Estimate from one joint-state sample and publish with its stamp."""
+        try:
+            stamp, q, qd, tau = convert.joint_state_from_msg(msg)
+        except convert.MessageError as exc:
+            self.faults("rejected joint state", str(exc))
+            return
+        if stamp == self.last_stamp:  # a re-sent sample (start-up handshake): answer again
+            self._publish()
+            return
+        if stamp < self.last_stamp:
+            self.faults(
+                "out-of-order joint state ignored", f"stamp {stamp} ns after {self.last_stamp} ns"
+            )
+            return
+        try:
+            out = self.observer.update(q, qd, tau)
+        except (WorkspaceError, ValueError, np.linalg.LinAlgError) as exc:
+            self.faults("joint state outside the model", str(exc))
+            return
+        self.last_stamp = stamp
+        pose, twist, wrench = self._msgs
+        convert.pose_to_msg(stamp, out.x, msg=pose)
+        convert.twist_to_msg(stamp, out.xd, msg=twist)
+        convert.wrench_to_msg(stamp, out.F_ext, msg=wrench)
+        self._publish()
+
+    def _publish(self) -> None:
+        pose, twist, wrench = self._msgs
+        self.pub_pose.publish(pose)
+        self.pub_twist.publish(twist)
+        self.pub_wrench.publish(wrench)
+
+
+def main(args=None) -> int:
+    """Entry point of ``ros2 run prr_estimation momentum_observer``."""
+    return run_node(ObserverNode, args=args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,122 @@
+"""The fast in-process loop: plant, observer, planner and controller cores, no ROS.
+
+It runs the same discrete-time block diagram as the ROS graph in lockstep, sample by
+sample: the plant measures sample k; the observer estimates from it; the planner plans
+the set-point of sample k + 1 from that estimate (one sample of delay); the controller
+commands sample k from the measurement of k and the set-point planned for k; the plant
+steps. The ROS graph reproduces this loop's numbers exactly.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from prr_control.impedance import ImpedanceController
+from prr_estimation.observer import MomentumObserver
+from prr_model.params import RobotParams, load_params
+from prr_sim.plant import Plant, Realism
+from prr_sim.scenario import Scenario
+
+from .planner import ReactivePlanner, Setpoint
+from .trajectory import Limits
+
+
+def task_limits(scenario: Scenario) -> Limits:
+    """Trajectory limits of a scenario's task."""
+    t = scenario.task
+    return Limits(
+        speed=t.speed, acceleration=t.acceleration, jerk=t.jerk, angular_speed=t.angular_speed
+    )
+
+
+@dataclasses.dataclass
+class LoopLog:
+    """Per-sample records of a run (row k = sample k), SI units."""
+
+    t: np.ndarray
+    x_true: np.ndarray  # (n, 3) plant pose
+    x_est: np.ndarray  # (n, 3) observer pose
+    F_est: np.ndarray  # (n, 3) observer F^_ext
+    F_true: np.ndarray  # (n, 3) ground-truth external wrench in platform coordinates
+    f_contact: np.ndarray  # (n,) contact force magnitude at the partner's sensor
+    x_d: np.ndarray  # (n, 3) set-point used by the controller
+    tau: np.ndarray  # (n, 3) commanded torques
+    mode: np.ndarray  # (n,) controller mode used
+    loop_error: np.ndarray  # (n,)
+
+
+class InProcessLoop:
+    """Plant + observer + planner + controller of a scenario in one process."""
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        params: RobotParams | None = None,
+        model_params: RobotParams | None = None,
+        realism: Realism | None = None,
+        observer: MomentumObserver | None = None,
+        controller: ImpedanceController | None = None,
+        planner: ReactivePlanner | None = None,
+    ):
+        self.scenario = scenario
+        self.params = params or load_params()
+        model = model_params or self.params
+        self.plant = Plant(
+            self.params, realism if realism is not None else scenario.realism, scenario.partner
+        )
+        self.plant.reset(scenario.start_pose)
+        self.observer = observer or MomentumObserver(model)
+        self.controller = controller or ImpedanceController(model)
+        self.planner = planner or ReactivePlanner(
+            scenario.start_pose, scenario.task.waypoints, task_limits(scenario), self.plant.dt
+        )
+        self.k = 0
+        self.setpoint: Setpoint = self.planner.initial(0)
+
+    def step(self):
+        """One sample; returns (measurement, observer output, control output)."""
+        meas = self.plant.measure()
+        obs = self.observer.update(meas.q, meas.qd, meas.tau)
+        nxt = self.planner.step(self.k, obs.F_ext, obs.x)
+        sp = self.setpoint
+        out = self.controller.command(meas.q, meas.qd, sp.x, sp.xd, sp.xdd, sp.impedance)
+        self.plant.step(out.tau)
+        self.setpoint = nxt
+        self.k += 1
+        return meas, obs, out
+
+    def run(self, duration: float | None = None) -> LoopLog:
+        """Run for ``duration`` s of simulated time (default: the scenario's)."""
+        n = round((self.scenario.duration if duration is None else duration) / self.plant.dt)
+        rec = {
+            k: []
+            for k in ("t", "x_true", "x_est", "F_est", "F_true", "f", "x_d", "tau", "mode", "loop")
+        }
+        for _ in range(n):
+            gt = self.plant.ground_truth()
+            rec["t"].append(self.plant.time)
+            rec["x_true"].append(gt.pose)
+            rec["F_true"].append(self.plant.contact_wrench_on_platform_coordinates())
+            rec["f"].append(gt.sensor.magnitude if gt.sensor is not None else 0.0)
+            rec["loop"].append(gt.loop_error)
+            rec["x_d"].append(self.setpoint.x)
+            _, obs, out = self.step()
+            rec["x_est"].append(obs.x)
+            rec["F_est"].append(obs.F_ext)
+            rec["tau"].append(out.tau)
+            rec["mode"].append(int(out.mode))
+        a = {k: np.array(v) for k, v in rec.items()}
+        return LoopLog(
+            t=a["t"],
+            x_true=a["x_true"],
+            x_est=a["x_est"],
+            F_est=a["F_est"],
+            F_true=a["F_true"],
+            f_contact=a["f"],
+            x_d=a["x_d"],
+            tau=a["tau"],
+            mode=a["mode"],
+            loop_error=a["loop"],
+        )

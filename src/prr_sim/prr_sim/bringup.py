@@ -1,0 +1,109 @@
+"""``ros2 run prr_sim bringup``: start the whole graph of config/graph.yaml here.
+
+This machine has no ``ros2 launch``; this starts the same nodes with the same parameter
+files as ``launch/prr_graph.launch.py``, waits until the plant has simulated its duration,
+then stops the other nodes with SIGINT. Exit code: the plant's.
+
+    ros2 run prr_sim bringup --scenario platform_collision \\
+        --set mujoco_plant.duration=2.0 --set momentum_observer.gain=[30.0,30.0,30.0]
+"""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import yaml
+
+from .graph import NodeSpec, executable_path, load_graph
+
+
+def parse_overrides(items: list[str]) -> dict[str, dict]:
+    """``node.param=value`` strings (YAML values) to {node: {param: value}}."""
+    out: dict[str, dict] = {}
+    for it in items:
+        key, _, val = it.partition("=")
+        node, _, param = key.partition(".")
+        if not node or not param or not _:
+            raise SystemExit(f"bad --set {it!r}: expected node.param=value")
+        out.setdefault(node, {})[param] = yaml.safe_load(val)
+    return out
+
+
+def _pump(proc: subprocess.Popen, name: str, quiet: bool) -> None:
+    for line in proc.stdout:
+        if not quiet:
+            sys.stdout.write(f"[{name}] {line}")
+            sys.stdout.flush()
+
+
+def start(spec: NodeSpec, quiet: bool = False) -> subprocess.Popen:
+    """Start one node process with its ROS arguments; its output is prefixed with its name."""
+    cmd = [sys.executable, str(executable_path(spec.package, spec.executable)), *spec.ros_args()]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    threading.Thread(target=_pump, args=(proc, spec.executable, quiet), daemon=True).start()
+    return proc
+
+
+def run_graph(
+    specs: list[NodeSpec], plant: str = "mujoco_plant", timeout: float | None = None, quiet=False
+) -> int:
+    """Start every node, wait for the plant to finish, stop the rest. Returns its code."""
+    procs = {s.executable: start(s, quiet) for s in specs}
+    code = 1
+    try:
+        deadline = None if timeout is None else time.monotonic() + timeout
+        while procs[plant].poll() is None:
+            dead = [n for n, p in procs.items() if p.poll() is not None and n != plant]
+            for n in dead:
+                print(f"[bringup] {n} exited with code {procs[n].returncode}", flush=True)
+                procs.pop(n)
+            if deadline is not None and time.monotonic() > deadline:
+                print("[bringup] timeout: stopping the graph", flush=True)
+                break
+            time.sleep(0.05)
+        code = procs[plant].poll()
+        code = 1 if code is None else code
+    except KeyboardInterrupt:
+        pass
+    finally:
+        for p in procs.values():
+            if p.poll() is None:
+                p.send_signal(signal.SIGINT)
+        for p in procs.values():
+            try:
+                p.wait(10)
+            except subprocess.TimeoutExpired:
+                p.kill()
+    return code
+
+
+def main(argv=None) -> int:
+    """Entry point of ``ros2 run prr_sim bringup``."""
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument(
+        "--scenario", default=None, help="scenario name or YAML path for every node that takes one"
+    )
+    ap.add_argument(
+        "--set", action="append", default=[], metavar="NODE.PARAM=VALUE", help="parameter override"
+    )
+    ap.add_argument(
+        "--graph", default=None, help="graph description (default: prr_sim's config/graph.yaml)"
+    )
+    ap.add_argument(
+        "--timeout", type=float, default=None, help="wall s before the graph is stopped"
+    )
+    ap.add_argument("--quiet", action="store_true", help="do not echo node output")
+    a = ap.parse_args(argv)
+    specs = load_graph(a.scenario, parse_overrides(a.set), a.graph)
+    return run_graph(specs, timeout=a.timeout, quiet=a.quiet)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

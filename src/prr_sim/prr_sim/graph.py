@@ -1,0 +1,83 @@
+"""The node graph as data (config/graph.yaml), shared by ``bringup`` and the launch file."""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from pathlib import Path
+
+import yaml
+
+
+@dataclasses.dataclass
+class NodeSpec:
+    """One node of the graph: what to start and with which parameters."""
+
+    package: str
+    executable: str
+    params_file: Path | None
+    params: dict
+
+    def ros_args(self) -> list[str]:
+        """``--ros-args`` for this node (parameter file, then single overrides)."""
+        args = ["--ros-args"]
+        if self.params_file is not None:
+            args += ["--params-file", str(self.params_file)]
+        for k, v in self.params.items():
+            if isinstance(v, bool):
+                v = "true" if v else "false"
+            args += ["-p", f"{k}:={v}"]
+        return args
+
+
+def prefixes() -> list[Path]:
+    """Install prefixes on AMENT_PREFIX_PATH."""
+    return [Path(p) for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
+
+
+def share_dir(package: str) -> Path:
+    """The installed share directory of a package, or its source directory."""
+    for p in prefixes():
+        d = p / "share" / package
+        if d.is_dir():
+            return d
+    src = Path(__file__).resolve().parents[2] / package
+    if src.is_dir():
+        return src
+    raise FileNotFoundError(f"package {package} not found on AMENT_PREFIX_PATH")
+
+
+def executable_path(package: str, executable: str) -> Path:
+    """``<prefix>/lib/<package>/<executable>``, where ``ros2 run`` finds it."""
+    for p in prefixes():
+        exe = p / "lib" / package / executable
+        if exe.is_file():
+            return exe
+    raise FileNotFoundError(f"executable {package}/{executable} not installed (colcon build first)")
+
+
+def load_graph(
+    scenario: str | None = None,
+    overrides: dict[str, dict] | None = None,
+    path: str | os.PathLike | None = None,
+    use_sim_time: bool = True,
+) -> list[NodeSpec]:
+    """The graph's nodes with their parameter files, scenario and per-node overrides."""
+    path = Path(path) if path else share_dir("prr_sim") / "config" / "graph.yaml"
+    raw = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
+    overrides = overrides or {}
+    out = []
+    for n in raw["nodes"]:
+        pkg, exe = n["package"], n["executable"]
+        params_file = share_dir(pkg) / "config" / f"{exe}.yaml"
+        params = {}
+        if exe != "mujoco_plant":
+            params["use_sim_time"] = use_sim_time
+        if scenario and n.get("scenario"):
+            params["scenario"] = scenario
+        params.update(overrides.get(exe, {}))
+        out.append(NodeSpec(pkg, exe, params_file if params_file.is_file() else None, params))
+    unknown = set(overrides) - {s.executable for s in out}
+    if unknown:
+        raise ValueError(f"overrides for nodes not in the graph: {sorted(unknown)}")
+    return out
