@@ -7,7 +7,7 @@ PKGS := $(wildcard src/*/package.xml)
 SRC := $(shell find src -name '*.py' -o -name '*.yaml' -o -name 'package.xml' -o -name 'setup.cfg' 2>/dev/null)
 ROS_ENV := source $(VENV)/bin/activate && source install/setup.bash
 
-.PHONY: all setup build test lint demo clean
+.PHONY: all setup build test lint demo bench clean
 
 all: build
 
@@ -35,7 +35,10 @@ test: build lint
 	$(ROS_ENV) && python -m pytest -q
 
 demo: build
-	$(ROS_ENV) && python -m prr_sim.demo
+	$(ROS_ENV) && export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST && python -m prr_sim.demo
+
+bench: build
+	$(ROS_ENV) && python bench/cores.py && python bench/plant_lockstep.py && python bench/graph_rate.py
 
 clean:
 	rm -rf build install log $(STAMP)

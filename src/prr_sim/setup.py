@@ -25,6 +25,7 @@ setup(
         "console_scripts": [
             "mujoco_plant = prr_sim.plant_node:main",
             "bringup = prr_sim.bringup:main",
+            "demo = prr_sim.demo:main",
         ]
     },
 )

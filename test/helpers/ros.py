@@ -63,3 +63,42 @@ def stop(proc, timeout: float = 10.0) -> int:
             proc.kill()
             proc.wait()
     return proc.returncode
+
+
+class InProcessNode:
+    """A node class built in this process with its own context; publishes are captured.
+
+    Use as a context manager: ``with InProcessNode(ObserverNode, gain=[1.0, 1, 1]) as n:``;
+    ``n.node`` is the node, ``n.sent[topic]`` the list of messages it published.
+    """
+
+    def __init__(self, cls, **params):
+        self.cls, self.params = cls, params
+        self.sent: dict[str, list] = {}
+
+    def __enter__(self):
+        import rclpy
+        from rclpy.parameter import Parameter
+
+        self.ctx = rclpy.Context()
+        rclpy.init(context=self.ctx)
+        overrides = [Parameter(k, value=v) for k, v in self.params.items()]
+        try:
+            self.node = self.cls(context=self.ctx, parameter_overrides=overrides)
+        except Exception:
+            rclpy.try_shutdown(context=self.ctx)
+            raise
+        import copy
+
+        for pub in list(self.node.publishers):
+            sent = self.sent.setdefault(pub.topic_name, [])
+            # nodes reuse their messages: keep a copy as DDS would serialise it
+            pub.publish = lambda msg, sent=sent: sent.append(copy.deepcopy(msg))
+        return self
+
+    def __exit__(self, *exc):
+        import rclpy
+
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.ctx)
+        return False

@@ -46,8 +46,20 @@ def graph_run(tmp_path_factory):
         qos.STATE_QOS,
     )
     specs = load_graph("platform_collision", {"mujoco_plant": {"duration": DURATION}})
-    procs = {s.executable: start(s, quiet=True) for s in specs}
+    procs = {s.executable: start(s, quiet=True) for s in specs if s.executable != "mujoco_plant"}
     try:
+        ros.wait_for(  # our recorder must be matched before the first sample is sent
+            lambda: (
+                node.count_publishers(topics.EST_PLATFORM_POSE) > 0
+                and node.count_publishers(topics.EST_EXTERNAL_WRENCH) > 0
+            ),
+            60.0,
+            lambda: ex.spin_once(timeout_sec=0.01),
+            "the observer's publishers",
+        )
+        procs["mujoco_plant"] = start(
+            next(s for s in specs if s.executable == "mujoco_plant"), quiet=True
+        )
         ros.wait_for(
             lambda: procs["mujoco_plant"].poll() is not None,
             240.0,

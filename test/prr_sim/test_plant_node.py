@@ -152,3 +152,21 @@ def _params():
     from prr_model.params import load_params
 
     return load_params()
+
+
+def test_realtime_mode_holds_commands_and_times_out_to_zero_torque(ros_node):
+    def setup(c):
+        c.torque = np.array([0.2, 0.2, 0.2])
+        c.silent_from, c.silent_until = 300, 10**9  # goes silent after 0.3 s
+
+    cmd, code, out = run_plant(
+        ros_node,
+        setup,
+        {"scenario": "free_motion", "realism": False, "duration": 0.6, "mode": "realtime"},
+    )
+    assert code == 0, out
+    assert "no valid command for 5.0 ms: zero torque" in out
+    final = {kv.key: kv.value for kv in cmd.diag[-1].status[0].values}
+    steps, zero = int(final["steps"]), int(final["zero_torque_steps"])
+    assert steps == 600
+    assert 250 <= zero <= 400  # the silent part (and the start before the first command)

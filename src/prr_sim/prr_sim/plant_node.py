@@ -129,10 +129,12 @@ class PlantNode(Node):
         self.latest_cmd_wall = -np.inf
         self.steps = 0
         self.misses = 0
+        self.first_step_wall: float | None = None
+        self.last_step_wall = 0.0
         self.duplicates = 0
         self.zero_torque_steps = 0
         self._in_timeout = False
-        self.executor_ = SingleThreadedExecutor()
+        self.executor_ = SingleThreadedExecutor(context=self.context)
         self.executor_.add_node(self)
         self.get_logger().info(
             f"scenario '{self.scenario.name}', mode {self.mode}, realism {'on' if self.realism_on else 'off'}, "
@@ -208,6 +210,10 @@ class PlantNode(Node):
             tau = np.zeros(3)
             self.zero_torque_steps += 1
         self.plant.step(tau)
+        now = time.monotonic()
+        if self.first_step_wall is None:
+            self.first_step_wall = now
+        self.last_step_wall = now
         self.steps += 1
         if self.steps % 1000 == 0:
             self.publish_diagnostics()
@@ -220,6 +226,7 @@ class PlantNode(Node):
             "lockstep_misses": self.misses,
             "zero_torque_steps": self.zero_torque_steps,
             "loop_error_m": f"{self.plant.loop_error():.3e}",
+            "steps_per_wall_s": f"{self.wall_rate():.1f}",
             **{k: v for k, v in self.faults.counts.items()},
         }
         level = (
@@ -324,10 +331,17 @@ class PlantNode(Node):
             self.run_realtime()
         self.publish_diagnostics()
 
+    def wall_rate(self) -> float:
+        """Steps per wall second since the first step."""
+        if self.first_step_wall is None or self.steps < 2:
+            return 0.0
+        return (self.steps - 1) / max(self.last_step_wall - self.first_step_wall, 1e-9)
+
     def summary(self) -> str:
         """One line of counters for the log."""
         return (
-            f"simulated {self.plant.time:.3f} s in {self.steps} steps; lockstep misses {self.misses}, "
+            f"simulated {self.plant.time:.3f} s in {self.steps} steps, {self.wall_rate():.1f} steps per wall s; "
+            f"lockstep misses {self.misses}, "
             f"zero-torque steps {self.zero_torque_steps}, rejected {self.faults.counts or 0}"
         )
 

@@ -1,0 +1,82 @@
+"""Benchmark: per-sample compute time of every core, median and p99 in microseconds.
+
+    source install/setup.bash && python bench/cores.py [--samples 5000]
+
+Each core runs on the states of a real closed-loop run (the platform_collision scenario
+through the in-process loop), so branches and iteration counts are representative.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import numpy as np
+
+from prr_control.impedance import ImpedanceController
+from prr_estimation.observer import MomentumObserver
+from prr_model.fast import FastModel
+from prr_model.params import load_params
+from prr_reaction.loop import InProcessLoop
+from prr_sim.scenario import load_scenario
+
+
+def stats(ns: list[int]) -> dict:
+    us = np.asarray(ns) / 1e3
+    return {
+        "median_us": round(float(np.median(us)), 2),
+        "p99_us": round(float(np.percentile(us, 99)), 2),
+    }
+
+
+def timed(fn, inputs) -> dict:
+    out = []
+    for args in inputs:
+        t0 = time.perf_counter_ns()
+        fn(*args)
+        out.append(time.perf_counter_ns() - t0)
+    return stats(out)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--samples", type=int, default=3000)
+    a = ap.parse_args()
+    params = load_params()
+    loop = InProcessLoop(load_scenario("platform_collision"))
+    meas, sps, ests = [], [], []
+    for _ in range(a.samples):
+        m, o, _ = loop.step()
+        meas.append(m)
+        sps.append(loop.setpoint)
+        ests.append(o)
+    fast = FastModel(params)
+    obs = MomentumObserver(params)
+    ctl = ImpedanceController(params)
+    planner = loop.planner
+    res = {
+        "direct_kinematics+model": timed(
+            lambda m, o: fast.evaluate(m.q[:3], m.qd[:3], o.x, qp_measured=m.q[3:]),
+            zip(meas, ests, strict=True),
+        ),
+        "observer": timed(lambda m: obs.update(m.q, m.qd, m.tau), [(m,) for m in meas]),
+        "controller": timed(
+            lambda m, s: ctl.command(m.q, m.qd, s.x, s.xd, s.xdd, s.impedance),
+            zip(meas, sps, strict=True),
+        ),
+        "planner": timed(
+            lambda k, o: planner.step(k, o.F_ext, o.x), [(k, o) for k, o in enumerate(ests)]
+        ),
+        "plant_step": timed(
+            lambda: (loop.plant.step(np.zeros(3)), loop.plant.measure()), [()] * a.samples
+        ),
+    }
+    res["sum_of_graph_cores_us"] = round(
+        sum(res[k]["median_us"] for k in ("observer", "controller", "planner")), 2
+    )
+    print(json.dumps(res, indent=2))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,133 @@
+"""The impedance_controller node: sample pairing, safe state, rejected commands."""
+
+import numpy as np
+import pytest
+from helpers.ros import InProcessNode
+
+from prr_control.controller_node import ControllerNode
+from prr_control.impedance import Impedance, ImpedanceController
+from prr_model.kinematics import Kinematics
+from prr_msgs_py import convert, topics
+from prr_msgs_py.node_tools import ParameterError
+
+MS = 1_000_000
+
+
+def js(params, k, x=(0.0, 0.0, 0.0), nan=False):
+    cfg = Kinematics(params).inverse(np.asarray(x))
+    q = np.concatenate([cfg.qa, cfg.qp])
+    msg = convert.joint_state_to_msg(k * MS, q, np.zeros(6), np.zeros(6))
+    if nan:
+        msg.velocity[0] = float("nan")
+    return msg
+
+
+def sp(k, x=(0.01, 0.0, 0.0), mode=0, stiffness=(2000.0, 2000.0, 85.0)):
+    return convert.trajectory_to_msg(
+        k * MS, x, np.zeros(3), np.zeros(3), impedance=(mode, stiffness, (1.0, 1.0, 1.0))
+    )
+
+
+def nan_setpoint():
+    msg = sp(0)
+    msg.points[0].transforms[0].translation.x = float("nan")
+    return msg
+
+
+def commands(n):
+    return [convert.torque_command_from_msg(m) for m in n.sent[topics.JOINT_COMMAND]]
+
+
+def test_commands_the_sample_when_both_inputs_are_there(params):
+    with InProcessNode(ControllerNode) as n:
+        n.node.on_joint_state(js(params, 0))
+        assert commands(n) == []  # waits for its set-point (lockstep)
+        n.node.on_setpoint(sp(0))
+        n.node.on_setpoint(sp(1))
+        n.node.on_joint_state(js(params, 1))
+        (s0, _), (s1, t1) = commands(n)
+        assert (s0, s1) == (0, MS)
+        q = np.concatenate(
+            [Kinematics(params).inverse(np.zeros(3)).qa, Kinematics(params).inverse(np.zeros(3)).qp]
+        )
+        ref = ImpedanceController(params).command(
+            q, np.zeros(6), [0.01, 0, 0], np.zeros(3), np.zeros(3), Impedance()
+        )
+        np.testing.assert_allclose(t1, ref.tau, rtol=1e-12)
+        assert np.abs(t1).max() > 1.0
+
+
+def test_nan_joint_state_commands_the_safe_state(params):
+    with InProcessNode(ControllerNode) as n:
+        n.node.on_setpoint(sp(0))
+        n.node.on_joint_state(js(params, 0, nan=True))
+        ((s, tau),) = commands(n)
+        assert s == 0 and np.all(tau == 0.0)  # zero-g of the horizontal robot
+        assert n.node.faults.counts["rejected joint state: safe state"] == 1
+
+
+@pytest.mark.parametrize(
+    "bad, reason",
+    [
+        (lambda: sp(0, mode=1, stiffness=(-5.0, 2000.0, 85.0)), ">= 0"),
+        (lambda: sp(0, mode=1, stiffness=(1e7, 2000.0, 85.0)), "above the limit"),
+        (lambda: nan_setpoint(), "not finite"),
+    ],
+)
+def test_invalid_setpoint_is_rejected_with_reason_and_sample_goes_safe(params, bad, reason, caplog):
+    with InProcessNode(ControllerNode) as n:
+        n.node.on_setpoint(bad())
+        n.node.on_joint_state(js(params, 0))
+        ((_, tau),) = commands(n)
+        assert np.all(tau == 0.0)
+        assert n.node.faults.counts["rejected set-point"] == 1
+        assert n.node.safe_count == 1
+
+
+def test_invalid_mode_is_rejected(params):
+    msg = sp(0)
+    msg.points[0].velocities[1].angular.z = 3.0  # not a controller mode
+    with InProcessNode(ControllerNode) as n:
+        n.node.on_setpoint(msg)
+        n.node.on_joint_state(js(params, 0))
+        assert n.node.faults.counts["rejected set-point"] == 1
+        assert np.all(commands(n)[0][1] == 0.0)
+
+
+def test_stale_joint_state_ignored_and_counted(params):
+    with InProcessNode(ControllerNode) as n:
+        for k in (0, 1):
+            n.node.on_setpoint(sp(k))
+            n.node.on_joint_state(js(params, k))
+        n.node.on_joint_state(js(params, 0))
+        assert len(commands(n)) == 2
+        assert n.node.faults.counts["stale joint state ignored"] == 1
+
+
+def test_missing_setpoint_times_out_to_safe_state(params):
+    with InProcessNode(ControllerNode, startup_timeout=0.01) as n:
+        n.node.on_joint_state(js(params, 0))
+        s, q, qd, t = n.node.pending
+        n.node.pending = (s, q, qd, t - 1.0)
+        n.node.check_timeout()
+        ((_, tau),) = commands(n)
+        assert np.all(tau == 0.0)
+        assert n.node.faults.counts["no set-point in time: safe state"] == 1
+
+
+def test_latest_sync_uses_newest_setpoint_not_after_the_sample(params):
+    with InProcessNode(ControllerNode, sync="latest") as n:
+        n.node.on_setpoint(sp(0, x=(0.01, 0.0, 0.0)))
+        n.node.on_setpoint(sp(5, x=(0.02, 0.0, 0.0)))
+        n.node.on_joint_state(js(params, 3))
+        ((s, tau),) = commands(n)
+        assert s == 3 * MS and abs(tau).max() > 1.0  # from the set-point of sample 0
+
+
+def test_bad_parameters_refuse_to_start():
+    with pytest.raises(ParameterError, match="sync"):
+        with InProcessNode(ControllerNode, sync="sometimes"):
+            pass
+    with pytest.raises(ParameterError, match="setpoint_timeout"):
+        with InProcessNode(ControllerNode, setpoint_timeout=-1.0):
+            pass

@@ -1,0 +1,50 @@
+"""The reactive_planner node: one sample ahead, pairing pose and wrench by stamp."""
+
+import numpy as np
+from helpers.ros import InProcessNode
+
+from prr_msgs_py import convert, topics
+from prr_reaction.planner_node import PlannerNode
+from prr_sim.scenario import load_scenario
+
+MS = 1_000_000
+
+
+def feed(node, k, x=(0.0, 0.0, 0.0), F=(0.0, 0.0, 0.0)):
+    node.on_wrench(convert.wrench_to_msg(k * MS, F))
+    node.on_pose(convert.pose_to_msg(k * MS, x))
+
+
+def test_plans_the_next_sample_and_starts_with_the_current_one():
+    with InProcessNode(PlannerNode, scenario="free_motion") as n:
+        feed(n.node, 0)
+        feed(n.node, 1)
+        sent = [convert.setpoint_from_msg(m) for m in n.sent[topics.DESIRED_TRAJECTORY]]
+        assert [s[0] for s in sent] == [0, MS, 2 * MS]
+        start = load_scenario("free_motion").start_pose
+        np.testing.assert_allclose(sent[0][1], start, atol=1e-12)
+        mode, K, D = sent[2][4]
+        assert mode == 0 and tuple(K) == (2000.0, 2000.0, 85.0) and tuple(D) == (1.0, 1.0, 1.0)
+        task = n.node.planner.task
+        for s in sent:
+            np.testing.assert_allclose(s[1], task.at(s[0] * 1e-9)[0], atol=1e-12)
+
+
+def test_stale_estimates_ignored_duplicates_answered():
+    with InProcessNode(PlannerNode) as n:
+        feed(n.node, 5)
+        feed(n.node, 5)
+        feed(n.node, 4)
+        stamps = [m.header.stamp.nanosec for m in n.sent[topics.DESIRED_TRAJECTORY]]
+        assert stamps == [5 * MS, 6 * MS, 5 * MS, 6 * MS]
+        assert n.node.faults.counts["stale estimate ignored"] == 1
+
+
+def test_nan_estimate_never_moves_the_robot():
+    with InProcessNode(PlannerNode) as n:
+        msg = convert.wrench_to_msg(0, (0.0, 0.0, 0.0))
+        msg.wrench.force.x = float("nan")
+        n.node.on_wrench(msg)
+        n.node.on_pose(convert.pose_to_msg(0, (0.0, 0.0, 0.0)))
+        assert n.sent[topics.DESIRED_TRAJECTORY] == []
+        assert n.node.faults.counts["rejected wrench"] == 1

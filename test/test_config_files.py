@@ -1,0 +1,45 @@
+"""Every node's config/<node>.yaml holds exactly the node's declared defaults."""
+
+import pytest
+import yaml
+from helpers.ros import InProcessNode
+
+from prr_control.controller_node import ControllerNode
+from prr_estimation.observer_node import ObserverNode
+from prr_reaction.planner_node import PlannerNode
+from prr_sim.graph import load_graph, share_dir
+from prr_sim.plant_node import PlantNode
+
+NODES = {
+    ("prr_sim", "mujoco_plant"): PlantNode,
+    ("prr_estimation", "momentum_observer"): ObserverNode,
+    ("prr_control", "impedance_controller"): ControllerNode,
+    ("prr_reaction", "reactive_planner"): PlannerNode,
+}
+
+
+@pytest.mark.parametrize("pkg, name", sorted(NODES))
+def test_yaml_matches_declared_defaults(pkg, name):
+    raw = yaml.safe_load((share_dir(pkg) / "config" / f"{name}.yaml").read_text())
+    values = raw[name]["ros__parameters"]
+    with InProcessNode(NODES[(pkg, name)]) as n:
+        declared = {p: n.node.get_parameter(p).value for p in n.node._parameters}
+    for key, value in values.items():
+        assert key in declared, f"{name}.yaml sets unknown parameter {key}"
+        if key == "use_sim_time":
+            continue
+        assert declared[key] == value, f"{name}.yaml: {key} = {value}, node default {declared[key]}"
+    missing = set(declared) - set(values) - {"use_sim_time", "start_type_description_service"}
+    assert not missing, f"{name}.yaml does not list {sorted(missing)}"
+
+
+def test_graph_lists_every_node_with_its_parameter_file():
+    specs = load_graph("platform_collision", {"mujoco_plant": {"duration": 1.0}})
+    assert {(s.package, s.executable) for s in specs} == set(NODES)
+    plant = next(s for s in specs if s.executable == "mujoco_plant")
+    assert plant.params == {"scenario": "platform_collision", "duration": 1.0}
+    assert all(s.params_file is not None and s.params_file.is_file() for s in specs)
+    args = plant.ros_args()
+    assert args[:2] == ["--ros-args", "--params-file"] and "scenario:=platform_collision" in args
+    with pytest.raises(ValueError, match="not in the graph"):
+        load_graph(overrides={"nobody": {"x": 1}})
