@@ -4,10 +4,10 @@ PY ?= python3
 VENV := .venv
 STAMP := .stamps
 PKGS := $(wildcard src/*/package.xml)
-SRC := $(shell find src -name '*.py' -o -name '*.yaml' -o -name 'package.xml' -o -name 'setup.cfg' 2>/dev/null)
+SRC := $(shell find src -type f -not -path '*/__pycache__/*')
 ROS_ENV := source $(VENV)/bin/activate && source install/setup.bash
 
-.PHONY: all setup build test lint demo bench clean
+.PHONY: all setup build test lint demo bench experiments clean
 
 all: build
 
@@ -36,6 +36,9 @@ test: build lint
 
 demo: build
 	$(ROS_ENV) && export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST && python -m prr_sim.demo
+
+experiments: build
+	$(ROS_ENV) && export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST && python -m prr_reaction.experiments --graph-check
 
 bench: build
 	$(ROS_ENV) && python bench/cores.py && python bench/plant_lockstep.py && python bench/graph_rate.py

@@ -6,7 +6,9 @@ from helpers.ros import InProcessNode
 
 from prr_control.controller_node import ControllerNode
 from prr_estimation.observer_node import ObserverNode
+from prr_reaction.classifier_node import ClassifierNode
 from prr_reaction.planner_node import PlannerNode
+from prr_sim.fts_node import FtsNode
 from prr_sim.graph import load_graph, share_dir
 from prr_sim.plant_node import PlantNode
 
@@ -15,6 +17,8 @@ NODES = {
     ("prr_estimation", "momentum_observer"): ObserverNode,
     ("prr_control", "impedance_controller"): ControllerNode,
     ("prr_reaction", "reactive_planner"): PlannerNode,
+    ("prr_reaction", "clamping_classifier"): ClassifierNode,
+    ("prr_sim", "fts_evaluator"): FtsNode,
 }
 
 

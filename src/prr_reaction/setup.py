@@ -8,6 +8,7 @@ setup(
     name=PACKAGE,
     version="0.1.0",
     packages=find_packages(exclude=["test"]),
+    package_data={PACKAGE: ["models/*.npz", "models/*.csv", "models/*.json"]},
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
         ("share/" + PACKAGE, ["package.xml"]),
@@ -22,6 +23,7 @@ setup(
     entry_points={
         "console_scripts": [
             "reactive_planner = prr_reaction.planner_node:main",
+            "clamping_classifier = prr_reaction.classifier_node:main",
         ]
     },
 )

@@ -26,6 +26,8 @@ setup(
             "mujoco_plant = prr_sim.plant_node:main",
             "bringup = prr_sim.bringup:main",
             "demo = prr_sim.demo:main",
+            "fts_evaluator = prr_sim.fts_node:main",
+            "prr_bag = prr_sim.bag:main",
         ]
     },
 )

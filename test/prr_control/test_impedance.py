@@ -79,8 +79,8 @@ def test_zero_g_commands_gravity_and_friction_only(params):
 
 
 class ZeroG(ReactivePlanner):
-    def react(self, k, F_ext, x):
-        return Setpoint(k + 1, x, np.zeros(3), np.zeros(3), Impedance(Mode.ZERO_G))
+    def step(self, k, F_ext, x, xd=None, classification=None):
+        return Setpoint(k + 1, np.asarray(x), np.zeros(3), np.zeros(3), Impedance(Mode.ZERO_G))
 
 
 @pytest.mark.parametrize("friction_comp", [False, True])

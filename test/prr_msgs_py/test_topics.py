@@ -5,6 +5,7 @@ import subprocess
 import sys
 
 import pytest
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
 from rclpy.qos import (
     DurabilityPolicy,
@@ -19,6 +20,7 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 import prr_msgs_py as pm
+from prr_msgs_py.qos import EVENT_QOS
 
 EXPECTED_TOPICS = {
     "/clock": (Clock, pm.CLOCK_QOS),
@@ -31,6 +33,9 @@ EXPECTED_TOPICS = {
     "/prr/estimation/platform_twist": (TwistStamped, pm.STATE_QOS),
     "/prr/estimation/external_wrench": (WrenchStamped, pm.STATE_QOS),
     "/prr/planner/desired_trajectory": (MultiDOFJointTrajectory, pm.COMMAND_QOS),
+    "/prr/reaction/classification": (DiagnosticArray, pm.STATE_QOS),
+    "/prr/planner/events": (DiagnosticArray, EVENT_QOS),
+    "/prr/evaluation/contact_metrics": (DiagnosticArray, EVENT_QOS),
 }
 
 
@@ -69,7 +74,7 @@ def test_clock_qos():
     qos = pm.CLOCK_QOS
     assert qos.reliability == ReliabilityPolicy.RELIABLE
     assert qos.history == HistoryPolicy.KEEP_LAST
-    assert qos.depth == 1
+    assert qos.depth == 100
     assert qos.durability == DurabilityPolicy.VOLATILE
 
 

@@ -11,8 +11,9 @@ MS = 1_000_000
 
 
 def feed(node, k, x=(0.0, 0.0, 0.0), F=(0.0, 0.0, 0.0)):
-    node.on_wrench(convert.wrench_to_msg(k * MS, F))
-    node.on_pose(convert.pose_to_msg(k * MS, x))
+    node.on_estimate("wrench", convert.wrench_from_msg, convert.wrench_to_msg(k * MS, F))
+    node.on_estimate("twist", convert.twist_from_msg, convert.twist_to_msg(k * MS, (0.0, 0.0, 0.0)))
+    node.on_estimate("pose", convert.pose_from_msg, convert.pose_to_msg(k * MS, x))
 
 
 def test_plans_the_next_sample_and_starts_with_the_current_one():
@@ -44,7 +45,46 @@ def test_nan_estimate_never_moves_the_robot():
     with InProcessNode(PlannerNode) as n:
         msg = convert.wrench_to_msg(0, (0.0, 0.0, 0.0))
         msg.wrench.force.x = float("nan")
-        n.node.on_wrench(msg)
-        n.node.on_pose(convert.pose_to_msg(0, (0.0, 0.0, 0.0)))
+        n.node.on_estimate("wrench", convert.wrench_from_msg, msg)
+        n.node.on_estimate(
+            "twist", convert.twist_from_msg, convert.twist_to_msg(0, (0.0, 0.0, 0.0))
+        )
+        n.node.on_estimate("pose", convert.pose_from_msg, convert.pose_to_msg(0, (0.0, 0.0, 0.0)))
         assert n.sent[topics.DESIRED_TRAJECTORY] == []
         assert n.node.faults.counts["rejected wrench"] == 1
+
+
+def feed_all(node, k, x=(0.0, 0.0, 0.0), F=(0.0, 0.0, 0.0)):
+    node.on_estimate("wrench", convert.wrench_from_msg, convert.wrench_to_msg(k * MS, F))
+    node.on_estimate("twist", convert.twist_from_msg, convert.twist_to_msg(k * MS, (0.0, 0.0, 0.0)))
+    node.on_estimate("pose", convert.pose_from_msg, convert.pose_to_msg(k * MS, x))
+
+
+def test_missing_classifier_degrades_to_retraction_with_a_log_line(caplog):
+    from prr_msgs_py import status
+
+    with InProcessNode(PlannerNode, scenario="clamp_chain1", strategy="structure_opening") as n:
+        feed_all(n.node, 0)
+        feed_all(n.node, 1, F=(0.0, 25.0, 0.0))  # a reaction that needs the class of sample 0
+        assert len(n.sent[topics.DESIRED_TRAJECTORY]) == 2 and n.node.waiting is not None
+        k, est, t = n.node.waiting
+        n.node.waiting = (k, est, t - 1.0)
+        n.node.check_classifier()
+        assert n.node.classifier_up is False
+        kinds = [status.event_from_msg(m)[1] for m in n.sent[topics.PLANNER_EVENTS]]
+        assert kinds == ["detection", "degraded", "reaction_start"]
+        sp = convert.setpoint_from_msg(n.sent[topics.DESIRED_TRAJECTORY][-1])
+        assert sp[0] == 2 * MS and sp[4][0] == 1  # reduced stiffness: the retraction runs
+
+
+def test_reaction_waits_for_the_classification_and_uses_it():
+    from prr_msgs_py import status
+
+    with InProcessNode(PlannerNode, scenario="clamp_chain1", strategy="structure_opening") as n:
+        feed_all(n.node, 0)
+        feed_all(n.node, 1, F=(0.0, 25.0, 0.0))
+        assert n.node.waiting is not None
+        n.node.on_classification(status.classification_to_msg(0, True, 0.9, 0, (0.95, 0.03, 0.02)))
+        assert n.node.waiting is None
+        ev = [status.event_from_msg(m) for m in n.sent[topics.PLANNER_EVENTS]]
+        assert ev[-1][1] == "reaction_start" and "opening of chain 1" in ev[-1][2]

@@ -162,7 +162,13 @@ def test_realtime_mode_holds_commands_and_times_out_to_zero_torque(ros_node):
     cmd, code, out = run_plant(
         ros_node,
         setup,
-        {"scenario": "free_motion", "realism": False, "duration": 0.6, "mode": "realtime"},
+        {
+            "scenario": "free_motion",
+            "realism": False,
+            "duration": 0.6,
+            "mode": "realtime",
+            "min_subscribers": 1,
+        },
     )
     assert code == 0, out
     assert "no valid command for 5.0 ms: zero torque" in out

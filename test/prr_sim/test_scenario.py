@@ -50,3 +50,16 @@ def test_bad_scenarios_name_the_problem(tmp_path, text, needle):
 def test_missing_scenario():
     with pytest.raises(ScenarioError, match="not found"):
         load_scenario("/nonexistent/none.yaml")
+
+
+def test_save_and_load_round_trip(tmp_path):
+    from prr_sim.scenario import save_scenario
+
+    for name in ("platform_collision", "clamp_chain1", "free_motion"):
+        s = load_scenario(name)
+        back = load_scenario(save_scenario(s, tmp_path / f"{name}.yaml"))
+        np.testing.assert_allclose(back.start_pose, s.start_pose, atol=1e-12)
+        np.testing.assert_allclose(back.task.waypoints, s.task.waypoints, atol=1e-12)
+        assert (
+            back.partner == s.partner and back.realism == s.realism and back.reaction == s.reaction
+        )

@@ -104,3 +104,26 @@ def run_node(
             node.destroy_node()
         rclpy.try_shutdown()
     return code
+
+
+class StampSync:
+    """Pairs values from several topics by header stamp.
+
+    ``add(name, stamp, value)`` returns ``{name: value}`` for every name once all of them
+    have a value of that stamp, and drops anything older.
+    """
+
+    def __init__(self, names: tuple[str, ...]):
+        self.names = tuple(names)
+        self._buf: dict[str, dict[int, object]] = {n: {} for n in self.names}
+
+    def add(self, name: str, stamp: int, value) -> dict | None:
+        """Store one value; the complete set of this stamp, if there is one now."""
+        self._buf[name][stamp] = value
+        if not all(stamp in self._buf[n] for n in self.names):
+            return None
+        out = {n: self._buf[n].pop(stamp) for n in self.names}
+        for d in self._buf.values():
+            for s in [s for s in d if s < stamp]:
+                del d[s]
+        return out

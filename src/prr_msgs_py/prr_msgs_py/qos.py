@@ -36,13 +36,14 @@ applied, hence VOLATILE.
 
 CLOCK_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
-    depth=1,
+    depth=100,
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.VOLATILE,
 )
 """Publisher profile of ``/clock``.
 
-Only the latest time matters, hence depth 1. A RELIABLE publisher matches both reliable
+A node's clock needs only the latest time, but the recorder keeps every sample, so the
+publisher holds 100 like the other sample topics. A RELIABLE publisher matches both reliable
 subscribers and rclpy's own time source, which subscribes BEST_EFFORT with depth 1; a
 BEST_EFFORT publisher would be incompatible with reliable subscribers.
 """
@@ -58,3 +59,12 @@ LATCHED_QOS = QoSProfile(
 TRANSIENT_LOCAL with depth 1 keeps the last value for late-joining subscribers (which must
 request TRANSIENT_LOCAL as well to receive it).
 """
+
+
+EVENT_QOS = QoSProfile(
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+    history=HistoryPolicy.KEEP_LAST,
+    depth=100,
+)
+"""Planner events: rare, reliable, and kept for late joiners (the last 100)."""

@@ -16,16 +16,25 @@ Stamps are simulated time; all quantities are SI (m, rad, s, N, N m).
 - ``EST_EXTERNAL_WRENCH`` (geometry_msgs/WrenchStamped, platform_aligned): estimated external
   wrench ``F^_ext = (f_x, f_y, m_z)``.
 - ``DESIRED_TRAJECTORY`` (trajectory_msgs/MultiDOFJointTrajectory, world): one point holding
-  the desired platform pose, twist and acceleration at the header stamp.
+  the desired platform pose, twist and acceleration at the header stamp, and a second joint
+  ``impedance`` with the controller mode, stiffness and damping ratio (see ``convert``).
+- ``CLASSIFICATION`` (diagnostic_msgs/DiagnosticArray): collision/clamping and chain with
+  scores for the sample of the header stamp (see ``status``).
+- ``PLANNER_EVENTS`` (diagnostic_msgs/DiagnosticArray): detection, reaction start, zero-g,
+  release, resume, stamped with the sample whose estimate triggered them.
+- ``RESUME_SERVICE`` (std_srvs/Trigger): continue the task after a reaction.
+- ``CONTACT_METRICS`` (diagnostic_msgs/DiagnosticArray): one message per contact from the
+  FTS evaluator (start, detection, reaction start, end, peak force, ISO limit).
 """
 
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
 from rclpy.qos import QoSProfile
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-from prr_msgs_py.qos import CLOCK_QOS, COMMAND_QOS, STATE_QOS
+from prr_msgs_py.qos import CLOCK_QOS, COMMAND_QOS, EVENT_QOS, STATE_QOS
 
 CLOCK = "/clock"
 JOINT_STATES = "/prr/joint_states"
@@ -37,6 +46,10 @@ EST_PLATFORM_POSE = "/prr/estimation/platform_pose"
 EST_PLATFORM_TWIST = "/prr/estimation/platform_twist"
 EST_EXTERNAL_WRENCH = "/prr/estimation/external_wrench"
 DESIRED_TRAJECTORY = "/prr/planner/desired_trajectory"
+CLASSIFICATION = "/prr/reaction/classification"
+PLANNER_EVENTS = "/prr/planner/events"
+RESUME_SERVICE = "/prr/planner/resume"
+CONTACT_METRICS = "/prr/evaluation/contact_metrics"
 
 TOPIC_TYPES: dict[str, type] = {
     CLOCK: Clock,
@@ -49,6 +62,9 @@ TOPIC_TYPES: dict[str, type] = {
     EST_PLATFORM_TWIST: TwistStamped,
     EST_EXTERNAL_WRENCH: WrenchStamped,
     DESIRED_TRAJECTORY: MultiDOFJointTrajectory,
+    CLASSIFICATION: DiagnosticArray,
+    PLANNER_EVENTS: DiagnosticArray,
+    CONTACT_METRICS: DiagnosticArray,
 }
 
 TOPIC_QOS: dict[str, QoSProfile] = {
@@ -62,4 +78,7 @@ TOPIC_QOS: dict[str, QoSProfile] = {
     EST_PLATFORM_TWIST: STATE_QOS,
     EST_EXTERNAL_WRENCH: STATE_QOS,
     DESIRED_TRAJECTORY: COMMAND_QOS,
+    CLASSIFICATION: STATE_QOS,
+    PLANNER_EVENTS: EVENT_QOS,
+    CONTACT_METRICS: EVENT_QOS,
 }

@@ -19,7 +19,7 @@ from prr_model.params import RobotParams, load_params
 from prr_sim.plant import Plant, Realism
 from prr_sim.scenario import Scenario
 
-from .planner import ReactivePlanner, Setpoint
+from .planner import Classification, ReactivePlanner, Setpoint, reaction_from_dict
 from .trajectory import Limits
 
 
@@ -59,6 +59,7 @@ class InProcessLoop:
         observer: MomentumObserver | None = None,
         controller: ImpedanceController | None = None,
         planner: ReactivePlanner | None = None,
+        classifier=None,
     ):
         self.scenario = scenario
         self.params = params or load_params()
@@ -70,8 +71,15 @@ class InProcessLoop:
         self.observer = observer or MomentumObserver(model)
         self.controller = controller or ImpedanceController(model)
         self.planner = planner or ReactivePlanner(
-            scenario.start_pose, scenario.task.waypoints, task_limits(scenario), self.plant.dt
+            scenario.start_pose,
+            scenario.task.waypoints,
+            task_limits(scenario),
+            self.plant.dt,
+            reaction=reaction_from_dict(scenario.reaction),
+            kinematics=self.observer.kin,
         )
+        self.classifier = classifier
+        self.classification: Classification | None = None  # of the previous sample
         self.k = 0
         self.setpoint: Setpoint = self.planner.initial(0)
 
@@ -79,7 +87,9 @@ class InProcessLoop:
         """One sample; returns (measurement, observer output, control output)."""
         meas = self.plant.measure()
         obs = self.observer.update(meas.q, meas.qd, meas.tau)
-        nxt = self.planner.step(self.k, obs.F_ext, obs.x)
+        nxt = self.planner.step(self.k, obs.F_ext, obs.x, obs.xd, self.classification)
+        if self.classifier is not None:
+            self.classification = self.classifier.classify(self.k, obs.F_ext, obs.x, meas.q)
         sp = self.setpoint
         out = self.controller.command(meas.q, meas.qd, sp.x, sp.xd, sp.xdd, sp.impedance)
         self.plant.step(out.tau)

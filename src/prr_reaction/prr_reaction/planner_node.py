@@ -1,24 +1,48 @@
-"""ROS node ``reactive_planner``: the desired platform trajectory, one sample ahead.
+"""ROS node ``reactive_planner``: Alg. 1, the desired platform trajectory one sample ahead.
 
-On the observer's estimate of sample k (pose and F^_ext, both stamped k) it publishes
-the set-point of sample k + 1 on ``DESIRED_TRAJECTORY``: pose, twist, acceleration and
-the controller's mode and stiffness in one message. The planner therefore adds one
-sample of delay (the same in lockstep and real time); on its first estimate it also
+On the observer's estimate of sample k (pose, twist and F^_ext, all stamped k) it
+publishes the set-point of sample k + 1 on ``DESIRED_TRAJECTORY``: pose, twist,
+acceleration and the controller's mode and stiffness in one message. The planner adds
+one sample of delay (the same in lockstep and real time); on its first estimate it also
 sends the set-point of that sample so the controller can start.
+
+The classification it uses is the classifier's for sample k - 1. It waits for it only
+when the estimate starts a reaction that needs it (structure opening); if the classifier
+does not answer within ``classifier_timeout`` it plans a retraction only and says so
+once, until the classifier is back. Decisions go out on ``PLANNER_EVENTS``; the service
+``RESUME_SERVICE`` (std_srvs/Trigger) continues the task after a reaction.
+
+The scenario's ``reaction`` block sets the strategy and its parameters; the node's own
+parameters are the defaults it starts from, and ``strategy`` overrides the scenario's.
 """
 
 from __future__ import annotations
 
-import numpy as np
+import math
+import time
+
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from std_srvs.srv import Trigger
 
 from prr_control.impedance import NOMINAL_STIFFNESS
-from prr_msgs_py import convert, qos, topics
-from prr_msgs_py.node_tools import FaultCounter, ParameterError, declare, run_node
+from prr_model.kinematics import Kinematics
+from prr_model.params import load_params
+from prr_msgs_py import convert, qos, status, topics
+from prr_msgs_py.node_tools import FaultCounter, ParameterError, StampSync, declare, run_node
 from prr_sim.scenario import ScenarioError, load_scenario
 
 from .loop import task_limits
-from .planner import ReactivePlanner, Setpoint
+from .planner import (
+    STRATEGIES,
+    Classification,
+    ReactionConfig,
+    ReactivePlanner,
+    Setpoint,
+    reaction_from_dict,
+)
+
+D = ReactionConfig()
 
 
 class PlannerNode(Node):
@@ -27,7 +51,17 @@ class PlannerNode(Node):
     def __init__(self, **kwargs):
         super().__init__("reactive_planner", **kwargs)
         name = declare(
-            self, "scenario", "free_motion", "scenario name or YAML path (start pose, task)"
+            self,
+            "scenario",
+            "free_motion",
+            "scenario name or YAML path (start pose, task, reaction)",
+        )
+        strategy = declare(
+            self,
+            "strategy",
+            "",
+            "reaction strategy ('' = the scenario's)",
+            choices=("", *STRATEGIES),
         )
         stiffness = declare(
             self, "stiffness", list(NOMINAL_STIFFNESS), "nominal K_d (N/m, N/m, N m/rad)", 0.0, 1e5
@@ -36,82 +70,206 @@ class PlannerNode(Node):
         self.dt_ns = declare(
             self, "sample_time_ns", 1_000_000, "sample time (ns)", 1, 1_000_000_000
         )
+        base = {
+            "eps_r": declare(
+                self, "eps_r", list(D.eps_r), "reaction thresholds (N, N, N m)", 1e-3, 1e4
+            ),
+            "eps_g": declare(
+                self, "eps_g", list(D.eps_g), "zero-g thresholds (N, N, N m), > eps_r", 1e-3, 1e4
+            ),
+            "d_react": declare(self, "d_react", D.d_react, "retraction distance (m)", 1e-3, 0.3),
+            "gamma_deg": declare(
+                self,
+                "gamma_deg",
+                math.degrees(D.gamma),
+                "structure opening |gamma| (deg)",
+                0.0,
+                30.0,
+            ),
+            "reaction_stiffness": declare(
+                self,
+                "reaction_stiffness",
+                list(D.reaction_stiffness),
+                "K~ during a reaction",
+                0.0,
+                1e5,
+            ),
+            "release": declare(
+                self, "release", list(D.release), "release thresholds (N, N, N m)", 1e-3, 1e4
+            ),
+            "dwell": declare(
+                self, "dwell", D.dwell, "s below release before waiting for resume", 0.0, 60.0
+            ),
+        }
+        self.cls_timeout = declare(
+            self,
+            "classifier_timeout",
+            0.2,
+            "wall s to wait for a needed classification",
+            1e-3,
+            10.0,
+        )
         try:
             sc = load_scenario(name)
+            merged = {**base, **sc.reaction}
+            if strategy:
+                merged["strategy"] = strategy
+            reaction = reaction_from_dict(merged)
         except (ScenarioError, FileNotFoundError) as exc:
             raise ParameterError(f"parameter 'scenario': {exc}") from exc
+        except ValueError as exc:
+            raise ParameterError(f"reaction parameters: {exc}") from exc
         self.planner = ReactivePlanner(
-            sc.start_pose, sc.task.waypoints, task_limits(sc), self.dt_ns * 1e-9, stiffness, damping
+            sc.start_pose,
+            sc.task.waypoints,
+            task_limits(sc),
+            self.dt_ns * 1e-9,
+            stiffness,
+            damping,
+            reaction=reaction,
+            kinematics=Kinematics(load_params()),
         )
         self.faults = FaultCounter(self.get_logger())
-        self.poses: dict[int, np.ndarray] = {}
-        self.wrenches: dict[int, np.ndarray] = {}
+        self.sync = StampSync(("pose", "twist", "wrench"))
+        self.classes: dict[int, Classification] = {}
+        self.classifier_up = True
+        self.waiting: tuple | None = None  # (k, estimate, wall time): needs class k-1
         self.last = -1
         self.started = False
         self.sent: list[Setpoint] = []
+        self.n_events = 0
         self.pub = self.create_publisher(
             topics.TOPIC_TYPES[topics.DESIRED_TRAJECTORY],
             topics.DESIRED_TRAJECTORY,
             qos.COMMAND_QOS,
         )
+        self.pub_events = self.create_publisher(
+            topics.TOPIC_TYPES[topics.PLANNER_EVENTS], topics.PLANNER_EVENTS, qos.EVENT_QOS
+        )
+        for topic, kind, conv in (
+            (topics.EST_PLATFORM_POSE, "pose", convert.pose_from_msg),
+            (topics.EST_PLATFORM_TWIST, "twist", convert.twist_from_msg),
+            (topics.EST_EXTERNAL_WRENCH, "wrench", convert.wrench_from_msg),
+        ):
+            self.create_subscription(
+                topics.TOPIC_TYPES[topic],
+                topic,
+                lambda m, kind=kind, conv=conv: self.on_estimate(kind, conv, m),
+                qos.STATE_QOS,
+            )
         self.create_subscription(
-            topics.TOPIC_TYPES[topics.EST_PLATFORM_POSE],
-            topics.EST_PLATFORM_POSE,
-            self.on_pose,
+            topics.TOPIC_TYPES[topics.CLASSIFICATION],
+            topics.CLASSIFICATION,
+            self.on_classification,
             qos.STATE_QOS,
         )
-        self.create_subscription(
-            topics.TOPIC_TYPES[topics.EST_EXTERNAL_WRENCH],
-            topics.EST_EXTERNAL_WRENCH,
-            self.on_wrench,
-            qos.STATE_QOS,
+        self.create_service(Trigger, topics.RESUME_SERVICE, self.on_resume)
+        self.create_timer(
+            0.005, self.check_classifier, clock=Clock(clock_type=ClockType.STEADY_TIME)
         )
         self._msg = topics.TOPIC_TYPES[topics.DESIRED_TRAJECTORY]()
         self.get_logger().info(
-            f"scenario '{sc.name}': task of {self.planner.task.duration:.3f} s; delay 1 sample"
+            f"scenario '{sc.name}', strategy {reaction.strategy}, eps_r {list(reaction.eps_r)}, "
+            f"eps_g {list(reaction.eps_g)}: task of {self.planner.task.duration:.3f} s; delay 1 sample, "
+            "classification 1 sample older"
         )
 
-    def on_pose(self, msg) -> None:
-        """Store the estimated pose of a sample."""
+    # ------------------------------------------------------------------ inputs
+    def on_estimate(self, kind: str, conv, msg) -> None:
+        """Collect pose, twist and wrench of a sample; plan when all three are there."""
         try:
-            stamp, x = convert.pose_from_msg(msg)
+            stamp, value = conv(msg)
         except convert.MessageError as exc:
-            self.faults("rejected pose", str(exc))
+            self.faults(f"rejected {kind}", str(exc))
             return
-        self.poses[stamp] = x
-        self._try(stamp)
+        got = self.sync.add(kind, stamp, value)
+        if got is not None:
+            self.on_sample(stamp, got["wrench"], got["pose"], got["twist"])
 
-    def on_wrench(self, msg) -> None:
-        """Store the estimated external wrench of a sample."""
+    def on_classification(self, msg) -> None:
+        """Store a classification; plan a sample that was waiting for it."""
         try:
-            stamp, F = convert.wrench_from_msg(msg)
+            stamp, clamping, p, chain, p_chain = status.classification_from_msg(msg)
         except convert.MessageError as exc:
-            self.faults("rejected wrench", str(exc))
+            self.faults("rejected classification", str(exc))
             return
-        self.wrenches[stamp] = F
-        self._try(stamp)
+        k = stamp // self.dt_ns
+        self.classes[k] = Classification(k, clamping, p, chain, p_chain)
+        for old in [s for s in self.classes if s < k - 10]:
+            del self.classes[old]
+        if not self.classifier_up:
+            self.classifier_up = True
+            self.get_logger().info("classifier is back: structure opening available again")
+        if self.waiting is not None and self.waiting[0] - 1 == k:
+            k_w, est, _ = self.waiting
+            self.waiting = None
+            self.plan(k_w, *est, self.classes.get(k))
 
-    def _try(self, stamp: int) -> None:
-        if stamp not in self.poses or stamp not in self.wrenches:
-            return
-        x, F = self.poses.pop(stamp), self.wrenches.pop(stamp)
-        for d in (self.poses, self.wrenches):
-            for s in [s for s in d if s < stamp]:
-                del d[s]
+    def check_classifier(self) -> None:
+        """A needed classification that does not come in time: plan without it."""
+        if self.waiting is not None and time.monotonic() - self.waiting[2] > self.cls_timeout:
+            k, est, _ = self.waiting
+            self.waiting = None
+            self.classifier_up = False
+            self.get_logger().warning(
+                f"no classification for sample {k - 1} within {self.cls_timeout} s: "
+                "classifier down, degrading to retraction only"
+            )
+            self.plan(k, *est, None)
+
+    def on_resume(self, request, response):
+        """std_srvs/Trigger: continue the task after a reaction."""
+        response.success = self.planner.resume()
+        response.message = (
+            "resuming the task" if response.success else f"not waiting ({self.planner.phase.value})"
+        )
+        return response
+
+    # ------------------------------------------------------------------ planning
+    def on_sample(self, stamp: int, F, x, xd) -> None:
+        """A complete estimate of one sample."""
         if stamp == self.last:  # a re-sent sample (start-up handshake): answer again
             for sp in self.sent:
                 self.publish(sp)
             return
-        if stamp < self.last:
+        if stamp < self.last or (
+            self.waiting is not None and stamp <= self.waiting[0] * self.dt_ns
+        ):
             self.faults("stale estimate ignored", f"stamp {stamp} ns after {self.last} ns")
             return
-        self.last = stamp
         k = stamp // self.dt_ns
+        if self.waiting is not None:  # a newer sample overtook one still waiting
+            k_w, est, _ = self.waiting
+            self.waiting = None
+            self.plan(k_w, *est, self.classes.get(k_w - 1))
+        cls = self.classes.get(k - 1)
+        if (
+            cls is None
+            and self.classifier_up
+            and self.started
+            and self.planner.needs_classification(F)
+        ):
+            self.waiting = (k, (F, x, xd), time.monotonic())
+            return
+        self.plan(k, F, x, xd, cls)
+
+    def plan(self, k: int, F, x, xd, cls) -> None:
+        """Run Alg. 1 on sample k and publish the set-point of k + 1."""
+        self.last = k * self.dt_ns
         self.sent = [] if self.started else [self.planner.initial(k)]
         self.started = True
-        self.sent.append(self.planner.step(k, F, x))
+        try:
+            self.sent.append(self.planner.step(k, F, x, xd, cls))
+        except ValueError as exc:
+            self.faults("planner cannot plan", str(exc))
+            self.sent = []
+            return
         for sp in self.sent:
             self.publish(sp)
+        for ev in self.planner.events[self.n_events :]:
+            self.pub_events.publish(status.event_to_msg(ev.sample * self.dt_ns, ev.kind, ev.detail))
+            self.get_logger().info(f"sample {ev.sample}: {ev.kind} {ev.detail}")
+        self.n_events = len(self.planner.events)
 
     def publish(self, sp: Setpoint) -> None:
         """Send one set-point stamped with the sample it is for."""

@@ -10,5 +10,10 @@ nodes:
   - package: prr_control
     executable: impedance_controller
   - package: prr_reaction
+    executable: clamping_classifier
+  - package: prr_reaction
     executable: reactive_planner
+    scenario: true
+  - package: prr_sim
+    executable: fts_evaluator
     scenario: true

@@ -11,3 +11,4 @@ mujoco_plant:
     realism: true              # encoder quantization, torque noise, friction error, cogging
     seed: -1                   # -1: the scenario's seed
     publish_ground_truth: true
+    min_subscribers: 0         # joint-state subscribers to wait for before the first step

@@ -164,7 +164,12 @@ def clamp_center(clamp: ClampObject, A, B, phi1: float, link_radius: float, elbo
 
 
 def clamp_contacts(clamp: ClampObject, segments: dict, phis, geom: RobotGeometry, vel, sign=1):
-    """Contacts of a clamped object: +F on link 2, -F on link 1 (equal and opposite)."""
+    """Contacts of a clamped object: +F on link 2, -F on link 1, equal and opposite.
+
+    The squeezed object carries only the two contact forces, so (massless, held by
+    friction) they act along the line through its two contact points; the penetration
+    is the overlap of the object with link 2's capsule.
+    """
     i = clamp.chain
     a1, b1 = segments[f"chain{i + 1}_link1"]
     a2, b2 = segments[f"chain{i + 1}_link2"]
@@ -175,15 +180,16 @@ def clamp_contacts(clamp: ClampObject, segments: dict, phis, geom: RobotGeometry
     depth = clamp.radius + geom.link_radius - dist
     if depth <= 0.0 or dist < 1e-12:
         return []
-    n = d / dist
-    point2 = closest - geom.link_radius * n
-    rate = -float(np.dot(vel(f"chain{i + 1}_link2", point2) - vel(f"chain{i + 1}_link1", rest), n))
+    point2 = closest - geom.link_radius * (d / dist)
+    u = point2 - rest
+    u /= np.linalg.norm(u)
+    rate = -float(np.dot(vel(f"chain{i + 1}_link2", point2) - vel(f"chain{i + 1}_link1", rest), u))
     f = spring_force(clamp.stiffness, clamp.damping, depth, rate)
     if f <= 0.0:
         return []
     return [
-        ContactForce(f"chain{i + 1}_link2", point2, f * n, depth),
-        ContactForce(f"chain{i + 1}_link1", rest, -f * n, depth),
+        ContactForce(f"chain{i + 1}_link2", point2, f * u, depth),
+        ContactForce(f"chain{i + 1}_link1", rest, -f * u, depth),
     ]
 
 

@@ -1,113 +1,147 @@
-"""``make demo``: the whole graph on the MuJoCo plant, then a summary of what happened.
+"""``make demo``: the whole graph on the MuJoCo plant: collide, react, let go.
 
-Starts the graph of config/graph.yaml (plant, observer, planner, controller) on a
-scenario in lockstep, listens to the ground-truth contact force and the estimated
-external wrench, and prints the contact: start, first sample over eps_r, peak force.
+Starts plant, observer, classifier, planner, controller (config/graph.yaml), the FTS
+evaluator and the bag recorder; the platform moves toward a person's lower arm at
+0.25 m/s, collides, retracts along the estimated line of action and holds. Then it prints
+the contact metrics beside the paper's, and leaves the bag and a PNG plot under bags/.
+Exit code 0 only if the contact was detected and terminated.
 
-    ros2 run prr_sim demo --scenario platform_collision --duration 2.0
+    ros2 run prr_sim demo [--scenario platform_collision] [--duration 2.0] [--out bags/demo]
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import shutil
+import signal
+import subprocess
+import sys
 import time
-
-import numpy as np
-import rclpy
-from rclpy.executors import SingleThreadedExecutor
-
-from prr_msgs_py import convert, qos, topics
+from pathlib import Path
 
 from .bringup import start
-from .graph import load_graph
+from .graph import NodeSpec, executable_path, load_graph
 
-EPS_R = np.array([10.0, 10.0, 1.0])  # the paper's reaction thresholds (N, N, N m)
+PAPER = {  # the paper's V-C collision result, 0.25 m/s, K~ = 2 N/mm
+    "retraction": {"reaction_to_end_ms": 74.0},
+    "zero_g": {"reaction_to_end_ms": 34.0},
+}
+
+
+def run_demo(scenario: str, duration: float, out: Path, quiet: bool = True) -> dict:
+    """Run the graph with FTS evaluator and recorder; returns the first contact's metrics."""
+    if out.exists():
+        shutil.rmtree(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    metrics_json = out.parent / f"{out.name}_contacts.json"
+    specs = load_graph(
+        scenario,
+        {
+            "mujoco_plant": {
+                "duration": duration,
+                "min_subscribers": 3,
+            },  # observer, controller, recorder
+            "fts_evaluator": {"output_json": str(metrics_json)},
+        },
+    )
+    procs = {s.executable: start(s, quiet) for s in specs if s.executable != "mujoco_plant"}
+    rec_cmd = [sys.executable, str(executable_path("prr_sim", "prr_bag")), "record", "-o", str(out)]
+    rec = subprocess.Popen([*rec_cmd, "--ros-args", "-p", "use_sim_time:=true"])
+    plant: NodeSpec = next(s for s in specs if s.executable == "mujoco_plant")
+    procs["mujoco_plant"] = start(plant, quiet)
+    t0 = time.monotonic()
+    try:
+        procs["mujoco_plant"].wait(timeout=300)
+    finally:
+        for p in [*procs.values(), rec]:
+            if p.poll() is None:
+                p.send_signal(signal.SIGINT)
+        for p in [*procs.values(), rec]:
+            try:
+                p.wait(20)
+            except subprocess.TimeoutExpired:
+                p.kill()
+    wall = time.monotonic() - t0
+    contacts = json.loads(metrics_json.read_text())["contacts"] if metrics_json.exists() else []
+    return {
+        "wall_s": wall,
+        "plant_code": procs["mujoco_plant"].returncode,
+        "contacts": contacts,
+        "bag": str(out),
+    }
+
+
+def report(res: dict, strategy: str) -> str:
+    """The metrics of the first contact beside the paper's."""
+    lines = [f"graph ran {res['wall_s']:.1f} s wall; bag {res['bag']}"]
+    if not res["contacts"]:
+        return "\n".join([*lines, "no contact"])
+    c = res["contacts"][0]
+
+    def ms(v):
+        return "   -   " if v is None else f"{v * 1e3:7.1f}"
+
+    lines += [
+        f"contact start                {c['start'] * 1e3:7.1f} ms",
+        f"detection after start        {ms(c['detection_delay'])} ms",
+        f"reaction start after start   {ms(None if c['reaction_start'] is None else c['reaction_start'] - c['start'])} ms",
+        f"contact end after detection  {ms(c['end_after_detection'])} ms",
+        f"contact end after reaction   {ms(c['end_after_reaction'])} ms"
+        + (
+            f"   (paper: {PAPER[strategy]['reaction_to_end_ms']:.0f} ms)"
+            if strategy in PAPER
+            else ""
+        ),
+        f"contact duration             {ms(c['duration'])} ms",
+        f"peak force                   {c['peak_force']:7.1f} N   (ISO/TS 15066 {c['body_region']}: "
+        f"{c['iso_transient_limit']:.0f} N transient, {'below' if c['below_iso'] else 'ABOVE'})",
+    ]
+    return "\n".join(lines)
 
 
 def main(argv=None) -> int:
-    """Run the demo; exit 0 when the graph ran its duration."""
+    """Run the demo and print the result."""
+    from .bag import main as bag_main
+    from .scenario import load_scenario
+
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     ap.add_argument("--scenario", default="platform_collision")
     ap.add_argument("--duration", type=float, default=2.0, help="simulated s")
+    ap.add_argument("--out", type=Path, default=Path("bags/demo"))
+    ap.add_argument("--verbose", action="store_true", help="echo the nodes' output")
     a = ap.parse_args(argv)
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx)
-    node = rclpy.create_node("prr_demo", context=ctx)
-    ex = SingleThreadedExecutor(context=ctx)
-    ex.add_node(node)
-    force: dict[int, float] = {}
-    est: dict[int, np.ndarray] = {}
-    node.create_subscription(
-        topics.TOPIC_TYPES[topics.GT_CONTACT_WRENCH],
-        topics.GT_CONTACT_WRENCH,
-        lambda m: force.__setitem__(*_force(m)),
-        qos.STATE_QOS,
-    )
-    node.create_subscription(
-        topics.TOPIC_TYPES[topics.EST_EXTERNAL_WRENCH],
-        topics.EST_EXTERNAL_WRENCH,
-        lambda m: est.__setitem__(*convert.wrench_from_msg(m)),
-        qos.STATE_QOS,
-    )
-    specs = load_graph(a.scenario, {"mujoco_plant": {"duration": a.duration}})
+    strategy = load_scenario(a.scenario).reaction.get("strategy", "none")
     print(
-        f"starting {', '.join(s.executable for s in specs)} on scenario '{a.scenario}'", flush=True
+        f"demo: scenario '{a.scenario}' ({strategy}), {a.duration} s simulated, lockstep",
+        flush=True,
     )
-    t0 = time.monotonic()
-    procs = {s.executable: start(s, quiet=True) for s in specs}
-    plant = procs["mujoco_plant"]
-    try:
-        while plant.poll() is None and time.monotonic() - t0 < 600:
-            ex.spin_once(timeout_sec=0.05)
-        for _ in range(50):
-            ex.spin_once(timeout_sec=0.01)
-    finally:
-        for p in procs.values():
-            if p.poll() is None:
-                p.send_signal(2)
-        for p in procs.values():
-            p.wait(20)
-        node.destroy_node()
-        rclpy.try_shutdown(context=ctx)
-    wall = time.monotonic() - t0
-    code = plant.returncode
-    print(report(force, est, a.duration, wall))
-    return 0 if code == 0 and force else 1
-
-
-def _force(msg) -> tuple[int, float]:
-    stamp, w = convert.wrench6_from_msg(msg)
-    return stamp, float(np.hypot(w[0], w[1]))
-
-
-def report(
-    force: dict[int, float], est: dict[int, np.ndarray], duration: float, wall: float
-) -> str:
-    """A few lines about the run's contact (times in ms of simulated time)."""
-    lines = [f"simulated {duration:.3f} s in {wall:.1f} s wall ({len(force)} samples received)"]
-    ks = sorted(force)
-    f = np.array([force[k] for k in ks])
-    if not len(f) or f.max() <= 0:
-        lines.append("no contact")
-        return "\n".join(lines)
-    i0 = int(np.argmax(f > 0))
-    t = np.array(ks) * 1e-6
-    det = [k for k in sorted(est) if k >= ks[i0] and np.any(np.abs(est[k]) >= EPS_R)]
-    lines.append(f"contact start   {t[i0]:8.1f} ms")
-    if det:
-        lines.append(
-            f"detection       {det[0] * 1e-6:8.1f} ms  (|F^_ext| over eps_r = 10 N, 10 N, 1 N m)"
+    res = run_demo(a.scenario, a.duration, a.out, quiet=not a.verbose)
+    print(report(res, strategy))
+    if Path(res["bag"]).exists():
+        bag_main(
+            [
+                "plot",
+                res["bag"],
+                "-o",
+                str(Path(res["bag"]).parent / f"{Path(res['bag']).name}.png"),
+            ]
         )
-    ip = int(np.argmax(f))
-    lines.append(f"peak force      {f[ip]:8.1f} N at {t[ip]:.1f} ms")
-    after = np.nonzero(f[i0:] == 0)[0]
-    if len(after):
-        lines.append(f"contact ended   {t[i0 + after[0]]:8.1f} ms")
-    else:
-        lines.append("contact did not end (no reaction strategy yet: the platform keeps pushing)")
-    return "\n".join(lines)
+    c = res["contacts"][0] if res["contacts"] else None
+    ok = (
+        res["plant_code"] == 0
+        and c is not None
+        and c["detection"] is not None
+        and c["end"] is not None
+    )
+    print(
+        "demo: contact detected and terminated"
+        if ok
+        else "demo: FAILED (no detected and terminated contact)"
+    )
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":

@@ -79,6 +79,14 @@ class PlantNode(Node):
         self.publish_ground_truth = declare(
             self, "publish_ground_truth", True, "publish ground-truth topics"
         )
+        self.min_subscribers = declare(
+            self,
+            "min_subscribers",
+            0,
+            "joint-state subscribers to wait for before the first step",
+            0,
+            100,
+        )
         try:
             self.scenario = load_scenario(self.scenario_name)
         except (ScenarioError, FileNotFoundError) as exc:
@@ -255,6 +263,8 @@ class PlantNode(Node):
         t0 = time.monotonic()
         last_send = -np.inf
         filled = False
+        if not self._wait_for_subscribers(t0):
+            return
         while rclpy.ok() and self.cmd is None:  # start-up: re-send sample 0 until answered
             now = time.monotonic()
             if now - last_send > 0.1:
@@ -285,6 +295,18 @@ class PlantNode(Node):
             self.publish_sample()
         self.get_logger().info(self.summary())
 
+    def _wait_for_subscribers(self, t0: float) -> bool:
+        """Wait until ``min_subscribers`` joint-state subscribers are matched."""
+        ex = self.executor_
+        while rclpy.ok() and self.pub_js.get_subscription_count() < self.min_subscribers:
+            if self.startup_timeout > 0 and time.monotonic() - t0 > self.startup_timeout:
+                self.get_logger().error(
+                    f"only {self.pub_js.get_subscription_count()} of {self.min_subscribers} subscribers: giving up"
+                )
+                return False
+            ex.spin_once(timeout_sec=0.01)
+        return True
+
     def _wait_command(self) -> np.ndarray | None:
         deadline = time.monotonic() + self.lockstep_timeout
         ex = self.executor_
@@ -300,6 +322,8 @@ class PlantNode(Node):
         """Real time: step on the wall clock with the latest command (held)."""
         ex = self.executor_
         dt = self.plant.dt
+        if not self._wait_for_subscribers(time.monotonic()):
+            return
         self.publish_sample()
         nxt = time.monotonic() + dt
         while rclpy.ok() and not self.done():

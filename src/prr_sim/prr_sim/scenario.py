@@ -169,3 +169,50 @@ def load_scenario(name_or_path: str | os.PathLike) -> Scenario:
         duration=duration,
         source=where,
     )
+
+
+def scenario_to_dict(s: Scenario) -> dict:
+    """The YAML mapping of a scenario (inverse of :func:`load_scenario`)."""
+
+    def pose(x):
+        return [float(x[0]), float(x[1]), float(np.rad2deg(x[2]))]
+
+    if s.partner is None:
+        contact: dict = {"type": "none"}
+    else:
+        contact = {
+            k: ([_plain(a) for a in v] if isinstance(v, tuple | list) else _plain(v))
+            for k, v in dataclasses.asdict(s.partner).items()
+        }
+        if isinstance(s.partner, Obstacle):
+            contact = {"type": "obstacle", **contact}
+        else:
+            contact = {"type": "clamp", **contact, "chain": s.partner.chain + 1}
+    return {
+        "name": s.name,
+        "start_pose": pose(s.start_pose),
+        "task": {
+            "speed": float(s.task.speed),
+            "waypoints": [pose(w) for w in s.task.waypoints],
+            "angular_speed_deg": float(np.rad2deg(s.task.angular_speed)),
+            "acceleration": float(s.task.acceleration),
+            "jerk": float(s.task.jerk),
+        },
+        "contact": contact,
+        "realism": dataclasses.asdict(s.realism),
+        "reaction": dict(s.reaction),
+        "duration": float(s.duration),
+    }
+
+
+def _plain(v):
+    """A YAML-safe Python scalar from a numpy one."""
+    return v.item() if isinstance(v, np.generic) else v
+
+
+def save_scenario(s: Scenario, path: str | os.PathLike) -> Path:
+    """Write a scenario as YAML that :func:`load_scenario` reads back."""
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    p.write_text(yaml.safe_dump(scenario_to_dict(s), sort_keys=False), encoding="utf-8")
+    return p

@@ -1,0 +1,5 @@
+# ros2 run prr_reaction clamping_classifier --ros-args --params-file <this file>
+clamping_classifier:
+  ros__parameters:
+    use_sim_time: true
+    model_dir: ""      # directory with clamp_fnn.npz and chain_fnn.npz; "" = the shipped networks

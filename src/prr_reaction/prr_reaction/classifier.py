@@ -1,0 +1,113 @@
+"""Collision/clamping classification with two feed-forward networks (paper III-C).
+
+FNN 1 tells a collision from a clamping, FNN 2 names the clamping chain. The trained
+weights and feature scaling ship with this package (``models/*.npz``, written by
+:mod:`prr_reaction.train`); inference is a numpy forward pass (tanh hidden layers,
+softmax output), cheaper per sample than torch.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+
+import numpy as np
+
+from prr_model.kinematics import Kinematics
+
+from .features import Features, features, ours_features
+from .planner import Classification
+
+MODEL_DIR = Path(__file__).resolve().parent / "models"
+
+
+@dataclasses.dataclass
+class MLP:
+    """A trained network: standardisation, tanh hidden layers, a linear output layer."""
+
+    weights: list[np.ndarray]
+    biases: list[np.ndarray]
+    mean: np.ndarray
+    std: np.ndarray
+    feature_set: str  # "paper" or "ours"
+    task: str  # "clamp" or "chain"
+
+    @classmethod
+    def load(cls, path: str | Path) -> MLP:
+        """Read a network written by :meth:`save`."""
+        z = np.load(path)
+        n = int(z["n_layers"])
+        return cls(
+            weights=[z[f"W{i}"] for i in range(n)],
+            biases=[z[f"b{i}"] for i in range(n)],
+            mean=z["mean"],
+            std=z["std"],
+            feature_set=str(z["feature_set"]),
+            task=str(z["task"]),
+        )
+
+    def save(self, path: str | Path, **meta) -> None:
+        """Write weights, scaling and metadata to an npz file."""
+        arrays = {f"W{i}": w for i, w in enumerate(self.weights)}
+        arrays.update({f"b{i}": b for i, b in enumerate(self.biases)})
+        np.savez(
+            path,
+            n_layers=len(self.weights),
+            mean=self.mean,
+            std=self.std,
+            feature_set=self.feature_set,
+            task=self.task,
+            **arrays,
+            **{k: np.asarray(v) for k, v in meta.items()},
+        )
+
+    def probabilities(self, x: np.ndarray) -> np.ndarray:
+        """Class probabilities for inputs (n, d) or (d,)."""
+        h = (np.asarray(x, dtype=float) - self.mean) / self.std
+        last = len(self.weights) - 1
+        for i, (W, b) in enumerate(zip(self.weights, self.biases, strict=True)):
+            h = h @ W + b
+            if i < last:
+                h = np.tanh(h)
+        h = h - np.max(h, axis=-1, keepdims=True)
+        e = np.exp(h)
+        return e / np.sum(e, axis=-1, keepdims=True)
+
+
+def inputs(f: Features, feature_set: str, task: str) -> np.ndarray:
+    """The network input of a feature set for a task (our FNN 2 keeps the paper's)."""
+    if feature_set == "ours" and task == "clamp":
+        return f.ours()
+    return f.paper_clamp() if task == "clamp" else f.paper_chain()
+
+
+def inputs_from_matrix(X: np.ndarray, feature_set: str, task: str) -> np.ndarray:
+    """Network inputs (n, d) from a data-set feature matrix (n, 12): F, d, d_A, d_B."""
+    if feature_set == "ours" and task == "clamp":
+        return ours_features(X)
+    return X[:, :3] if task == "clamp" else X[:, :6]
+
+
+class ContactClassifier:
+    """Both networks plus the features; :meth:`classify` once per sample."""
+
+    def __init__(self, clamp: MLP, chain: MLP, kinematics: Kinematics):
+        self.clamp, self.chain, self.kin = clamp, chain, kinematics
+
+    @classmethod
+    def load(cls, kinematics: Kinematics, directory: str | Path = MODEL_DIR) -> ContactClassifier:
+        """The shipped (or another directory's) networks."""
+        d = Path(directory)
+        return cls(MLP.load(d / "clamp_fnn.npz"), MLP.load(d / "chain_fnn.npz"), kinematics)
+
+    def classify(self, k: int, F, x, q=None) -> Classification:
+        """Classify the estimate F^_ext (3,) at estimated pose x (3,) of sample k."""
+        cfg = self.kin.inverse(np.asarray(x, dtype=float), check=False)
+        f = features(F, cfg)
+        p_clamp = float(self.clamp.probabilities(inputs(f, self.clamp.feature_set, "clamp"))[1])
+        p_chain = self.chain.probabilities(inputs(f, self.chain.feature_set, "chain"))
+        chain = int(np.argmax(p_chain))
+        if not math.isfinite(p_clamp):
+            raise ValueError("classifier input is not finite")
+        return Classification(k, p_clamp >= 0.5, p_clamp, chain, tuple(float(v) for v in p_chain))

@@ -1,0 +1,97 @@
+"""ROS node ``clamping_classifier``: collision or clamping, and the clamping chain.
+
+For the observer's estimate of sample k (pose and F^_ext, both stamped k) it publishes
+the classification of sample k on ``CLASSIFICATION`` (DiagnosticArray, see
+prr_msgs_py.status) with the networks' scores. The planner uses it one sample later.
+"""
+
+from __future__ import annotations
+
+from rclpy.node import Node
+
+from prr_model.kinematics import Kinematics
+from prr_model.params import load_params
+from prr_msgs_py import convert, qos, status, topics
+from prr_msgs_py.node_tools import FaultCounter, ParameterError, StampSync, declare, run_node
+
+from .classifier import MODEL_DIR, ContactClassifier
+
+
+class ClassifierNode(Node):
+    """Thin adapter around :class:`ContactClassifier`."""
+
+    def __init__(self, **kwargs):
+        super().__init__("clamping_classifier", **kwargs)
+        models = declare(
+            self, "model_dir", "", "directory of clamp_fnn.npz and chain_fnn.npz (empty: shipped)"
+        )
+        try:
+            self.classifier = ContactClassifier.load(Kinematics(load_params()), models or MODEL_DIR)
+        except (OSError, KeyError) as exc:
+            raise ParameterError(f"parameter 'model_dir': cannot load the networks: {exc}") from exc
+        self.faults = FaultCounter(self.get_logger())
+        self.sync = StampSync(("pose", "wrench"))
+        self.last = -1
+        self.pub = self.create_publisher(
+            topics.TOPIC_TYPES[topics.CLASSIFICATION], topics.CLASSIFICATION, qos.STATE_QOS
+        )
+        self.create_subscription(
+            topics.TOPIC_TYPES[topics.EST_PLATFORM_POSE],
+            topics.EST_PLATFORM_POSE,
+            self.on_pose,
+            qos.STATE_QOS,
+        )
+        self.create_subscription(
+            topics.TOPIC_TYPES[topics.EST_EXTERNAL_WRENCH],
+            topics.EST_EXTERNAL_WRENCH,
+            self.on_wrench,
+            qos.STATE_QOS,
+        )
+        self._msg = topics.TOPIC_TYPES[topics.CLASSIFICATION]()
+        c = self.classifier
+        self.get_logger().info(
+            f"networks: clamp {c.clamp.feature_set} {[w.shape[1] for w in c.clamp.weights]}, "
+            f"chain {c.chain.feature_set} {[w.shape[1] for w in c.chain.weights]}; output for the sample it used"
+        )
+
+    def on_pose(self, msg) -> None:
+        """Store the estimated pose of a sample."""
+        try:
+            stamp, x = convert.pose_from_msg(msg)
+        except convert.MessageError as exc:
+            self.faults("rejected pose", str(exc))
+            return
+        self._try(stamp, self.sync.add("pose", stamp, x))
+
+    def on_wrench(self, msg) -> None:
+        """Store the estimated external wrench of a sample."""
+        try:
+            stamp, F = convert.wrench_from_msg(msg)
+        except convert.MessageError as exc:
+            self.faults("rejected wrench", str(exc))
+            return
+        self._try(stamp, self.sync.add("wrench", stamp, F))
+
+    def _try(self, stamp: int, got: dict | None) -> None:
+        if got is None:
+            return
+        x, F = got["pose"], got["wrench"]
+        if stamp == self.last:  # re-sent sample: answer again
+            self.pub.publish(self._msg)
+            return
+        if stamp < self.last:
+            self.faults("stale estimate ignored", f"stamp {stamp} ns after {self.last} ns")
+            return
+        self.last = stamp
+        c = self.classifier.classify(stamp, F, x)
+        status.classification_to_msg(stamp, c.clamping, c.p_clamping, c.chain, c.p_chain, self._msg)
+        self.pub.publish(self._msg)
+
+
+def main(args=None) -> int:
+    """Entry point of ``ros2 run prr_reaction clamping_classifier``."""
+    return run_node(ClassifierNode, args=args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,413 @@
+"""The paper's section V experiments (SPEC section 6): runs, metrics, table, figures.
+
+    python -m prr_reaction.experiments [--out results/experiments] [--graph-check]
+
+The sweeps are in prr_reaction's config/experiments.yaml. Each run is a scenario YAML
+(written to ``<out>/scenarios``) derived from a shipped base scenario. The derivation
+moves the start so that contact comes after a short lead at full task speed. The run goes
+through the in-process loop and is recorded to a bag (``<out>/bags``). It is then
+evaluated by the FTS evaluator's core. ``--graph-check`` also runs one scenario per
+experiment through the full ROS graph and compares the metrics with the in-process run.
+Writes ``results.md`` and ``results.csv`` (ours beside the paper's) and figures redrawing
+the paper's Figs. 8, 10 and 11.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import dataclasses
+import json
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from prr_model.kinematics import BodyPoint, Kinematics
+from prr_model.params import load_params
+from prr_sim.contact import ClampObject
+from prr_sim.fts import ContactMetrics, evaluate
+from prr_sim.plant import Plant
+from prr_sim.scenario import Scenario, load_scenario, save_scenario
+
+from .classifier import ContactClassifier
+from .loop import InProcessLoop
+
+CONFIG = Path(__file__).resolve().parents[1] / "config" / "experiments.yaml"
+
+
+@dataclasses.dataclass
+class Run:
+    """One experiment run and its results."""
+
+    experiment: str
+    case: str
+    label: str
+    scenario: Scenario
+    contact: ContactMetrics | None = None
+    t: np.ndarray | None = None
+    f: np.ndarray | None = None
+    approach_speed: float = math.nan
+    m_eff: float = math.nan
+    bound: float = math.nan
+    monotonic: bool = False
+    released: bool = False
+    path: str = ""
+
+
+def config_path() -> Path:
+    """experiments.yaml: the source tree or the installed share directory."""
+    if CONFIG.is_file():
+        return CONFIG
+    for parent in Path(__file__).resolve().parents:
+        p = parent / "share" / "prr_reaction" / "config" / "experiments.yaml"
+        if p.is_file():
+            return p
+    raise FileNotFoundError("experiments.yaml not found")
+
+
+def _first_contact_pose(params, scenario: Scenario, steps: int = 600):
+    """Where on the straight task path the partner is first touched (pose, unit dir)."""
+    x0, x1 = scenario.start_pose, scenario.task.waypoints[-1]
+    plant = Plant(
+        params, dataclasses.replace(scenario.realism, quantization=False), scenario.partner
+    )
+    for s in np.linspace(0.0, 1.0, steps):
+        x = x0 + s * (x1 - x0)
+        plant.reset(x)
+        if plant.contacts:
+            return x
+    raise ValueError(f"scenario {scenario.name}: the task never touches the contact partner")
+
+
+def derive(
+    params,
+    base: Scenario,
+    name: str,
+    speed: float,
+    strategy: str,
+    k_reaction: float | None,
+    lead: float,
+):
+    """A run's scenario: base partner and direction, start ``lead`` s before contact."""
+    xc = _first_contact_pose(params, base)
+    d = base.task.waypoints[-1] - base.start_pose
+    u = d / np.linalg.norm(d[:2])
+    accel = base.task.acceleration
+    back = speed * lead + speed**2 / (2 * accel) + 0.002
+    start, end = xc - u * back, xc + u * 0.08
+    reaction = {"strategy": strategy}
+    if k_reaction is not None:
+        reaction["reaction_stiffness"] = [k_reaction * 1e3, k_reaction * 1e3, 85.0]
+    task = dataclasses.replace(base.task, speed=speed, waypoints=end.reshape(1, 3))
+    duration = round(lead + 2 * speed / accel + 0.6, 3)
+    return dataclasses.replace(
+        base, name=name, start_pose=start, task=task, reaction=reaction, duration=duration
+    )
+
+
+def expand(cfg: dict, params) -> list[Run]:
+    """All runs of experiments.yaml."""
+    runs = []
+    lead = float(cfg.get("lead_time", 0.2))
+    for exp, e in cfg["experiments"].items():
+        for case, c in e["cases"].items():
+            base = load_scenario(c["base"])
+            for v in e["sweep"]["values"]:
+                p = {"speed": c.get("speed", e.get("speed")), "k": e.get("reaction_stiffness"), **c}
+                p[e["sweep"]["key"]] = v
+                label = f"{e['sweep']['key']}={v}"
+                name = f"{exp}__{case}__{e['sweep']['key']}_{v}"
+                sc = derive(params, base, name, float(p["speed"]), p["strategy"], p.get("k"), lead)
+                runs.append(Run(exp, case, label, sc))
+    return runs
+
+
+def effective_mass(params, plant: Plant, contact) -> tuple[float, float]:
+    """(approach speed m/s, effective mass kg) of the robot at a contact's first sample.
+
+    m_eff = 1 / (n^T J_C M_x^-1 J_C^T n) with n the contact normal and J_C the contact
+    point's Jacobian (for a clamping: the relative Jacobian of the two jaws).
+    """
+    from prr_model.dynamics import Dynamics
+
+    kin = plant.kin
+    x = plant.ground_truth().pose
+    cfg = kin.inverse(x, check=False)
+    t = Dynamics(params, kin).terms(cfg, np.zeros(3))
+    Minv = np.linalg.inv(t.M)
+
+    def jac(c):
+        if c.body == "platform":
+            r = c.point - x[:2]
+            return np.array([[1.0, 0.0, -r[1]], [0.0, 1.0, r[0]]])
+        chain, link = int(c.body[5]) - 1, c.body[-5:]
+        base = cfg.A[chain] if link == "link1" else cfg.B[chain]
+        phi = kin.psi[chain] + cfg.qa[chain] + (cfg.qp[chain] if link == "link2" else 0.0)
+        e = np.array([math.cos(phi), math.sin(phi)])
+        rel = c.point - base
+        return kin.point_jacobian_x(
+            cfg, BodyPoint(link, chain, (float(rel @ e), float(e[0] * rel[1] - e[1] * rel[0])))
+        )
+
+    first = contact[0]
+    n = first.force / np.linalg.norm(first.force)
+    J = jac(first)
+    v = -float(n @ plant.point_velocity(first.body, first.point))
+    if len(contact) == 2:  # clamping: relative motion of the two jaws
+        J = J - jac(contact[1])
+        v = -float(
+            n
+            @ (
+                plant.point_velocity(first.body, first.point)
+                - plant.point_velocity(contact[1].body, contact[1].point)
+            )
+        )
+    m = 1.0 / float(n @ J @ Minv @ J.T @ n)
+    return v, m
+
+
+def execute(run: Run, params, classifier, bag_dir: Path | None) -> Run:
+    """Run one scenario through the in-process loop; metrics, bound, bag."""
+    loop = InProcessLoop(run.scenario, params, classifier=classifier)
+    n = round(run.scenario.duration / loop.plant.dt)
+    t, f, F, x_est, mode = [], [], [], [], []
+    partner = run.scenario.partner
+    k_partner = partner.stiffness
+    for _ in range(n):
+        gt = loop.plant.ground_truth()
+        if gt.sensor.magnitude > 0 and math.isnan(run.m_eff) and loop.plant.contacts:
+            run.approach_speed, run.m_eff = effective_mass(params, loop.plant, loop.plant.contacts)
+            run.bound = run.approach_speed * math.sqrt(k_partner * run.m_eff)
+        t.append(loop.plant.time)
+        f.append(gt.sensor.magnitude)
+        _, obs, out = loop.step()
+        F.append(obs.F_ext)
+        x_est.append(obs.x)
+        mode.append(int(out.mode))
+    run.t, run.f = np.array(t), np.array(f)
+    events = [(e.sample * loop.plant.dt, e.kind) for e in loop.planner.events]
+    contacts = evaluate(run.t, run.f, events, loop.plant.dt, partner.body_region)
+    run.contact = contacts[0] if contacts else None
+    c = run.contact
+    if c is not None and c.end is not None:
+        i_peak, i_end = round(c.peak_time / 1e-3), round(c.end / 1e-3)
+        seg = run.f[i_peak : i_end + 1]
+        run.monotonic = bool(np.all(np.diff(seg) <= 1e-9))
+        run.released = bool(np.all(run.f[i_end:] == 0.0))
+    if bag_dir is not None:
+        from prr_sim.bag import write_loop_bag
+
+        run.path = str(bag_dir / run.scenario.name)
+        write_loop_bag(run.path, run.t, run.f, np.array(F), np.array(x_est), np.array(mode), events)
+    return run
+
+
+def _ms(v):
+    return "" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{v * 1e3:.0f}"
+
+
+def table(runs: list[Run], cfg: dict) -> tuple[str, list[dict]]:
+    """Markdown table and CSV rows, ours beside the paper's."""
+    rows = []
+    for r in runs:
+        c = r.contact
+        paper = cfg["experiments"][r.experiment].get("paper", {})
+        det_ok = c is not None and c.detection_delay is not None and c.detection_delay <= 0.020
+        end_ok = (
+            c is not None and c.end_after_detection is not None and c.end_after_detection <= 0.080
+        )
+        clamp = isinstance(r.scenario.partner, ClampObject)
+        peak_ok = c is not None and (
+            c.peak_force <= 60.0 if clamp else c.peak_force <= 1.1 * r.bound
+        )
+        rows.append(
+            {
+                "experiment": r.experiment,
+                "case": r.case,
+                "setting": r.label,
+                "strategy": r.scenario.reaction["strategy"],
+                "speed_m_s": r.scenario.task.speed,
+                "k_contact_N_mm": r.scenario.partner.stiffness / 1e3,
+                "m_eff_kg": round(r.m_eff, 3),
+                "bound_N": round(r.bound, 1),
+                "peak_N": round(c.peak_force, 1) if c else "",
+                "detect_ms": _ms(c.detection_delay) if c else "",
+                "end_after_detect_ms": _ms(c.end_after_detection) if c else "",
+                "end_after_reaction_ms": _ms(c.end_after_reaction) if c else "",
+                "duration_ms": _ms(c.duration) if c else "",
+                "released": r.released,
+                "monotonic_after_peak": r.monotonic,
+                "iso_limit_N": c.iso_transient_limit if c else "",
+                "below_iso": c.below_iso if c else "",
+                "targets_met": bool(
+                    det_ok and end_ok and peak_ok and r.released and (c.below_iso if c else False)
+                ),
+                "paper": paper.get(r.case, paper.get("all", "")),
+            }
+        )
+    head = list(rows[0])
+    md = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    md += ["| " + " | ".join(str(row[h]) for h in head) + " |" for row in rows]
+    return "\n".join(md), rows
+
+
+def figures(runs: list[Run], out: Path) -> list[Path]:
+    """Redraw the paper's Figs. 8 (strategies), 10 (stiffness) and 11 (velocity)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    paths = []
+    groups = {
+        "fig8_strategies": ["strategy_collision", "strategy_clamping"],
+        "fig10_stiffness": ["stiffness"],
+        "fig11_velocity": ["velocity"],
+    }
+    for name, exps in groups.items():
+        panels = [
+            (e, c) for e in exps for c in dict.fromkeys(r.case for r in runs if r.experiment == e)
+        ]
+        if not panels:
+            continue
+        fig, axes = plt.subplots(
+            1, len(panels), figsize=(4 * len(panels), 3.4), dpi=110, squeeze=False
+        )
+        for ax, (e, case) in zip(axes[0], panels, strict=True):
+            for r in [r for r in runs if r.experiment == e and r.case == case]:
+                c = r.contact
+                if c is None:
+                    continue
+                t0 = c.start
+                sel = (r.t >= t0 - 0.01) & (r.t <= t0 + 0.25)
+                f = r.f[sel]
+                if e == "strategy_clamping":
+                    f = f / max(c.peak_force, 1e-9)
+                ax.plot((r.t[sel] - t0) * 1e3, f, label=r.label.split("=")[1])
+                if c.detection is not None:
+                    ax.plot(
+                        [(c.detection - t0) * 1e3],
+                        [
+                            np.interp(c.detection, r.t, r.f)
+                            / (c.peak_force if e == "strategy_clamping" else 1)
+                        ],
+                        "o",
+                        color="b",
+                        ms=4,
+                    )
+                if c.end is not None:
+                    ax.plot([(c.end - t0) * 1e3], [0.0], "s", color="g", ms=4)
+            ax.set_title(f"{e.replace('_', ' ')}: {case}")
+            ax.set_xlabel("time since contact start (ms)")
+            ax.set_ylabel("f_C / f_C,max" if e == "strategy_clamping" else "f_C (N)")
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=7)
+        fig.tight_layout()
+        p = out / f"{name}.png"
+        fig.savefig(p)
+        plt.close(fig)
+        paths.append(p)
+    return paths
+
+
+def graph_check(runs: list[Run], out: Path) -> list[dict]:
+    """Run one scenario per experiment through the ROS graph; compare the metrics."""
+    from prr_sim.bringup import run_graph
+    from prr_sim.graph import load_graph
+
+    checks = []
+    for exp in dict.fromkeys(r.experiment for r in runs):
+        r = next(x for x in runs if x.experiment == exp)
+        yaml_path = out / "scenarios" / f"{r.scenario.name}.yaml"
+        json_path = out / "graph" / f"{r.scenario.name}.json"
+        json_path.parent.mkdir(parents=True, exist_ok=True)
+        specs = load_graph(str(yaml_path), {"fts_evaluator": {"output_json": str(json_path)}})
+        code = run_graph(specs, quiet=True, timeout=600)
+        g = json.loads(json_path.read_text())["contacts"][0] if json_path.exists() else None
+        mine = r.contact.as_dict()
+        same = g is not None and all(
+            (g[k] is None and mine[k] is None)
+            or (g[k] is not None and mine[k] is not None and abs(g[k] - mine[k]) < 1e-9)
+            for k in ("start", "detection", "reaction_start", "end", "peak_force")
+        )
+        checks.append(
+            {
+                "run": r.scenario.name,
+                "graph_exit": code,
+                "graph": g,
+                "in_process": mine,
+                "match": same,
+            }
+        )
+    return checks
+
+
+def main(argv=None) -> int:
+    """Command line: run everything, write table and figures."""
+    from tqdm import tqdm
+
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument("--out", type=Path, default=Path("results/experiments"))
+    ap.add_argument(
+        "--graph-check",
+        action="store_true",
+        help="also run one scenario per experiment in the ROS graph",
+    )
+    ap.add_argument("--no-bags", action="store_true")
+    a = ap.parse_args(argv)
+    t0 = time.monotonic()
+    params = load_params()
+    cfg = yaml.safe_load(config_path().read_text())
+    runs = expand(cfg, params)
+    (a.out / "scenarios").mkdir(parents=True, exist_ok=True)
+    for r in runs:
+        save_scenario(r.scenario, a.out / "scenarios" / f"{r.scenario.name}.yaml")
+    clf = ContactClassifier.load(Kinematics(params))
+    bags = None if a.no_bags else a.out / "bags"
+    if bags is not None:
+        import shutil
+
+        shutil.rmtree(bags, ignore_errors=True)
+        bags.mkdir(parents=True)
+    for r in tqdm(runs, desc="experiment runs"):
+        execute(r, params, clf, bags)
+    md, rows = table(runs, cfg)
+    with open(a.out / "results.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    figs = figures(runs, a.out)
+    checks = graph_check(runs, a.out) if a.graph_check else []
+    missed = [f"{r['experiment']}/{r['case']}/{r['setting']}" for r in rows if not r["targets_met"]]
+    summary = [
+        "# Experiments (paper section V) - our results beside the paper's",
+        "",
+        f"{len(runs)} runs in {time.monotonic() - t0:.0f} s wall; figures: {', '.join(p.name for p in figs)}.",
+        "Targets per run: detection <= 20 ms after contact start, contact end <= 80 ms after detection,",
+        "released, peak <= 1.1 v sqrt(k m_eff) (collisions) or <= 60 N (clamping), peak below the",
+        "ISO/TS 15066 transient limit. `bound_N` = v sqrt(k m_eff) with v the approach speed",
+        "of the contact point and m_eff the robot's effective mass in the contact direction (from M_x).",
+        "",
+        md,
+        "",
+        f"Targets missed: {', '.join(missed) if missed else 'none'}.",
+    ]
+    if checks:
+        summary += ["", "## ROS graph vs in-process loop", ""]
+        summary += [
+            f"- {c['run']}: graph exit {c['graph_exit']}, metrics identical: {c['match']}"
+            for c in checks
+        ]
+        (a.out / "graph_check.json").write_text(json.dumps(checks, indent=2))
+    (a.out / "results.md").write_text("\n".join(summary) + "\n")
+    print("\n".join(summary))
+    return 0 if not checks or all(c["match"] for c in checks) else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,133 @@
+"""Line of action of the estimated force and the classifier features (paper III-A, III-C).
+
+    m^ = S^T(f^) r              (eq. 12, planar: m_z = (r x f)_z)
+    r_mP,LoA = (S^T(f^))^+ m^   (eq. 13): the shortest lever from the platform centre
+    r_LoA(l) = r_mP,LoA + l n_f (eq. 14), n_f = f^ / |f^|
+    d_i = |(r_cJi - r_mP,LoA) x n_f|   (eq. 16): distance of the LoA to coupling joint i
+
+All vectors are planar, in world axes, relative to the platform centre (as F^_ext in
+frame ``platform_aligned``) unless a name says world. Units m, N, N m, rad.
+Besides the paper's features (F^_ext; F^_ext and d) we compute the distances of the LoA
+to the base joints A_i and the elbows B_i: a clamping at chain i acts on the platform
+along the line A_i C_i, a collision on link 1 of chain i along link 2 (B_i C_i).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from prr_model.fast import ModelState
+from prr_model.kinematics import Configuration, Kinematics
+
+MIN_FORCE = 1e-9  # N: below this there is no direction
+
+
+def skew(v) -> np.ndarray:
+    """S(v) with S(v) w = v x w, for a 3-vector."""
+    x, y, z = v
+    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+
+
+def lever_pinv(F) -> np.ndarray:
+    """r_mP,LoA by the Moore-Penrose inverse of S^T(f^) (eq. 13), the paper's formula."""
+    f = np.array([F[0], F[1], 0.0])
+    m = np.array([0.0, 0.0, F[2]])
+    return (np.linalg.pinv(skew(f).T) @ m)[:2]
+
+
+def lever(F) -> np.ndarray:
+    """r_mP,LoA (2,) in closed form: m_z (f_y, -f_x) / |f|^2 (equals :func:`lever_pinv`)."""
+    fx, fy, mz = float(F[0]), float(F[1]), float(F[2])
+    n2 = fx * fx + fy * fy
+    if n2 < MIN_FORCE**2:
+        return np.zeros(2)
+    return np.array([mz * fy / n2, -mz * fx / n2])
+
+
+def direction(F) -> np.ndarray:
+    """n_f = f^ / |f^| (2,); zeros when there is no force."""
+    n = math.hypot(F[0], F[1])
+    return np.array([F[0] / n, F[1] / n]) if n >= MIN_FORCE else np.zeros(2)
+
+
+def line_point(F, lam: float) -> np.ndarray:
+    """r_LoA(lambda) = r_mP,LoA + lambda n_f (eq. 14), relative to the platform centre."""
+    return lever(F) + lam * direction(F)
+
+
+def line_distance(F, points) -> np.ndarray:
+    """Distances (m) of the LoA to points (n, 2) given relative to the platform centre."""
+    r, n = lever(F), direction(F)
+    d = np.asarray(points, dtype=float) - r
+    return np.abs(d[:, 0] * n[1] - d[:, 1] * n[0])
+
+
+def coupling_distances(F, cfg: Configuration) -> np.ndarray:
+    """d (3,) of eq. 16: distance of the LoA to each coupling joint (m)."""
+    return line_distance(F, cfg.C - cfg.x[:2])
+
+
+def clamp_angles(cfg: Configuration) -> np.ndarray:
+    """Clamping angles q_cl,i = pi - q_p,i (rad)."""
+    return np.pi - cfg.qp
+
+
+def elbow_gradient(
+    state: ModelState | None = None, kin: Kinematics | None = None, cfg=None
+) -> np.ndarray:
+    """dq_p,i/dx_r (3,) at fixed platform position: column x_r of the elbow rows of J_q,x."""
+    if state is not None:
+        return state.J[:, 1, 2].copy()
+    return kin.chain_jacobians(cfg)[:, 1, 2]
+
+
+@dataclasses.dataclass
+class Features:
+    """Classifier inputs of one sample."""
+
+    F: np.ndarray  # F^_ext (3,)
+    d: np.ndarray  # LoA to coupling joints (3,), m
+    d_base: np.ndarray  # LoA to base joints A_i (3,), m
+    d_elbow: np.ndarray  # LoA to elbows B_i (3,), m
+
+    def paper_clamp(self) -> np.ndarray:
+        """FNN 1 input of the paper: F^_ext."""
+        return self.F
+
+    def paper_chain(self) -> np.ndarray:
+        """FNN 2 input of the paper: F^_ext and d."""
+        return np.concatenate([self.F, self.d])
+
+    def ours(self) -> np.ndarray:
+        """Our input to FNN 1, free of the configuration's orientation in the world.
+
+        The chains sorted by d (nearest LoA first): for the nearest, d, d_A and d_B; for
+        the other two, d; and the lever |r_mP,LoA| = |m| / |f|. A clamping at chain i
+        acts along A_i C_i (d_i = d_A,i = 0), a collision on its link 1 along link 2
+        (d_i = d_B,i = 0), a platform contact anywhere.
+        """
+        return ours_features(np.concatenate([self.F, self.d, self.d_base, self.d_elbow])[None])[0]
+
+
+def ours_features(X: np.ndarray) -> np.ndarray:
+    """:meth:`Features.ours` for a matrix (n, 12) of F^_ext, d, d_A, d_B rows."""
+    X = np.asarray(X, dtype=float)
+    order = np.argsort(X[:, 3:6], axis=1)
+    rows = np.arange(len(X))[:, None]
+    d, dA, dB = X[:, 3:6][rows, order], X[:, 6:9][rows, order], X[:, 9:12][rows, order]
+    lever_len = np.abs(X[:, 2]) / np.maximum(np.hypot(X[:, 0], X[:, 1]), MIN_FORCE)
+    return np.column_stack([d[:, 0], dA[:, 0], dB[:, 0], d[:, 1], d[:, 2], lever_len])
+
+
+def features(F, cfg: Configuration) -> Features:
+    """All features of F^_ext at configuration ``cfg`` (the estimated pose)."""
+    c = cfg.x[:2]
+    return Features(
+        F=np.asarray(F, dtype=float).copy(),
+        d=line_distance(F, cfg.C - c),
+        d_base=line_distance(F, cfg.A - c),
+        d_elbow=line_distance(F, cfg.B - c),
+    )

@@ -1,0 +1,136 @@
+"""ROS node ``fts_evaluator``: contact metrics from the force-torque sensor and the planner.
+
+Consumes the contact partner's wrench (``GT_CONTACT_WRENCH`` in simulation, a real
+sensor's topic on hardware) and the planner's events. For every contact it publishes one
+``CONTACT_METRICS`` message when the contact ends (and at shutdown for one still open),
+and writes all contacts to ``output_json`` at shutdown. Peaks are compared with the
+ISO/TS 15066 transient limit of ``body_region``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.node import Node
+
+from prr_msgs_py import convert, qos, stamps, status, topics
+from prr_msgs_py.node_tools import FaultCounter, ParameterError, declare, run_node
+
+from .contact import ISO_BODY_REGIONS
+from .fts import ContactEvaluator, ContactMetrics
+from .scenario import ScenarioError, load_scenario
+
+CONTACT_METRICS = topics.CONTACT_METRICS
+
+
+class FtsNode(Node):
+    """Thin adapter around :class:`ContactEvaluator`."""
+
+    def __init__(self, **kwargs):
+        super().__init__("fts_evaluator", **kwargs)
+        scenario = declare(
+            self, "scenario", "", "scenario whose body region is used ('' = body_region)"
+        )
+        region = declare(
+            self,
+            "body_region",
+            "lower_arm",
+            "ISO/TS 15066 body region",
+            choices=tuple(ISO_BODY_REGIONS),
+        )
+        self.output = declare(
+            self, "output_json", "", "file for all contacts at shutdown ('' = none)"
+        )
+        self.threshold = declare(
+            self, "force_threshold", 0.0, "N: contact while |f| > this", 0.0, 100.0
+        )
+        self.dt = declare(self, "sample_time", 1e-3, "s", 1e-6, 1.0)
+        if scenario:
+            try:
+                sc = load_scenario(scenario)
+            except (ScenarioError, FileNotFoundError) as exc:
+                raise ParameterError(f"parameter 'scenario': {exc}") from exc
+            if sc.partner is not None:
+                region = sc.partner.body_region
+        self.scenario = scenario
+        self.eval = ContactEvaluator(self.dt, region)
+        self.faults = FaultCounter(self.get_logger())
+        self.last = -1
+        self.pub = self.create_publisher(DiagnosticArray, CONTACT_METRICS, qos.EVENT_QOS)
+        self.create_subscription(
+            topics.TOPIC_TYPES[topics.GT_CONTACT_WRENCH],
+            topics.GT_CONTACT_WRENCH,
+            self.on_wrench,
+            qos.STATE_QOS,
+        )
+        self.create_subscription(
+            topics.TOPIC_TYPES[topics.PLANNER_EVENTS],
+            topics.PLANNER_EVENTS,
+            self.on_event,
+            qos.EVENT_QOS,
+        )
+
+    def on_wrench(self, msg) -> None:
+        """One sensor sample."""
+        try:
+            stamp, w = convert.wrench6_from_msg(msg)
+        except convert.MessageError as exc:
+            self.faults("rejected sensor wrench", str(exc))
+            return
+        if stamp <= self.last:
+            self.faults("stale sensor sample ignored", f"{stamp} ns")
+            return
+        self.last = stamp
+        f = float(np.linalg.norm(w[:3]))
+        done = self.eval.sample(stamp * 1e-9, f if f > self.threshold else 0.0)
+        if done is not None:
+            self.publish(done)
+
+    def on_event(self, msg) -> None:
+        """A planner event (detection, reaction start, ...)."""
+        try:
+            stamp, kind, _ = status.event_from_msg(msg)
+        except convert.MessageError as exc:
+            self.faults("rejected event", str(exc))
+            return
+        self.eval.event(stamp * 1e-9, kind)
+
+    def publish(self, c: ContactMetrics) -> None:
+        """One message per contact: the metrics as key/values, in s and N."""
+        msg = DiagnosticArray()
+        stamps.ns_to_stamp(round(c.start * 1e9), msg.header.stamp)
+        level = DiagnosticStatus.OK if c.below_iso else DiagnosticStatus.ERROR
+        text = f"contact {c.index}: peak {c.peak_force:.1f} N, duration " + (
+            f"{c.duration * 1e3:.0f} ms" if c.duration is not None else "open"
+        )
+        vals = [KeyValue(key=k, value=str(v)) for k, v in c.as_dict().items()]
+        msg.status = [
+            DiagnosticStatus(level=level, name="prr/contact_metrics", message=text, values=vals)
+        ]
+        self.pub.publish(msg)
+        self.get_logger().info(text)
+
+    def close(self) -> None:
+        """Shutdown: write the JSON file, then report a contact still open if ROS still runs."""
+        if self.output:
+            self.eval.write_json(
+                self.output, {"scenario": self.scenario, "body_region": self.eval.region}
+            )
+            print(
+                f"fts_evaluator: {len(self.eval.contacts)} contacts written to {self.output}",
+                flush=True,
+            )
+        if self.eval.contacts and self.eval.contacts[-1].end is None:
+            try:
+                self.publish(self.eval.contacts[-1])
+            except Exception:  # the context may already be shut down by the signal
+                pass
+
+
+def main(args=None) -> int:
+    """Entry point of ``ros2 run prr_sim fts_evaluator``."""
+    return run_node(FtsNode, args=args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
