@@ -25,12 +25,33 @@ os.environ.setdefault("ROS_DOMAIN_ID", str(random.randint(1, 101)))
 os.environ.setdefault("ROS_LOG_DIR", tempfile.mkdtemp(prefix="prr_bench_"))
 
 
-def graph_rate(seconds: float, scenario: str) -> float:
+FOUR = ("mujoco_plant", "momentum_observer", "reactive_planner", "impedance_controller")
+
+
+def graph_file(four: bool) -> str:
+    """The graph description to run: the shipped one, or its 4 control-loop nodes."""
+    import yaml
+
+    from prr_sim.graph import share_dir
+
+    src = share_dir("prr_sim") / "config" / "graph.yaml"
+    if not four:
+        return str(src)
+    g = yaml.safe_load(src.read_text())
+    g["nodes"] = [n for n in g["nodes"] if n["executable"] in FOUR]
+    path = Path(tempfile.mkdtemp()) / "graph4.yaml"
+    path.write_text(yaml.safe_dump(g))
+    return str(path)
+
+
+def graph_rate(seconds: float, scenario: str, four: bool = True) -> float:
     out = subprocess.run(
         [
             sys.executable,
             "-m",
             "prr_sim.bringup",
+            "--graph",
+            graph_file(four),
             "--scenario",
             scenario,
             "--set",
@@ -69,12 +90,14 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--scenario", default="free_motion")
     a = ap.parse_args()
-    g, r = [], []
+    g, r, full = [], [], []
     for _ in range(a.repeats):
         g.append(graph_rate(a.seconds, a.scenario))
         r.append(ring_rate(int(a.seconds * 1000)))
+        full.append(graph_rate(a.seconds, a.scenario, four=False))
     res = {
-        "graph_samples_per_wall_s": {"median": statistics.median(g), "all": g},
+        "graph_4_nodes_samples_per_wall_s": {"median": statistics.median(g), "all": g},
+        "graph_all_nodes_samples_per_wall_s": {"median": statistics.median(full), "all": full},
         "ring_samples_per_wall_s": {"median": statistics.median(r), "all": r},
         "ratio_ring_over_graph": statistics.median(r) / statistics.median(g),
     }

@@ -242,7 +242,12 @@ def table(runs: list[Run], cfg: dict) -> tuple[str, list[dict]]:
                 "monotonic_after_peak": r.monotonic,
                 "iso_limit_N": c.iso_transient_limit if c else "",
                 "below_iso": c.below_iso if c else "",
-                "targets_met": bool(
+                "detect_le_20ms": det_ok,
+                "end_le_80ms_after_detect": end_ok,
+                "peak_ok": peak_ok,
+                "targets_met": "baseline, no reaction"
+                if r.scenario.reaction["strategy"] == "none"
+                else bool(
                     det_ok and end_ok and peak_ok and r.released and (c.below_iso if c else False)
                 ),
                 "paper": paper.get(r.case, paper.get("all", "")),
@@ -383,7 +388,9 @@ def main(argv=None) -> int:
         w.writerows(rows)
     figs = figures(runs, a.out)
     checks = graph_check(runs, a.out) if a.graph_check else []
-    missed = [f"{r['experiment']}/{r['case']}/{r['setting']}" for r in rows if not r["targets_met"]]
+    missed = [
+        f"{r['experiment']}/{r['case']}/{r['setting']}" for r in rows if r["targets_met"] is False
+    ]
     summary = [
         "# Experiments (paper section V) - our results beside the paper's",
         "",
