@@ -71,3 +71,34 @@ def test_qos_is_in_the_metadata(demo):
         True,
     )
     assert np.isfinite(js["message_count"])
+
+
+@pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
+def test_recorder_closes_the_bag_on_signal(tmp_path, sig):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from prr_sim.graph import executable_path
+
+    out = tmp_path / "bag"
+    p = subprocess.Popen(
+        [
+            sys.executable,
+            str(executable_path("prr_sim", "prr_bag")),
+            "record",
+            "-o",
+            str(out),
+            "--wait",
+            "0.2",
+        ]
+    )
+    deadline = time.monotonic() + 30
+    while not (out / f"{out.name}.mcap").exists() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    time.sleep(0.5)
+    p.send_signal(getattr(signal, sig))
+    assert p.wait(20) == 0
+    assert (out / "metadata.yaml").is_file()
+    assert bag.main(["info", str(out)]) == 0
