@@ -13,11 +13,15 @@ import json
 import time
 
 import numpy as np
+import torch
 
 from prr_control.impedance import ImpedanceController
 from prr_estimation.observer import MomentumObserver
 from prr_model.fast import FastModel
+from prr_model.kinematics import Kinematics
 from prr_model.params import load_params
+from prr_reaction.classifier import ContactClassifier, inputs
+from prr_reaction.features import features
 from prr_reaction.loop import InProcessLoop
 from prr_sim.scenario import load_scenario
 
@@ -37,6 +41,20 @@ def timed(fn, inputs) -> dict:
         fn(*args)
         out.append(time.perf_counter_ns() - t0)
     return stats(out)
+
+
+def torch_net(net):
+    """The same network in torch (float32, one thread), to compare inference costs."""
+    torch.set_num_threads(1)
+    layers = []
+    for i, (W, b) in enumerate(zip(net.weights, net.biases, strict=True)):
+        lin = torch.nn.Linear(*W.shape)
+        lin.weight.data = torch.tensor(W.T, dtype=torch.float32)
+        lin.bias.data = torch.tensor(b, dtype=torch.float32)
+        layers.append(lin)
+        if i < len(net.weights) - 1:
+            layers.append(torch.nn.Tanh())
+    return torch.nn.Sequential(*layers)
 
 
 def main() -> None:
@@ -72,8 +90,23 @@ def main() -> None:
             lambda: (loop.plant.step(np.zeros(3)), loop.plant.measure()), [()] * a.samples
         ),
     }
+    clf = ContactClassifier.load(fast_kin := Kinematics(params))
+    res["classifier_classify"] = timed(
+        lambda o: clf.classify(0, o.F_ext, o.x), [(o,) for o in ests]
+    )
+    f = features(ests[-1].F_ext, fast_kin.inverse(ests[-1].x, check=False))
+    xi = inputs(f, clf.clamp.feature_set, "clamp")
+    res["fnn1_numpy_forward"] = timed(lambda: clf.clamp.probabilities(xi), [()] * a.samples)
+    seq = torch_net(clf.clamp)
+    xt = torch.tensor((xi - clf.clamp.mean) / clf.clamp.std, dtype=torch.float32)[None]
+    with torch.no_grad():
+        res["fnn1_torch_forward"] = timed(lambda: torch.softmax(seq(xt), 1), [()] * a.samples)
     res["sum_of_graph_cores_us"] = round(
-        sum(res[k]["median_us"] for k in ("observer", "controller", "planner")), 2
+        sum(
+            res[k]["median_us"]
+            for k in ("observer", "controller", "planner", "classifier_classify")
+        ),
+        2,
     )
     print(json.dumps(res, indent=2))
 

@@ -40,10 +40,13 @@ def test_mass_matrix_symmetric_positive_definite(dyn, states):
 
 def test_mdot_equals_c_plus_ct(dyn, states):
     h = 1e-6
+    errs = []
     for x, xd in states:
         t = dyn.at_pose(x, xd)
         Md = (dyn.at_pose(x + h * xd, xd).M - dyn.at_pose(x - h * xd, xd).M) / (2 * h)
-        assert _rel(t.C + t.C.T, Md) < 1e-6
+        errs.append(_rel(t.C + t.C.T, Md))
+    print(f"Mdot = C + C^T: worst {max(errs):.1e} relative")
+    assert max(errs) < 1e-6
 
 
 def test_jacobian_derivative_matches_finite_differences(dyn, states):
@@ -114,14 +117,18 @@ def _set_state(model, data, idx, t):
 
 def test_model_matches_mujoco_tree_dynamics(mj, dyn, states):
     model, data, idx = mj
+    e_M = e_c = 0.0
     for x, xd in states:
         t = dyn.at_pose(x, xd)
         Jt = _set_state(model, data, idx, t)
         M_tree = np.zeros((model.nv, model.nv))
         mujoco.mj_fullM(model, data, M_tree)
-        assert _rel(Jt.T @ M_tree @ Jt, t.M) < 1e-6
+        e_M = max(e_M, _rel(Jt.T @ M_tree @ Jt, t.M))
         c_mj = Jt.T @ (data.qfrc_bias + M_tree @ _tree(t, idx, "Jdot") @ xd)
-        assert _rel(c_mj, t.c) < 1e-6
+        e_c = max(e_c, _rel(c_mj, t.c))
+    print(f"M_x vs MuJoCo {e_M:.1e}, c_x vs MuJoCo {e_c:.1e} (relative)")
+    assert e_M < 1e-6
+    assert e_c < 1e-6
 
 
 def test_constrained_forward_dynamics_matches_model(mj, dyn, states):
@@ -138,4 +145,5 @@ def test_constrained_forward_dynamics_matches_model(mj, dyn, states):
         xdd_model = dyn.forward_dynamics(t, F_m)
         err = np.linalg.norm(data.qacc[plat] - xdd_model) / np.linalg.norm(xdd_model)
         worst = max(worst, err)
+    print(f"constrained forward dynamics vs model: worst {worst:.2%}")
     assert worst < 0.02

@@ -37,6 +37,7 @@ def test_ik_then_dk_round_trip(kin, poses):
         tip = cfg.B + kin.l2[:, None] * np.stack([np.cos(phi2), np.sin(phi2)], axis=1)
         np.testing.assert_allclose(tip, cfg.C, atol=1e-12)
         np.testing.assert_allclose(wrap_angle(phi2 + cfg.qc - x[2]), 0.0, atol=1e-12)
+    print(f"IK then DK over {len(poses)} poses: worst {worst:.2e}")
     assert worst < 1e-9
 
 
@@ -62,14 +63,18 @@ def _rel_err(a, b):
 
 
 def test_jacobian_qx_and_xqa_match_finite_differences(kin, poses):
+    e_qx = e_xqa = 0.0
     for x in poses[:50]:
         cfg = kin.inverse(x)
         J = kin.jacobian_qx(cfg)
         J_fd = _fd(lambda y: kin.inverse(y, check=False).q, x)
-        assert _rel_err(J, J_fd) < 1e-6
+        e_qx = max(e_qx, _rel_err(J, J_fd))
         Jx = kin.jacobian_xqa(cfg)
         Jx_fd = _fd(lambda qa, x=x: kin.forward(qa, x0=x), cfg.qa)
-        assert _rel_err(Jx, Jx_fd) < 1e-6
+        e_xqa = max(e_xqa, _rel_err(Jx, Jx_fd))
+    print(f"J_q,x vs central differences {e_qx:.1e}, J_x,qa {e_xqa:.1e} (relative)")
+    assert e_qx < 1e-6
+    assert e_xqa < 1e-6
 
 
 @pytest.mark.parametrize(

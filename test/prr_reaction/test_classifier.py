@@ -63,8 +63,14 @@ def test_classifies_a_clamp_force_as_clamping(params):
 def test_node_publishes_the_class_of_the_sample_it_used(params):
     with InProcessNode(ClassifierNode) as n:
         for k in (3, 4):
-            n.node.on_wrench(convert.wrench_to_msg(k * 1_000_000, (15.0, 0.0, 0.0)))
-            n.node.on_pose(convert.pose_to_msg(k * 1_000_000, (0.0, 0.0, 0.0)))
+            n.node.on_estimate(
+                "wrench",
+                convert.wrench_from_msg,
+                convert.wrench_to_msg(k * 1_000_000, (15.0, 0.0, 0.0)),
+            )
+            n.node.on_estimate(
+                "pose", convert.pose_from_msg, convert.pose_to_msg(k * 1_000_000, (0.0, 0.0, 0.0))
+            )
         out = [status.classification_from_msg(m) for m in n.sent[topics.CLASSIFICATION]]
         assert [o[0] for o in out] == [3_000_000, 4_000_000]
         ref = ContactClassifier.load(Kinematics(params)).classify(4, (15.0, 0.0, 0.0), np.zeros(3))

@@ -36,7 +36,7 @@ def test_lever_closed_form_equals_moore_penrose():
 
 
 def test_distances_eq16():
-    F = np.array([0.0, 10.0, 2.0])  # line x = -0.2 (m = r x f = -0.2*... -> r = (-0.2, 0)?)
+    F = np.array([0.0, 10.0, 2.0])  # m = r x f: the line x = 0.2 m, parallel to y
     r = lever(F)
     pts = np.array([[r[0], 5.0], [r[0] + 0.1, 0.0], [r[0] - 0.3, 1.0]])
     np.testing.assert_allclose(line_distance(F, pts), [0.0, 0.1, 0.3], atol=1e-12)

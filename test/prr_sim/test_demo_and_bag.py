@@ -2,7 +2,6 @@
 
 import json
 
-import numpy as np
 import pytest
 
 from prr_msgs_py import topics
@@ -64,13 +63,14 @@ def test_qos_is_in_the_metadata(demo):
         for t in meta["topics_with_message_count"]
         if t["topic_metadata"]["name"] == topics.JOINT_STATES
     )
-    qos = js["topic_metadata"]["offered_qos_profiles"]
-    assert (qos[0]["reliability"] if isinstance(qos, list) else "reliable" in str(qos)) in (
-        1,
+    (qos,) = js["topic_metadata"]["offered_qos_profiles"]
+    assert (qos["reliability"], qos["durability"], qos["history"], qos["depth"]) == (
         "reliable",
-        True,
+        "volatile",
+        "keep_last",
+        100,
     )
-    assert np.isfinite(js["message_count"])
+    assert js["message_count"] >= round(DURATION / 1e-3) + 1
 
 
 @pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])

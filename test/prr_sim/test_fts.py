@@ -1,7 +1,5 @@
 """Contact metrics from the force-torque sensor signal and the planner's events."""
 
-import math
-
 import numpy as np
 import pytest
 
@@ -36,4 +34,3 @@ def test_open_contact_has_no_end():
 def test_unknown_region():
     with pytest.raises(ValueError, match="body region"):
         ContactEvaluator(1e-3, "elbow_of_an_elephant")
-    assert math.isnan(float("nan"))

@@ -26,8 +26,8 @@ from rclpy.node import Node
 from prr_model.dynamics import COULOMB_EPS
 from prr_model.kinematics import WorkspaceError
 from prr_model.params import load_params
-from prr_msgs_py import convert, qos, stamps, topics
-from prr_msgs_py.node_tools import FaultCounter, declare, run_node
+from prr_msgs_py import convert, stamps, topics
+from prr_msgs_py.node_tools import FaultCounter, declare, publisher, run_node, subscription
 
 from .impedance import (
     MAX_STIFFNESS,
@@ -94,21 +94,11 @@ class ControllerNode(Node):
         self.last_js = -1
         self.safe_count = 0
         self.commanded = False
-        self.pub = self.create_publisher(
-            topics.TOPIC_TYPES[topics.JOINT_COMMAND], topics.JOINT_COMMAND, qos.COMMAND_QOS
-        )
-        self.create_subscription(
-            topics.TOPIC_TYPES[topics.JOINT_STATES],
-            topics.JOINT_STATES,
-            self.on_joint_state,
-            qos.STATE_QOS,
-        )
-        self.create_subscription(
-            topics.TOPIC_TYPES[topics.DESIRED_TRAJECTORY],
-            topics.DESIRED_TRAJECTORY,
-            self.on_setpoint,
-            qos.COMMAND_QOS,
-        )
+        self._imp_key: tuple | None = None
+        self._imp: Impedance | None = None
+        self.pub = publisher(self, topics.JOINT_COMMAND)
+        subscription(self, topics.JOINT_STATES, self.on_joint_state)
+        subscription(self, topics.DESIRED_TRAJECTORY, self.on_setpoint)
         self.create_timer(0.01, self.check_timeout, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._cmd = topics.TOPIC_TYPES[topics.JOINT_COMMAND]()
         self.get_logger().info(f"sync {self.sync}; adds no delay (commands the sample it measured)")
@@ -131,11 +121,7 @@ class ControllerNode(Node):
             return
         try:
             _, x, xd, xdd, imp = convert.setpoint_from_msg(msg)
-            impedance = (
-                Impedance() if imp is None else Impedance(imp[0], tuple(imp[1]), tuple(imp[2]))
-            )
-            impedance = impedance.validated(self.ctl.max_stiffness)
-            entry = (x, xd, xdd, impedance)
+            entry = (x, xd, xdd, self.impedance(imp))
         except (convert.MessageError, CommandError) as exc:
             self.faults("rejected set-point", str(exc))
             entry = None
@@ -144,6 +130,16 @@ class ControllerNode(Node):
             s, q, qd, _ = self.pending
             self.pending = None
             self.command(s, q, qd, entry)
+
+    def impedance(self, imp) -> Impedance:
+        """The validated impedance of a set-point; the planner repeats it for many samples,
+        so the last one is kept instead of validated again (CommandError if invalid)."""
+        key = None if imp is None else (int(imp[0]), tuple(imp[1]), tuple(imp[2]))
+        if key != self._imp_key or self._imp is None:
+            raw = Impedance() if key is None else Impedance(*key)
+            self._imp = raw.validated(self.ctl.max_stiffness)
+            self._imp_key = key
+        return self._imp
 
     def on_joint_state(self, msg) -> None:
         """Command the sample of this joint state (now, or when its set-point arrives)."""

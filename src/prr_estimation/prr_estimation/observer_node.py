@@ -15,8 +15,8 @@ from rclpy.node import Node
 from prr_model.dynamics import COULOMB_EPS
 from prr_model.kinematics import WorkspaceError
 from prr_model.params import load_params
-from prr_msgs_py import convert, qos, topics
-from prr_msgs_py.node_tools import FaultCounter, declare, run_node
+from prr_msgs_py import convert, topics
+from prr_msgs_py.node_tools import FaultCounter, declare, publisher, run_node, subscription
 
 from .observer import DEFAULT_GAIN, MomentumObserver
 
@@ -38,23 +38,10 @@ class ObserverNode(Node):
         self.observer = MomentumObserver(params, gain=gain, coulomb_eps=eps, friction=friction)
         self.faults = FaultCounter(self.get_logger())
         self.last_stamp = -1
-        self.pub_pose = self.create_publisher(
-            topics.TOPIC_TYPES[topics.EST_PLATFORM_POSE], topics.EST_PLATFORM_POSE, qos.STATE_QOS
-        )
-        self.pub_twist = self.create_publisher(
-            topics.TOPIC_TYPES[topics.EST_PLATFORM_TWIST], topics.EST_PLATFORM_TWIST, qos.STATE_QOS
-        )
-        self.pub_wrench = self.create_publisher(
-            topics.TOPIC_TYPES[topics.EST_EXTERNAL_WRENCH],
-            topics.EST_EXTERNAL_WRENCH,
-            qos.STATE_QOS,
-        )
-        self.create_subscription(
-            topics.TOPIC_TYPES[topics.JOINT_STATES],
-            topics.JOINT_STATES,
-            self.on_joint_state,
-            qos.STATE_QOS,
-        )
+        self.pub_pose = publisher(self, topics.EST_PLATFORM_POSE)
+        self.pub_twist = publisher(self, topics.EST_PLATFORM_TWIST)
+        self.pub_wrench = publisher(self, topics.EST_EXTERNAL_WRENCH)
+        subscription(self, topics.JOINT_STATES, self.on_joint_state)
         self._msgs = (
             topics.TOPIC_TYPES[topics.EST_PLATFORM_POSE](),
             topics.TOPIC_TYPES[topics.EST_PLATFORM_TWIST](),

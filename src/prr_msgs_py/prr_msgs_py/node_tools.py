@@ -127,3 +127,33 @@ class StampSync:
             for s in [s for s in d if s < stamp]:
                 del d[s]
         return out
+
+    def feed(self, name: str, convert, msg, faults: FaultCounter) -> tuple[int, dict] | None:
+        """Convert a message with ``convert`` (-> (stamp, value)) and :meth:`add` it.
+
+        A message that does not convert is counted in ``faults`` as ``rejected <name>``.
+        Returns ``(stamp, {name: value})`` once the stamp is complete.
+        """
+        from .convert import MessageError
+
+        try:
+            stamp, value = convert(msg)
+        except MessageError as exc:
+            faults(f"rejected {name}", str(exc))
+            return None
+        got = self.add(name, stamp, value)
+        return None if got is None else (stamp, got)
+
+
+def publisher(node: Node, topic: str):
+    """A publisher on one of the graph's topics, with its message type and QoS."""
+    from .topics import TOPIC_QOS, TOPIC_TYPES
+
+    return node.create_publisher(TOPIC_TYPES[topic], topic, TOPIC_QOS[topic])
+
+
+def subscription(node: Node, topic: str, callback):
+    """A subscription to one of the graph's topics, with its message type and QoS."""
+    from .topics import TOPIC_QOS, TOPIC_TYPES
+
+    return node.create_subscription(TOPIC_TYPES[topic], topic, callback, TOPIC_QOS[topic])

@@ -11,8 +11,16 @@ from rclpy.node import Node
 
 from prr_model.kinematics import Kinematics
 from prr_model.params import load_params
-from prr_msgs_py import convert, qos, status, topics
-from prr_msgs_py.node_tools import FaultCounter, ParameterError, StampSync, declare, run_node
+from prr_msgs_py import convert, status, topics
+from prr_msgs_py.node_tools import (
+    FaultCounter,
+    ParameterError,
+    StampSync,
+    declare,
+    publisher,
+    run_node,
+    subscription,
+)
 
 from .classifier import MODEL_DIR, ContactClassifier
 
@@ -32,21 +40,14 @@ class ClassifierNode(Node):
         self.faults = FaultCounter(self.get_logger())
         self.sync = StampSync(("pose", "wrench"))
         self.last = -1
-        self.pub = self.create_publisher(
-            topics.TOPIC_TYPES[topics.CLASSIFICATION], topics.CLASSIFICATION, qos.STATE_QOS
-        )
-        self.create_subscription(
-            topics.TOPIC_TYPES[topics.EST_PLATFORM_POSE],
-            topics.EST_PLATFORM_POSE,
-            self.on_pose,
-            qos.STATE_QOS,
-        )
-        self.create_subscription(
-            topics.TOPIC_TYPES[topics.EST_EXTERNAL_WRENCH],
-            topics.EST_EXTERNAL_WRENCH,
-            self.on_wrench,
-            qos.STATE_QOS,
-        )
+        self.pub = publisher(self, topics.CLASSIFICATION)
+        for topic, kind, conv in (
+            (topics.EST_PLATFORM_POSE, "pose", convert.pose_from_msg),
+            (topics.EST_EXTERNAL_WRENCH, "wrench", convert.wrench_from_msg),
+        ):
+            subscription(
+                self, topic, lambda m, kind=kind, conv=conv: self.on_estimate(kind, conv, m)
+            )
         self._msg = topics.TOPIC_TYPES[topics.CLASSIFICATION]()
         c = self.classifier
         self.get_logger().info(
@@ -54,27 +55,12 @@ class ClassifierNode(Node):
             f"chain {c.chain.feature_set} {[w.shape[1] for w in c.chain.weights]}; output for the sample it used"
         )
 
-    def on_pose(self, msg) -> None:
-        """Store the estimated pose of a sample."""
-        try:
-            stamp, x = convert.pose_from_msg(msg)
-        except convert.MessageError as exc:
-            self.faults("rejected pose", str(exc))
+    def on_estimate(self, kind: str, conv, msg) -> None:
+        """Collect pose and wrench of a sample; classify when both are there."""
+        done = self.sync.feed(kind, conv, msg, self.faults)
+        if done is None:
             return
-        self._try(stamp, self.sync.add("pose", stamp, x))
-
-    def on_wrench(self, msg) -> None:
-        """Store the estimated external wrench of a sample."""
-        try:
-            stamp, F = convert.wrench_from_msg(msg)
-        except convert.MessageError as exc:
-            self.faults("rejected wrench", str(exc))
-            return
-        self._try(stamp, self.sync.add("wrench", stamp, F))
-
-    def _try(self, stamp: int, got: dict | None) -> None:
-        if got is None:
-            return
+        stamp, got = done
         x, F = got["pose"], got["wrench"]
         if stamp == self.last:  # re-sent sample: answer again
             self.pub.publish(self._msg)

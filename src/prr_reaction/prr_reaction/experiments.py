@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from prr_model.kinematics import BodyPoint, Kinematics
+from prr_model.kinematics import Kinematics
 from prr_model.params import load_params
 from prr_sim.contact import ClampObject
 from prr_sim.fts import ContactMetrics, evaluate
@@ -139,25 +139,12 @@ def effective_mass(params, plant: Plant, contact) -> tuple[float, float]:
     t = Dynamics(params, kin).terms(cfg, np.zeros(3))
     Minv = np.linalg.inv(t.M)
 
-    def jac(c):
-        if c.body == "platform":
-            r = c.point - x[:2]
-            return np.array([[1.0, 0.0, -r[1]], [0.0, 1.0, r[0]]])
-        chain, link = int(c.body[5]) - 1, c.body[-5:]
-        base = cfg.A[chain] if link == "link1" else cfg.B[chain]
-        phi = kin.psi[chain] + cfg.qa[chain] + (cfg.qp[chain] if link == "link2" else 0.0)
-        e = np.array([math.cos(phi), math.sin(phi)])
-        rel = c.point - base
-        return kin.point_jacobian_x(
-            cfg, BodyPoint(link, chain, (float(rel @ e), float(e[0] * rel[1] - e[1] * rel[0])))
-        )
-
     first = contact[0]
     n = first.force / np.linalg.norm(first.force)
-    J = jac(first)
+    J = plant.contact_jacobian(first, cfg)
     v = -float(n @ plant.point_velocity(first.body, first.point))
     if len(contact) == 2:  # clamping: relative motion of the two jaws
-        J = J - jac(contact[1])
+        J = J - plant.contact_jacobian(contact[1], cfg)
         v = -float(
             n
             @ (

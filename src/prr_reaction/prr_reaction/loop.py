@@ -39,7 +39,6 @@ class LoopLog:
     x_true: np.ndarray  # (n, 3) plant pose
     x_est: np.ndarray  # (n, 3) observer pose
     F_est: np.ndarray  # (n, 3) observer F^_ext
-    F_true: np.ndarray  # (n, 3) ground-truth external wrench in platform coordinates
     f_contact: np.ndarray  # (n,) contact force magnitude at the partner's sensor
     x_d: np.ndarray  # (n, 3) set-point used by the controller
     tau: np.ndarray  # (n, 3) commanded torques
@@ -100,15 +99,11 @@ class InProcessLoop:
     def run(self, duration: float | None = None) -> LoopLog:
         """Run for ``duration`` s of simulated time (default: the scenario's)."""
         n = round((self.scenario.duration if duration is None else duration) / self.plant.dt)
-        rec = {
-            k: []
-            for k in ("t", "x_true", "x_est", "F_est", "F_true", "f", "x_d", "tau", "mode", "loop")
-        }
+        rec = {k: [] for k in ("t", "x_true", "x_est", "F_est", "f", "x_d", "tau", "mode", "loop")}
         for _ in range(n):
             gt = self.plant.ground_truth()
             rec["t"].append(self.plant.time)
             rec["x_true"].append(gt.pose)
-            rec["F_true"].append(self.plant.contact_wrench_on_platform_coordinates())
             rec["f"].append(gt.sensor.magnitude if gt.sensor is not None else 0.0)
             rec["loop"].append(gt.loop_error)
             rec["x_d"].append(self.setpoint.x)
@@ -123,7 +118,6 @@ class InProcessLoop:
             x_true=a["x_true"],
             x_est=a["x_est"],
             F_est=a["F_est"],
-            F_true=a["F_true"],
             f_contact=a["f"],
             x_d=a["x_d"],
             tau=a["tau"],

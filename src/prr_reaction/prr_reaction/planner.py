@@ -36,6 +36,7 @@ import numpy as np
 from prr_control.impedance import NOMINAL_STIFFNESS, Impedance, Mode
 from prr_model.kinematics import Kinematics
 
+from . import features
 from .features import direction
 from .trajectory import Limits, Segment, TaskTrajectory
 
@@ -328,7 +329,9 @@ class ReactivePlanner:
         """dq_p,i/dx_r (3,) at pose x: the x_r column of the elbow rows of J_q,x."""
         if self.kin is None:
             raise RuntimeError("structure opening needs the planner's kinematics")
-        return self.kin.chain_jacobians(self.kin.inverse(np.asarray(x), check=False))[:, 1, 2]
+        return features.elbow_gradient(
+            kin=self.kin, cfg=self.kin.inverse(np.asarray(x), check=False)
+        )
 
     def _setpoint(self, nxt: int, F: np.ndarray, x: np.ndarray) -> Setpoint:
         cfg = self.reaction

@@ -28,8 +28,16 @@ from std_srvs.srv import Trigger
 from prr_control.impedance import NOMINAL_STIFFNESS
 from prr_model.kinematics import Kinematics
 from prr_model.params import load_params
-from prr_msgs_py import convert, qos, status, topics
-from prr_msgs_py.node_tools import FaultCounter, ParameterError, StampSync, declare, run_node
+from prr_msgs_py import convert, status, topics
+from prr_msgs_py.node_tools import (
+    FaultCounter,
+    ParameterError,
+    StampSync,
+    declare,
+    publisher,
+    run_node,
+    subscription,
+)
 from prr_sim.scenario import ScenarioError, load_scenario
 
 from .loop import task_limits
@@ -138,31 +146,17 @@ class PlannerNode(Node):
         self.started = False
         self.sent: list[Setpoint] = []
         self.n_events = 0
-        self.pub = self.create_publisher(
-            topics.TOPIC_TYPES[topics.DESIRED_TRAJECTORY],
-            topics.DESIRED_TRAJECTORY,
-            qos.COMMAND_QOS,
-        )
-        self.pub_events = self.create_publisher(
-            topics.TOPIC_TYPES[topics.PLANNER_EVENTS], topics.PLANNER_EVENTS, qos.EVENT_QOS
-        )
+        self.pub = publisher(self, topics.DESIRED_TRAJECTORY)
+        self.pub_events = publisher(self, topics.PLANNER_EVENTS)
         for topic, kind, conv in (
             (topics.EST_PLATFORM_POSE, "pose", convert.pose_from_msg),
             (topics.EST_PLATFORM_TWIST, "twist", convert.twist_from_msg),
             (topics.EST_EXTERNAL_WRENCH, "wrench", convert.wrench_from_msg),
         ):
-            self.create_subscription(
-                topics.TOPIC_TYPES[topic],
-                topic,
-                lambda m, kind=kind, conv=conv: self.on_estimate(kind, conv, m),
-                qos.STATE_QOS,
+            subscription(
+                self, topic, lambda m, kind=kind, conv=conv: self.on_estimate(kind, conv, m)
             )
-        self.create_subscription(
-            topics.TOPIC_TYPES[topics.CLASSIFICATION],
-            topics.CLASSIFICATION,
-            self.on_classification,
-            qos.STATE_QOS,
-        )
+        subscription(self, topics.CLASSIFICATION, self.on_classification)
         self.create_service(Trigger, topics.RESUME_SERVICE, self.on_resume)
         self.create_timer(
             0.005, self.check_classifier, clock=Clock(clock_type=ClockType.STEADY_TIME)
@@ -177,13 +171,9 @@ class PlannerNode(Node):
     # ------------------------------------------------------------------ inputs
     def on_estimate(self, kind: str, conv, msg) -> None:
         """Collect pose, twist and wrench of a sample; plan when all three are there."""
-        try:
-            stamp, value = conv(msg)
-        except convert.MessageError as exc:
-            self.faults(f"rejected {kind}", str(exc))
-            return
-        got = self.sync.add(kind, stamp, value)
-        if got is not None:
+        done = self.sync.feed(kind, conv, msg, self.faults)
+        if done is not None:
+            stamp, got = done
             self.on_sample(stamp, got["wrench"], got["pose"], got["twist"])
 
     def on_classification(self, msg) -> None:

@@ -13,14 +13,19 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 
-from prr_msgs_py import convert, qos, stamps, status, topics
-from prr_msgs_py.node_tools import FaultCounter, ParameterError, declare, run_node
+from prr_msgs_py import convert, stamps, status, topics
+from prr_msgs_py.node_tools import (
+    FaultCounter,
+    ParameterError,
+    declare,
+    publisher,
+    run_node,
+    subscription,
+)
 
 from .contact import ISO_BODY_REGIONS
 from .fts import ContactEvaluator, ContactMetrics
 from .scenario import ScenarioError, load_scenario
-
-CONTACT_METRICS = topics.CONTACT_METRICS
 
 
 class FtsNode(Node):
@@ -56,19 +61,9 @@ class FtsNode(Node):
         self.eval = ContactEvaluator(self.dt, region)
         self.faults = FaultCounter(self.get_logger())
         self.last = -1
-        self.pub = self.create_publisher(DiagnosticArray, CONTACT_METRICS, qos.EVENT_QOS)
-        self.create_subscription(
-            topics.TOPIC_TYPES[topics.GT_CONTACT_WRENCH],
-            topics.GT_CONTACT_WRENCH,
-            self.on_wrench,
-            qos.STATE_QOS,
-        )
-        self.create_subscription(
-            topics.TOPIC_TYPES[topics.PLANNER_EVENTS],
-            topics.PLANNER_EVENTS,
-            self.on_event,
-            qos.EVENT_QOS,
-        )
+        self.pub = publisher(self, topics.CONTACT_METRICS)
+        subscription(self, topics.GT_CONTACT_WRENCH, self.on_wrench)
+        subscription(self, topics.PLANNER_EVENTS, self.on_event)
 
     def on_wrench(self, msg) -> None:
         """One sensor sample."""

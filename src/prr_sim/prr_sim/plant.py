@@ -314,21 +314,23 @@ class Plant:
             self.partner, segs, phis, self.geom, self.point_velocity, self.params.elbow_sign
         )
 
+    def contact_jacobian(self, c: ContactForce, cfg) -> np.ndarray:
+        """J_xC,x (2, 3) of the world point where contact ``c`` acts, at configuration cfg."""
+        if c.body == "platform":
+            r = c.point - cfg.x[:2]
+            return np.array([[1.0, 0.0, -r[1]], [0.0, 1.0, r[0]]])
+        chain, link = int(c.body[5]) - 1, c.body[-5:]
+        base = cfg.A[chain] if link == "link1" else cfg.B[chain]
+        phi = self.kin.psi[chain] + cfg.qa[chain] + (cfg.qp[chain] if link == "link2" else 0.0)
+        rel = c.point - base
+        e = np.array([np.cos(phi), np.sin(phi)])
+        offset = (float(rel @ e), float(cross2(e, rel)))
+        return self.kin.point_jacobian_x(cfg, BodyPoint(link, chain, offset))
+
     def contact_wrench_on_platform_coordinates(self) -> np.ndarray:
         """Ground-truth F_ext in platform coordinates: sum of J_xC,x^T f over the contacts."""
-        x = self.data.qpos[self._x]
-        cfg = self.kin.inverse(x, check=False)
+        cfg = self.kin.inverse(self.data.qpos[self._x], check=False)
         F = np.zeros(3)
         for c in self.contacts + self._held_forces():
-            if c.body == "platform":
-                F += np.array([c.force[0], c.force[1], cross2(c.point - x[:2], c.force)])
-                continue
-            chain, link = int(c.body[5]) - 1, c.body[-5:]
-            base = cfg.A[chain] if link == "link1" else cfg.B[chain]
-            phi = self.kin.psi[chain] + cfg.qa[chain] + (cfg.qp[chain] if link == "link2" else 0.0)
-            rel = c.point - base
-            e = np.array([np.cos(phi), np.sin(phi)])
-            offset = (float(rel @ e), float(cross2(e, rel)))
-            J = self.kin.point_jacobian_x(cfg, BodyPoint(link, chain, offset))
-            F += J.T @ c.force
+            F += self.contact_jacobian(c, cfg).T @ c.force
         return F

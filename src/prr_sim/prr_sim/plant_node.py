@@ -28,9 +28,16 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 from prr_model.params import load_params
-from prr_msgs_py import convert, qos, stamps, topics
+from prr_msgs_py import convert, stamps, topics
 from prr_msgs_py.names import FRAME_FTS
-from prr_msgs_py.node_tools import FaultCounter, ParameterError, declare, run_node
+from prr_msgs_py.node_tools import (
+    FaultCounter,
+    ParameterError,
+    declare,
+    publisher,
+    run_node,
+    subscription,
+)
 
 from .plant import Plant, Realism
 from .scenario import ScenarioError, load_scenario
@@ -103,28 +110,13 @@ class PlantNode(Node):
         self.max_samples = round(self.duration / self.plant.dt) if self.duration > 0 else None
 
         self.faults = FaultCounter(self.get_logger())
-        self.pub_clock = self.create_publisher(
-            topics.TOPIC_TYPES[topics.CLOCK], topics.CLOCK, qos.CLOCK_QOS
-        )
-        self.pub_js = self.create_publisher(
-            topics.TOPIC_TYPES[topics.JOINT_STATES], topics.JOINT_STATES, qos.STATE_QOS
-        )
-        self.pub_pose = self.create_publisher(
-            topics.TOPIC_TYPES[topics.GT_PLATFORM_POSE], topics.GT_PLATFORM_POSE, qos.STATE_QOS
-        )
-        self.pub_twist = self.create_publisher(
-            topics.TOPIC_TYPES[topics.GT_PLATFORM_TWIST], topics.GT_PLATFORM_TWIST, qos.STATE_QOS
-        )
-        self.pub_wrench = self.create_publisher(
-            topics.TOPIC_TYPES[topics.GT_CONTACT_WRENCH], topics.GT_CONTACT_WRENCH, qos.STATE_QOS
-        )
+        self.pub_clock = publisher(self, topics.CLOCK)
+        self.pub_js = publisher(self, topics.JOINT_STATES)
+        self.pub_pose = publisher(self, topics.GT_PLATFORM_POSE)
+        self.pub_twist = publisher(self, topics.GT_PLATFORM_TWIST)
+        self.pub_wrench = publisher(self, topics.GT_CONTACT_WRENCH)
         self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        self.sub_cmd = self.create_subscription(
-            topics.TOPIC_TYPES[topics.JOINT_COMMAND],
-            topics.JOINT_COMMAND,
-            self._on_command,
-            qos.COMMAND_QOS,
-        )
+        self.sub_cmd = subscription(self, topics.JOINT_COMMAND, self._on_command)
         self._msgs = {
             "clock": topics.TOPIC_TYPES[topics.CLOCK](),
             "js": topics.TOPIC_TYPES[topics.JOINT_STATES](),
