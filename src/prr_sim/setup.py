@@ -28,6 +28,8 @@ setup(
             "demo = prr_sim.demo:main",
             "fts_evaluator = prr_sim.fts_node:main",
             "prr_bag = prr_sim.bag:main",
+            "udp_device = prr_sim.udp_device:main",
+            "bridge_demo = prr_sim.bridge_demo:main",
         ]
     },
 )
