@@ -171,7 +171,7 @@ def test_watchdog_trips_after_timeout_sends_safe_stop_and_publishes_nothing_stal
         c.rx(n + 1, n)
     assert core.poll(10.5)[0] is None  # not armed yet: no command went out
     command(core, 9, now=10.0095)
-    last = 10.0 + 9e-3
+    last = 10.0095  # armed by the command: the silence counts from then (sample 9 came earlier)
     assert core.poll(last + 0.019)[0] is None and core.link is Link.RUNNING
     assert 0.0005 < core.next_wakeup(last + 0.019) <= 0.0011
     safe, ev = core.poll(last + 0.0201)
@@ -220,6 +220,15 @@ def test_a_stalled_host_trips_before_it_looks_at_what_queued():
     batch = [(state(6 + i, 5 + i), PEER) for i in range(30)]
     out, _ = core.on_datagrams(batch, now, WALL0 + 34 * 10**6)
     assert [s.sample for s in out] == [34]
+
+
+def test_arming_late_does_not_trip_at_once():
+    core = make()
+    c = Clock(core)
+    c.rx(1, 0)  # at t = 10.0; the graph answers only 50 ms later (start-up)
+    assert p.parse_command(command(core, 0, now=10.05)).sample == 0
+    assert core.poll(10.06)[0] is None and core.link is Link.RUNNING
+    assert core.poll(10.0701)[0] is not None  # 20 ms after arming
 
 
 def test_rearm_refused_while_the_target_is_silent():

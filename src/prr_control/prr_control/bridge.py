@@ -21,7 +21,8 @@ Rules (see ``docs/protocol.md`` for the datagrams):
   drift). A datagram later than ``max_age`` is stale and dropped (a host that stalled
   does not publish what queued up meanwhile). After a trip only the newest queued
   datagram is used.
-- Watchdog: armed by the first forwarded command. No valid, fresh datagram for
+- Watchdog: armed by the first forwarded command (the silence is counted from then or
+  from the last valid datagram, whichever is later). No valid, fresh datagram for
   ``timeout`` -> tripped: nothing is published (there is nothing fresh), every torque
   command is dropped, and a ``CMD_SAFE_STOP`` datagram goes to the target at once and
   every ``safe_period`` while it stays silent. With ``latch`` the safe stop stays after
@@ -375,7 +376,9 @@ class BridgeCore:
         except proto.ProtocolError as exc:
             self.faults(f"rejected torque command: {exc.reason}", exc.detail)
             return None
-        self.armed = True
+        if not self.armed:  # the loop is closed from now on: the target must keep sending
+            self.armed = True
+            self.last_valid = max(self.last_valid or now, now)
         self.forwarded += 1
         return data
 

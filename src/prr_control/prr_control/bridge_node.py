@@ -37,6 +37,7 @@ import time
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock, ClockType
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from std_srvs.srv import Trigger
 
@@ -134,6 +135,13 @@ class BridgeNode(Node):
             0,
             100,
         )
+        self.executor_kind = declare(
+            self,
+            "executor",
+            "single",
+            "executor of the command subscription: single-threaded or the experimental events one",
+            choices=("single", "events"),
+        )
         self.diag_period = declare(
             self, "diagnostics_period", 1.0, "wall s between /diagnostics", 0.01, 60.0
         )
@@ -185,6 +193,7 @@ class BridgeNode(Node):
         self.publish_latency: collections.deque[float] = collections.deque(maxlen=20000)
         self.command_latency: collections.deque[float] = collections.deque(maxlen=20000)
         self.round_trip: collections.deque[float] = collections.deque(maxlen=20000)
+        self.wake_delay_max = 0.0  # s the reader woke after its select timeout, worst
         self._subscribed = self.min_subscribers == 0
         self.held_back = 0  # samples not published while waiting for subscribers
         self._stop = threading.Event()
@@ -200,8 +209,9 @@ class BridgeNode(Node):
     def _read_loop(self) -> None:
         sock = self.sock
         while not self._stop.is_set():
+            t_call = time.monotonic()
             with self.lock:
-                wait = self.core.next_wakeup(time.monotonic())
+                wait = self.core.next_wakeup(t_call)
             try:
                 ready, _, _ = select.select([sock], [], [], wait)
             except (OSError, ValueError):
@@ -209,6 +219,8 @@ class BridgeNode(Node):
             batch = []
             wall_ns = time.time_ns()
             now = time.monotonic()
+            if not ready:  # woke by the timeout: how late (the host's scheduling)
+                self.wake_delay_max = max(self.wake_delay_max, now - t_call - wait)
             if ready:
                 while True:
                     try:
@@ -320,6 +332,7 @@ class BridgeNode(Node):
             values = {**self.core.stats(), **self.faults.counts}
             trip_delays = list(self.core.trip_delays)
         values |= {k: f"{v:.1f}" for k, v in self.latency_stats().items()}
+        values["reader_wake_delay_max_us"] = f"{self.wake_delay_max * 1e6:.0f}"
         if trip_delays:
             values["last_trip_after_ms"] = f"{trip_delays[-1] * 1e3:.2f}"
         link = values["link"]
@@ -352,8 +365,23 @@ class BridgeNode(Node):
             f"{s['rx_duplicates']}, old {s['rx_old']}; rejected {faults or 0}; latency us "
             f"publish p50 {lat['publish_latency_p50_us']:.0f} p99 {lat['publish_latency_p99_us']:.0f}, "
             f"command p50 {lat['command_latency_p50_us']:.0f} p99 {lat['command_latency_p99_us']:.0f}, "
-            f"round trip p50 {lat['round_trip_p50_us']:.0f} p99 {lat['round_trip_p99_us']:.0f}"
+            f"round trip p50 {lat['round_trip_p50_us']:.0f} p99 {lat['round_trip_p99_us']:.0f}, "
+            f"reader wake delay max {self.wake_delay_max * 1e6:.0f}"
         )
+
+    def spin(self) -> None:
+        """Spin the command subscription, the service and the timer until shutdown."""
+        if self.executor_kind == "events":
+            from rclpy.experimental import EventsExecutor
+
+            ex = EventsExecutor(context=self.context)
+        else:
+            ex = SingleThreadedExecutor(context=self.context)
+        ex.add_node(self)
+        try:
+            ex.spin()
+        finally:
+            ex.shutdown(timeout_sec=0.5)
 
     def close(self) -> None:
         """Stop the reader, command the safe stop, close the socket (idempotent)."""
@@ -376,7 +404,7 @@ class BridgeNode(Node):
 
 def main(args=None) -> int:
     """Entry point of ``ros2 run prr_control hardware_bridge``."""
-    return run_node(BridgeNode, args=args)
+    return run_node(BridgeNode, spin=lambda n: n.spin(), args=args)
 
 
 if __name__ == "__main__":

@@ -188,8 +188,13 @@ def run_bridge(
     jitter: float = 0.0,
     stamp_origin: str = "wall",
     ready_timeout: float = 60.0,
+    timeout: float | None = None,
 ) -> dict:
-    """The graph with ``hardware_bridge`` + ``udp_device``; contacts, summaries, logs."""
+    """The graph with ``hardware_bridge`` + ``udp_device``; contacts, summaries, logs.
+
+    ``timeout`` is the bridge's watchdog and maximum age (wall s; default 20 ms times the
+    time scale).
+    """
     metrics = out / "bridge_contacts.json"
     metrics.unlink(missing_ok=True)
     dev_port, br_port = free_ports(2)
@@ -206,8 +211,8 @@ def run_bridge(
         {
             "port": br_port,
             "peer_port": dev_port,
-            "timeout": 0.02 * s,
-            "max_age": 0.02 * s,
+            "timeout": 0.02 * s if timeout is None else timeout,
+            "max_age": 0.02 * s if timeout is None else timeout,
             "safe_period": min(0.01 * s, 1.0),
             "stamp_origin": stamp_origin,
             "time_scale": float(s),

@@ -286,6 +286,8 @@ def run_device(a: argparse.Namespace) -> dict:
     s_lo, s_hi = (round(v / plant.dt) if math.isfinite(v) else None for v in silence)
     cnt = collections.Counter()
     lateness: list[float] = []
+    sent_at: dict[int, float] = {}  # sample -> monotonic s its state first went out
+    rtt: list[float] = []  # state sent -> the command answering it received (s)
     first_safe_after_silence = None
     first_zero_after_silence = None
     silence_t0 = None
@@ -302,7 +304,7 @@ def run_device(a: argparse.Namespace) -> dict:
             cnt["states_dropped"] += 1
             return
         order += 1
-        heapq.heappush(out_q, (t, order, data))
+        heapq.heappush(out_q, (t, order, data, plant.sample))
 
     def pump(until: float) -> None:
         """Send, receive and deliver until ``until`` (monotonic s)."""
@@ -310,15 +312,22 @@ def run_device(a: argparse.Namespace) -> dict:
         while True:
             now = time.monotonic()
             while out_q and out_q[0][0] <= now:
-                _, _, data = heapq.heappop(out_q)
+                _, _, data, n = heapq.heappop(out_q)
                 try:
                     sock.sendto(data, peer)
                     cnt["states_sent"] += 1
+                    sent_at.setdefault(n, time.monotonic())
                 except OSError:
                     cnt["send_errors"] += 1
             while in_q and in_q[0][0] <= now:
                 _, _, data = heapq.heappop(in_q)
-                cnt["rx_" + core.on_command(data, now).replace(" ", "_")] += 1
+                verdict = core.on_command(data, now)
+                cnt["rx_" + verdict.replace(" ", "_")] += 1
+                if verdict == "accepted" and core.cmd.sample in sent_at:
+                    rtt.append(now - sent_at[core.cmd.sample])
+                    if len(sent_at) > 2000:
+                        for k in [k for k in sent_at if k < core.cmd.sample - 1000]:
+                            del sent_at[k]
             if now >= until or stop:
                 return
             wake = min(until, out_q[0][0] if out_q else until, in_q[0][0] if in_q else until)
@@ -380,6 +389,7 @@ def run_device(a: argparse.Namespace) -> dict:
     sock.close()
     wall = time.monotonic() - t0
     late = np.asarray(lateness) * 1e6 if lateness else np.zeros(1)
+    rt = np.asarray(rtt) * 1e6 if rtt else np.zeros(1)
     ages = dict(sorted(core.ages.items()))
     n_age = sum(ages.values())
     summary = {
@@ -394,6 +404,13 @@ def run_device(a: argparse.Namespace) -> dict:
             "p99": float(np.percentile(late, 99)),
             "max": float(late.max()),
         },
+        "round_trip_us": {
+            "p50": float(np.percentile(rt, 50)),
+            "p90": float(np.percentile(rt, 90)),
+            "p99": float(np.percentile(rt, 99)),
+            "max": float(rt.max()),
+        },
+        "within_one_sample": float(np.mean(rt <= dt_wall * 1e6)) if rtt else 0.0,
         "commands_accepted": core.accepted,
         "command_rejects": dict(core.rejects),
         "zero_torque_steps": core.zero_torque_steps,
