@@ -1,26 +1,46 @@
-"""``prr_bag``: record, inspect and plot the graph's topics as rosbag2 (MCAP) bags.
+"""``prr_bag``: record, inspect, repair and plot the graph's topics as rosbag2 (MCAP) bags.
 
     prr_bag record [-o DIR] [TOPIC ...]    record (all graph topics by default) until SIGINT/SIGTERM
     prr_bag info BAG                       topics, types, counts, rates, duration
+    prr_bag recover BAG [-o DIR]           a complete bag from one whose recorder was killed
     prr_bag plot BAG [-o PNG]              contact force, F^_ext, pose and mode over time
 
 Recording uses rosbags with the MCAP storage plugin and writes the raw bytes each
 subscription received (no re-serialisation), with every topic's QoS in the metadata, so
 ``ros2 bag info``/``play`` on Jazzy read the bag. Timestamps are the recorder's clock at
 reception (simulated time with use_sim_time); messages carry their sample in the header.
+
+SIGINT and SIGTERM close the bag (MCAP summary and ``metadata.yaml``). A SIGKILL cannot be
+caught: rosbags keeps the open MCAP chunk in memory (up to 1 MiB, about 0.5 s of the whole
+graph at 1 kHz) and writes the summary, the footer and ``metadata.yaml`` only at close. The
+recorder therefore closes its chunk and flushes the file every ``--flush-interval`` wall
+seconds or ``--flush-messages`` messages, whichever comes first, and writes a provisional
+``metadata.yaml`` (no counts) at open. A killed bag then holds every message up to the last
+flush; ``prr_bag info`` reads such a bag record by record and ``prr_bag recover`` rewrites
+it as a complete, indexed bag.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
+import shutil
+import struct
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 
 WRITER_VERSION = 9  # rosbag2 metadata version of Jazzy
+FLUSH_INTERVAL = 0.1
+"""Wall s between chunk flushes while recording: what a SIGKILL can lose at most."""
+FLUSH_MESSAGES = 1000
+"""Messages after which the recorder flushes its chunk even before ``FLUSH_INTERVAL``."""
+UNCLOSED = "unclosed"
+"""``custom_data.prr_bag`` of the provisional metadata written at open."""
 
 
 def msgtype_name(cls) -> str:
@@ -57,16 +77,86 @@ def rosbags_qos(profile):
 
 
 # ---------------------------------------------------------------------------- record
-def make_recorder(output: Path, topic_names: list[str] | None, wait: float):
-    """The recorder node class, bound to its output and topics."""
+def mcap_path(bag: str | Path) -> Path:
+    """The MCAP file of a bag directory (the one the metadata names, else the only one)."""
+    bag = Path(bag)
+    files = sorted(bag.glob("*.mcap"))
+    if not files:
+        raise FileNotFoundError(f"{bag}: no .mcap file")
+    named = bag / f"{bag.name}.mcap"
+    return named if named in files else files[0]
+
+
+def provisional_metadata(writer, path: Path) -> None:
+    """Write ``metadata.yaml`` of a bag just opened: its topics, types and QoS, no counts.
+
+    rosbags writes the real one at close; this one makes a killed recording a recognisable
+    bag (``custom_data.prr_bag: unclosed``) that ``prr_bag recover`` completes.
+    """
+    import yaml
+    from rosbags.rosbag2.metadata import dump_qos_v9
+
+    mcap = writer.storage.path.name
+    meta = {
+        "rosbag2_bagfile_information": {
+            "version": writer.version,
+            "storage_identifier": "mcap",
+            "relative_file_paths": [mcap],
+            "duration": {"nanoseconds": 0},
+            "starting_time": {"nanoseconds_since_epoch": 0},
+            "message_count": 0,
+            "topics_with_message_count": [
+                {
+                    "topic_metadata": {
+                        "name": c.topic,
+                        "type": c.msgtype,
+                        "serialization_format": c.ext.serialization_format,
+                        "offered_qos_profiles": dump_qos_v9(c.ext.offered_qos_profiles),
+                        "type_description_hash": c.digest,
+                    },
+                    "message_count": 0,
+                }
+                for c in writer.connections
+            ],
+            "compression_format": "",
+            "compression_mode": "",
+            "files": [
+                {
+                    "path": mcap,
+                    "starting_time": {"nanoseconds_since_epoch": 0},
+                    "duration": {"nanoseconds": 0},
+                    "message_count": 0,
+                }
+            ],
+            "custom_data": {"prr_bag": UNCLOSED},
+            "ros_distro": "rosbags",
+        }
+    }
+    tmp = path / "metadata.yaml.tmp"
+    tmp.write_text(yaml.safe_dump(meta, sort_keys=False), encoding="utf-8")
+    tmp.replace(path / "metadata.yaml")
+
+
+def make_recorder(
+    output: Path,
+    topic_names: list[str] | None,
+    wait: float,
+    flush_interval: float = FLUSH_INTERVAL,
+    flush_messages: int = FLUSH_MESSAGES,
+):
+    """The recorder node class, bound to its output, topics and flush policy.
+
+    ``flush_interval`` (wall s, 0: never by time) and ``flush_messages`` (0: never by count)
+    bound what a SIGKILL loses: the messages received since the last flush.
+    """
     from rclpy.clock import Clock, ClockType
     from rclpy.node import Node
     from rclpy.qos import HistoryPolicy, QoSProfile
-    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
     from rosbags.typesys import Stores, get_typestore
 
     from prr_msgs_py import topics
-    from prr_msgs_py.node_tools import FaultCounter
+    from prr_msgs_py.node_tools import FaultCounter, ParameterError
 
     class Recorder(Node):
         """Writes every message of the chosen topics, as received, into one bag."""
@@ -74,13 +164,11 @@ def make_recorder(output: Path, topic_names: list[str] | None, wait: float):
         def __init__(self, **kwargs):
             super().__init__("prr_bag_recorder", **kwargs)
             names = topic_names or list(topics.TOPIC_TYPES)
-            unknown = [t for t in names if t not in topics.TOPIC_TYPES]
-            if unknown:
-                raise SystemExit(
-                    f"prr_bag: unknown topics {unknown}; known: {sorted(topics.TOPIC_TYPES)}"
-                )
             self.writer = Writer(output, version=WRITER_VERSION, storage_plugin=StoragePlugin.MCAP)
-            self.writer.open()
+            try:
+                self.writer.open()
+            except (WriterError, OSError) as exc:
+                raise ParameterError(f"output '{output}': cannot create the bag: {exc}") from exc
             self.faults = FaultCounter(self.get_logger())
             store = get_typestore(Stores.ROS2_JAZZY)
             self.counts: dict[str, int] = {}
@@ -91,6 +179,24 @@ def make_recorder(output: Path, topic_names: list[str] | None, wait: float):
                     name, msgtype_name(cls), typestore=store, offered_qos_profiles=[rosbags_qos(q)]
                 )
                 self.counts[name] = 0
+            provisional_metadata(self.writer, output)
+            storage = self.writer.storage
+            if hasattr(storage, "bio"):
+                storage.bio.flush()  # the MCAP magic and header are on disk from the start
+            if not (hasattr(storage, "close_chunk") and hasattr(storage, "bio")):
+                self.get_logger().warning(
+                    "this rosbags MCAP writer cannot be flushed: a SIGKILL loses the open chunk"
+                )
+                flush = (0.0, 0)
+            else:
+                flush = (flush_interval, flush_messages)
+            self.flush_interval, self.flush_messages = flush
+            self.unflushed = 0  # messages in the open chunk
+            self.flushes = 0
+            self.last_flush = time.monotonic()
+            steady = Clock(clock_type=ClockType.STEADY_TIME)
+            if self.flush_interval > 0:  # an idle graph still gets its last messages out
+                self.create_timer(self.flush_interval, self._flush_if_due, clock=steady)
             # Subscribe to the plant's joint states last, once the others have publishers:
             # a plant waiting for its subscribers then knows the recorder is ready.
             order = [n for n in names if n != topics.JOINT_STATES] + (
@@ -101,10 +207,11 @@ def make_recorder(output: Path, topic_names: list[str] | None, wait: float):
             self.wait = wait
             self._subscribe_ready()
             if self.pending:  # steady clock: /clock only starts once we are subscribed
-                self.create_timer(
-                    0.02, self._subscribe_ready, clock=Clock(clock_type=ClockType.STEADY_TIME)
-                )
-            self.get_logger().info(f"recording {len(names)} topics to {output}")
+                self.create_timer(0.02, self._subscribe_ready, clock=steady)
+            self.get_logger().info(
+                f"recording {len(names)} topics to {output}; flush every "
+                f"{self.flush_interval * 1e3:g} ms or {self.flush_messages} messages"
+            )
 
         def _subscribe_ready(self) -> None:
             late = time.monotonic() - self.t0 > self.wait
@@ -136,6 +243,30 @@ def make_recorder(output: Path, topic_names: list[str] | None, wait: float):
         def _write(self, name: str, data: bytes) -> None:
             self.writer.write(self.conns[name], self.get_clock().now().nanoseconds, data)
             self.counts[name] += 1
+            self.unflushed += 1
+            if 0 < self.flush_messages <= self.unflushed:
+                self.flush()
+            elif self.flush_interval > 0:
+                self._flush_if_due()
+
+        def _flush_if_due(self) -> None:
+            if time.monotonic() - self.last_flush >= self.flush_interval:
+                self.flush()
+
+        def flush(self) -> None:
+            """Close the open MCAP chunk and hand the file's bytes to the OS.
+
+            After this a SIGKILL loses nothing written so far (the page cache survives the
+            process; only a crash of the machine would need an fsync).
+            """
+            self.last_flush = time.monotonic()
+            storage = self.writer.storage
+            if self.unflushed == 0 or storage is None:
+                return
+            storage.close_chunk()
+            storage.bio.flush()
+            self.unflushed = 0
+            self.flushes += 1
 
         def close(self) -> None:
             """Finish the bag (metadata and MCAP summary)."""
@@ -147,12 +278,266 @@ def make_recorder(output: Path, topic_names: list[str] | None, wait: float):
 
 
 def record(args) -> int:
-    """``prr_bag record``."""
+    """``prr_bag record``: exit 1 with one line on stderr if it cannot start."""
+    from prr_msgs_py import topics
     from prr_msgs_py.node_tools import run_node
 
     out = Path(args.output or f"bags/run_{time.strftime('%Y%m%d_%H%M%S')}")
-    cls = make_recorder(out, args.topics or None, args.wait)
+    unknown = [t for t in args.topics if t not in topics.TOPIC_TYPES]
+    problem = None
+    if unknown:
+        problem = f"unknown topics {unknown}; known: {sorted(topics.TOPIC_TYPES)}"
+    elif out.exists():
+        problem = f"output '{out}' exists already; the recorder only creates new bags"
+    if problem is not None:
+        print(f"prr_bag: {problem}", file=sys.stderr)
+        return 1
+    cls = make_recorder(
+        out, args.topics or None, args.wait, args.flush_interval, args.flush_messages
+    )
     return run_node(cls, args=[sys.argv[0], *args.ros_args])
+
+
+# ---------------------------------------------------------------------------- repair
+MCAP_MAGIC = b"\x89MCAP0\r\n"
+_OP_FOOTER, _OP_SCHEMA, _OP_CHANNEL, _OP_MESSAGE, _OP_CHUNK = 0x02, 0x03, 0x04, 0x05, 0x06
+
+
+@dataclasses.dataclass
+class McapScan:
+    """What a record-by-record read of an MCAP file found (see :func:`scan_mcap`)."""
+
+    path: Path
+    size: int = 0
+    schemas: dict[int, tuple[str, str, str]] = dataclasses.field(default_factory=dict)
+    """schema id -> (type name, encoding, definition)."""
+    channels: dict[int, tuple[int, str, str, bytes]] = dataclasses.field(default_factory=dict)
+    """channel id -> (schema id, topic, message encoding, metadata map bytes)."""
+    counts: dict[int, int] = dataclasses.field(default_factory=dict)
+    """channel id -> complete messages."""
+    chunks: int = 0
+    valid_bytes: int = 0
+    """Offset just after the last complete record."""
+    closed: bool = False
+    """The footer is there: the writer closed the file."""
+    stopped: str = ""
+    """Why the read stopped before the end of the file ('' if it did not)."""
+
+    @property
+    def messages(self) -> int:
+        """Complete messages of all channels."""
+        return sum(self.counts.values())
+
+    def topic(self, cid: int) -> tuple[str, str]:
+        """(topic, message type) of a channel."""
+        schema_id, topic, _, _ = self.channels[cid]
+        return topic, self.schemas.get(schema_id, ("", "", ""))[0]
+
+
+def _string(buf: bytes, pos: int) -> tuple[str, int]:
+    (n,) = struct.unpack_from("<I", buf, pos)
+    return buf[pos + 4 : pos + 4 + n].decode(), pos + 4 + n
+
+
+def _records(buf: bytes, scan: McapScan) -> Iterator[tuple[int, int, bytes]]:
+    """Schemas and channels into ``scan``; yields (channel id, log time, data) of messages."""
+    pos, end = 0, len(buf)
+    while pos + 9 <= end:
+        op, n = buf[pos], struct.unpack_from("<Q", buf, pos + 1)[0]
+        body = buf[pos + 9 : pos + 9 + n]
+        if len(body) != n:
+            raise ValueError(f"record at {pos} cut short")
+        pos += 9 + n
+        if op == _OP_SCHEMA:
+            (sid,) = struct.unpack_from("<H", body)
+            name, p = _string(body, 2)
+            enc, p = _string(body, p)
+            data, _ = _string(body, p)
+            scan.schemas[sid] = (name, enc, data)
+        elif op == _OP_CHANNEL:
+            cid, sid = struct.unpack_from("<HH", body)
+            topic, p = _string(body, 4)
+            enc, p = _string(body, p)
+            (m,) = struct.unpack_from("<I", body, p)
+            scan.channels[cid] = (sid, topic, enc, body[p + 4 : p + 4 + m])
+        elif op == _OP_MESSAGE:
+            cid, _, log_time = struct.unpack_from("<HIQ", body)
+            yield cid, log_time, body[22:]
+
+
+def scan_mcap(path: str | Path, scan: McapScan | None = None) -> Iterator[tuple[int, int, bytes]]:
+    """Read an MCAP file record by record, as far as it is complete; yield its messages.
+
+    Yields ``(channel id, log time ns, raw data)`` in file order and fills ``scan`` (schemas,
+    channels, counts, where and why it stopped). Tolerates a file cut anywhere, as a killed
+    recorder leaves it: it stops at the first record that does not fit into the file or a
+    chunk that fails its size or CRC check, and never needs the summary or the footer.
+    """
+    from rosbags.rosbag2.errors import ReaderError
+    from rosbags.rosbag2.storage_mcap import decompress
+
+    scan = scan if scan is not None else McapScan(Path(path))
+    scan.path = Path(path)
+    with open(path, "rb") as f:
+        f.seek(0, 2)
+        scan.size = f.tell()
+        f.seek(0)
+        if f.read(8) != MCAP_MAGIC:
+            scan.stopped = "not an MCAP file (bad magic)"
+            return
+        scan.valid_bytes = 8
+        while True:
+            head = f.read(9)
+            if not head:
+                return
+            if len(head) < 9:
+                scan.stopped = f"record header cut at byte {scan.valid_bytes}"
+                return
+            op, n = head[0], struct.unpack_from("<Q", head, 1)[0]
+            if scan.valid_bytes + 9 + n > scan.size:
+                scan.stopped = f"record of {n} bytes at byte {scan.valid_bytes} cut short"
+                return
+            body = f.read(n)
+            if op == _OP_CHUNK:
+                try:
+                    size, crc = struct.unpack_from("<QI", body, 16)
+                    comp, p = _string(body, 28)
+                    (m,) = struct.unpack_from("<Q", body, p)
+                    inner = decompress(body[p + 8 : p + 8 + m], comp, size, crc)
+                    msgs = list(_records(inner, scan))
+                except (ReaderError, ValueError, struct.error) as exc:
+                    scan.stopped = f"chunk at byte {scan.valid_bytes} unreadable: {exc}"
+                    return
+                scan.chunks += 1
+            elif op == _OP_FOOTER:
+                scan.closed = True
+                scan.valid_bytes += 9 + n
+                if f.read(8) == MCAP_MAGIC:
+                    scan.valid_bytes += 8
+                return
+            else:
+                try:
+                    msgs = list(_records(head + body, scan))
+                except (ValueError, struct.error) as exc:
+                    scan.stopped = f"record at byte {scan.valid_bytes} unreadable: {exc}"
+                    return
+            scan.valid_bytes += 9 + n
+            for cid, t, data in msgs:
+                scan.counts[cid] = scan.counts.get(cid, 0) + 1
+                yield cid, t, data
+
+
+def _channel_qos(metadata: bytes) -> list:
+    """The offered QoS profiles in a channel's metadata map (rosbags' own parser)."""
+    from rosbags.rosbag2.metadata import parse_qos
+
+    pos = 0
+    while pos < len(metadata):
+        key, pos = _string(metadata, pos)
+        value, pos = _string(metadata, pos)
+        if key == "offered_qos_profiles":
+            return parse_qos(value)
+    return []
+
+
+def _metadata_topics(bag: Path) -> list[tuple[str, str, list]]:
+    """(topic, type, QoS) of the bag's metadata.yaml, e.g. the provisional one; [] if none."""
+    import yaml
+    from rosbags.rosbag2.metadata import parse_qos
+
+    try:
+        meta = yaml.safe_load((bag / "metadata.yaml").read_text(encoding="utf-8"))
+        entries = meta["rosbag2_bagfile_information"]["topics_with_message_count"]
+        return [
+            (
+                t["topic_metadata"]["name"],
+                t["topic_metadata"]["type"],
+                parse_qos(t["topic_metadata"].get("offered_qos_profiles") or []),
+            )
+            for t in entries
+        ]
+    except (OSError, KeyError, TypeError, yaml.YAMLError):
+        return []
+
+
+def is_closed(bag: str | Path) -> bool:
+    """True if rosbags reads the bag as it is (closed cleanly, or recovered)."""
+    from rosbags.rosbag2 import Reader
+
+    try:
+        with Reader(bag):
+            return True
+    except Exception:  # rosbags raises several types for a truncated or absent file
+        return False
+
+
+def recover(bag: str | Path, output: str | Path | None = None) -> McapScan:
+    """Rewrite a bag whose recorder was killed as a complete, indexed bag.
+
+    Copies every complete message (in file order, with its log time), the topics with
+    their types and QoS (from the MCAP channels, and from the provisional metadata.yaml
+    for topics that had no message yet) into a new bag written by rosbags. Without
+    ``output`` the bag is repaired in place and the damaged file is kept beside it as
+    ``<name>.mcap.damaged``. Returns what the read of the damaged file found.
+    """
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    bag = Path(bag)
+    src = mcap_path(bag)
+    final = Path(output) if output is not None else bag
+    if output is not None and final.exists():
+        raise FileExistsError(f"output '{final}' exists already")
+    tmp_root = final.parent / f".{final.name}.recovering"
+    if tmp_root.exists():
+        shutil.rmtree(tmp_root)
+    tmp_root.mkdir(parents=True)
+    target = tmp_root / final.name
+    store = get_typestore(Stores.ROS2_JAZZY)
+    scan = McapScan(src)
+    conns: dict[int, object] = {}
+    with Writer(target, version=WRITER_VERSION, storage_plugin=StoragePlugin.MCAP) as w:
+
+        def connection(topic: str, msgtype: str, qos: list):
+            return w.add_connection(topic, msgtype, typestore=store, offered_qos_profiles=qos)
+
+        for cid, t, data in scan_mcap(src, scan):
+            if cid not in conns:
+                topic, msgtype = scan.topic(cid)
+                conns[cid] = connection(topic, msgtype, _channel_qos(scan.channels[cid][3]))
+            w.write(conns[cid], t, data)
+        seen = {scan.topic(cid)[0] for cid in conns}
+        for topic, msgtype, qos in _metadata_topics(bag):
+            if topic not in seen:
+                connection(topic, msgtype, qos)
+    if output is None:
+        src.rename(src.with_name(src.name + ".damaged"))
+        for f in target.iterdir():
+            f.replace(bag / f.name)
+    else:
+        target.rename(final)
+    shutil.rmtree(tmp_root)
+    return scan
+
+
+def recover_cmd(args) -> int:
+    """``prr_bag recover``."""
+    bag = Path(args.bag)
+    if is_closed(bag):
+        print(f"prr_bag: {bag} is complete, nothing to recover")
+        return 0
+    try:
+        scan = recover(bag, args.output)
+    except (FileNotFoundError, FileExistsError) as exc:
+        print(f"prr_bag: {exc}", file=sys.stderr)
+        return 1
+    lost = scan.size - scan.valid_bytes
+    print(
+        f"prr_bag: recovered {scan.messages} messages in {scan.chunks} chunks into "
+        f"{args.output or bag}; {lost} bytes at the end were incomplete"
+        + (f" ({scan.stopped})" if scan.stopped else "")
+    )
+    return 0
 
 
 # ---------------------------------------------------------------------------- read
@@ -171,10 +556,12 @@ def read_bag(path: str | Path, names: list[str] | None = None) -> dict[str, list
 
 
 def info(args) -> int:
-    """``prr_bag info``."""
+    """``prr_bag info``; a bag whose recorder was killed is read record by record."""
     import yaml
     from rosbags.rosbag2 import Reader
 
+    if not is_closed(args.bag):
+        return info_unclosed(Path(args.bag))
     with Reader(args.bag) as reader:
         dur = reader.duration * 1e-9
         print(f"bag:      {args.bag}")
@@ -187,6 +574,34 @@ def info(args) -> int:
         for c in sorted(reader.connections, key=lambda c: c.topic):
             rate = c.msgcount / dur if dur > 0 else 0.0
             print(f"{c.topic:44s} {c.msgtype:42s} {c.msgcount:7d} {rate:8.1f}")
+    return 0
+
+
+def info_unclosed(bag: Path) -> int:
+    """``prr_bag info`` of a bag that was not closed: what its complete records hold."""
+    try:
+        src = mcap_path(bag)
+    except FileNotFoundError as exc:
+        print(f"prr_bag: {exc}", file=sys.stderr)
+        return 1
+    scan = McapScan(src)
+    t0, t1 = None, None
+    for _, t, _ in scan_mcap(src, scan):
+        t0 = t if t0 is None else min(t0, t)
+        t1 = t if t1 is None else max(t1, t)
+    dur = 0.0 if t0 is None else (t1 - t0) * 1e-9
+    print(f"bag:      {bag}")
+    print(
+        f"storage:  mcap, NOT CLOSED (recorder killed?): {scan.messages} complete messages "
+        f"in {scan.chunks} chunks, {scan.size - scan.valid_bytes} bytes incomplete at the end"
+    )
+    print(f"          `prr_bag recover {bag}` rewrites it as a complete bag")
+    print(f"duration: {dur:.3f} s, {scan.messages} messages")
+    print(f"{'topic':44s} {'type':42s} {'count':>7s} {'rate Hz':>8s}")
+    for cid in sorted(scan.channels, key=lambda c: scan.topic(c)[0]):
+        topic, msgtype = scan.topic(cid)
+        n = scan.counts.get(cid, 0)
+        print(f"{topic:44s} {msgtype:42s} {n:7d} {n / dur if dur > 0 else 0.0:8.1f}")
     return 0
 
 
@@ -298,6 +713,24 @@ def plot(args) -> int:
     return 0
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports a bad command line in one line (exit 2)."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def _positive_or_zero(kind):
+    def parse(text: str):
+        value = kind(text)
+        if not value >= 0:
+            raise argparse.ArgumentTypeError(f"must be >= 0, got {text}")
+        return value
+
+    parse.__name__ = kind.__name__
+    return parse
+
+
 def main(argv=None) -> int:
     """Entry point of ``prr_bag`` (``ros2 run prr_sim prr_bag``)."""
     argv = list(sys.argv[1:] if argv is None else argv)
@@ -305,24 +738,42 @@ def main(argv=None) -> int:
     if "--ros-args" in argv:
         i = argv.index("--ros-args")
         argv, ros_args = argv[:i], argv[i:]
-    ap = argparse.ArgumentParser(
+    ap = _Parser(
         prog="prr_bag", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    sub = ap.add_subparsers(dest="cmd", required=True)
+    sub = ap.add_subparsers(dest="cmd", required=True, parser_class=_Parser)
     r = sub.add_parser("record", help="record topics into a new bag")
     r.add_argument("-o", "--output", help="bag directory (must not exist)")
     r.add_argument(
-        "--wait", type=float, default=10.0, help="s to wait for publishers before joint states"
+        "--wait",
+        type=_positive_or_zero(float),
+        default=10.0,
+        help="s to wait for publishers before joint states",
+    )
+    r.add_argument(
+        "--flush-interval",
+        type=_positive_or_zero(float),
+        default=FLUSH_INTERVAL,
+        help=f"wall s between flushes, the most a SIGKILL loses (0: off; default {FLUSH_INTERVAL})",
+    )
+    r.add_argument(
+        "--flush-messages",
+        type=_positive_or_zero(int),
+        default=FLUSH_MESSAGES,
+        help=f"messages between flushes (0: off; default {FLUSH_MESSAGES})",
     )
     r.add_argument("topics", nargs="*", help="topics (default: all graph topics)")
-    i = sub.add_parser("info", help="summary of a bag")
+    i = sub.add_parser("info", help="summary of a bag (also of one that was not closed)")
     i.add_argument("bag")
+    v = sub.add_parser("recover", help="complete a bag whose recorder was killed")
+    v.add_argument("bag")
+    v.add_argument("-o", "--output", help="write the repaired bag here (default: in place)")
     p = sub.add_parser("plot", help="plot a bag to PNG")
     p.add_argument("bag")
     p.add_argument("-o", "--output")
     a = ap.parse_args(argv)
     a.ros_args = ros_args
-    return {"record": record, "info": info, "plot": plot}[a.cmd](a)
+    return {"record": record, "info": info, "recover": recover_cmd, "plot": plot}[a.cmd](a)
 
 
 if __name__ == "__main__":

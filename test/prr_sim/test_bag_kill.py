@@ -1,0 +1,183 @@
+"""The recorder stopped by signals: SIGTERM leaves a complete bag, SIGKILL loses at most
+the last flush interval, and ``prr_bag info``/``recover`` read and repair what is left."""
+
+from __future__ import annotations
+
+import shutil
+import signal
+import struct
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import rclpy
+from helpers import ros
+from rclpy.executors import SingleThreadedExecutor
+from rosbags.rosbag2 import Reader
+
+from prr_msgs_py import convert, topics
+from prr_sim import bag
+
+RATE = 1000.0  # joint states per wall s, the plant's target rate
+FLUSH = 0.1  # the recorder's --flush-interval (s), its default
+SLACK = 0.25  # wall s allowed for delivery and scheduling on a loaded CI machine
+
+
+@pytest.fixture
+def publisher():
+    """A node publishing joint states the way the plant does (same topic, type, QoS)."""
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    node = rclpy.create_node("bag_kill_publisher", context=ctx)
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(node)
+    pub = node.create_publisher(
+        topics.TOPIC_TYPES[topics.JOINT_STATES],
+        topics.JOINT_STATES,
+        topics.TOPIC_QOS[topics.JOINT_STATES],
+    )
+    yield pub, ex
+    node.destroy_node()
+    ex.shutdown()
+    rclpy.try_shutdown(context=ctx)
+
+
+def record(
+    publisher, out: Path, n: int, sig: int, *flags: str, settle: float = 0.0
+) -> tuple[list[float], float]:
+    """Record ``n`` joint states (stamps 0..n-1 ms) published at RATE, then send ``sig``
+    ``settle`` wall s after the last one.
+
+    Returns the wall time of every publish and of the signal.
+    """
+    pub, ex = publisher
+    cmd = [*ros.executable("prr_sim", "prr_bag"), "record", "-o", str(out), "--wait", "0.2"]
+    proc = subprocess.Popen([*cmd, *flags, topics.JOINT_STATES])
+    try:
+        ros.wait_for(
+            lambda: pub.get_subscription_count() > 0,
+            30.0,
+            lambda: ex.spin_once(timeout_sec=0.01),
+            "the recorder to subscribe",
+        )
+        time.sleep(0.2)  # the match is seen on both sides
+        zero = np.zeros(6)
+        sent = []
+        t0 = time.monotonic()
+        for k in range(n):
+            while time.monotonic() < t0 + k / RATE:
+                pass
+            pub.publish(convert.joint_state_to_msg(k * 1_000_000, zero + k * 1e-6, zero, zero))
+            sent.append(time.monotonic())
+        time.sleep(settle)
+        proc.send_signal(sig)
+        t_sig = time.monotonic()
+        proc.wait(30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    return sent, t_sig
+
+
+def samples(path: Path) -> list[int]:
+    """Sample numbers (stamp in ms) of the joint states of a bag, sorted; checks each once."""
+    got = []
+    with Reader(path) as reader:
+        for _, _, raw in reader.messages():
+            sec, nsec = struct.unpack_from("<iI", raw, 4)  # CDR header, then the stamp
+            got.append((sec * 10**9 + nsec) // 1_000_000)
+    return sorted(got)
+
+
+def test_sigterm_leaves_a_complete_bag_with_every_sample(publisher, tmp_path):
+    out = tmp_path / "bag"
+    sent, _ = record(publisher, out, 1500, signal.SIGTERM, settle=0.5)  # all delivered
+    assert bag.is_closed(out)
+    assert samples(out) == list(range(len(sent)))
+    assert bag.main(["info", str(out)]) == 0
+
+
+def test_sigkill_loses_at_most_the_last_flush_interval(publisher, tmp_path, capsys):
+    out = tmp_path / "bag"
+    n = 3000
+    sent, t_kill = record(publisher, out, n, signal.SIGKILL)
+    assert not bag.is_closed(out)
+    meta = (out / "metadata.yaml").read_text()  # the provisional one, written at open
+    assert topics.JOINT_STATES in meta and "unclosed" in meta
+
+    assert bag.main(["info", str(out)]) == 0  # reads the complete records of a killed bag
+    text = capsys.readouterr().out
+    assert "NOT CLOSED" in text and "prr_bag recover" in text
+
+    assert bag.main(["recover", str(out)]) == 0
+    assert bag.is_closed(out)
+    got = samples(out)
+    assert got == list(range(len(got))), "the recovered bag is a prefix, without gaps"
+    must_have = sum(t <= t_kill - FLUSH - SLACK for t in sent)
+    lost = n - len(got)
+    lost_ms = (t_kill - sent[len(got)]) * 1e3 if lost else 0.0
+    with capsys.disabled():
+        print(
+            f"\nSIGKILL after {n} samples: {lost} lost, the last {lost_ms:.0f} ms before the kill"
+        )
+    assert len(got) >= must_have
+    assert lost <= RATE * (FLUSH + SLACK)
+    assert bag.main(["info", str(out)]) == 0
+    assert "NOT CLOSED" not in capsys.readouterr().out
+    assert (out / f"{out.name}.mcap.damaged").is_file()  # the original is kept beside it
+
+
+def test_killed_before_the_first_message_recovers_an_empty_bag_with_its_topics(tmp_path):
+    out = tmp_path / "bag"
+    cmd = [*ros.executable("prr_sim", "prr_bag"), "record", "-o", str(out), "--wait", "0.1"]
+    proc = subprocess.Popen(cmd)
+    ros.wait_for(lambda: (out / "metadata.yaml").exists(), 30.0, what="the recorder to open")
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(10)
+    recovered = tmp_path / "recovered"
+    assert bag.main(["recover", str(out), "-o", str(recovered)]) == 0
+    with Reader(recovered) as reader:
+        assert reader.message_count == 0
+        assert {c.topic for c in reader.connections} == set(topics.TOPIC_TYPES)
+
+
+def test_recover_tolerates_a_file_cut_anywhere(publisher, tmp_path):
+    whole = tmp_path / "whole"
+    sent, _ = record(publisher, whole, 600, signal.SIGTERM, "--flush-messages", "50", settle=0.5)
+    full = samples(whole)
+    assert full == list(range(len(sent)))
+    data = bag.mcap_path(whole).read_bytes()
+    cuts = sorted({8, 100, len(data) // 3, len(data) // 2, len(data) - 30, len(data) - 1})
+    previous = -1
+    for cut in cuts:
+        damaged = tmp_path / f"cut{cut}"
+        damaged.mkdir()
+        (damaged / f"{damaged.name}.mcap").write_bytes(data[:cut])
+        shutil.copy(whole / "metadata.yaml", damaged)
+        assert not bag.is_closed(damaged)
+        assert bag.main(["recover", str(damaged)]) == 0
+        got = samples(damaged)
+        assert got == full[: len(got)], f"cut at {cut} bytes"
+        assert len(got) >= previous  # a longer file never gives fewer messages
+        previous = len(got)
+    assert previous >= len(full) - 50  # cut in the summary: every chunk was complete
+
+
+def test_bad_command_lines_refuse_in_one_line(tmp_path):
+    exe = ros.executable("prr_sim", "prr_bag")
+    cases = [
+        (["record", "-o", str(tmp_path), "--wait", "0"], "exists already"),
+        (["record", "-o", str(tmp_path / "b"), "/no/such/topic"], "unknown topics"),
+        (["record", "-o", str(tmp_path / "b"), "--flush-interval", "-1"], "--flush-interval"),
+        (["recover", str(tmp_path / "missing")], "no .mcap"),
+    ]
+    for args, needle in cases:
+        t0 = time.monotonic()
+        r = subprocess.run([*exe, *args], capture_output=True, text=True, timeout=30)
+        lines = r.stderr.strip().splitlines()
+        assert r.returncode != 0 and len(lines) == 1 and needle in lines[0], (args, r.stderr)
+        assert time.monotonic() - t0 < 10.0
+    assert not (tmp_path / "b").exists()
