@@ -41,7 +41,7 @@ experiments: build
 	$(ROS_ENV) && export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST && python -m prr_reaction.experiments --graph-check
 
 bench: build
-	$(ROS_ENV) && python bench/cores.py && python bench/plant_lockstep.py && python bench/graph_rate.py
+	$(ROS_ENV) && export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST && python bench/cores.py && python bench/plant_lockstep.py && python bench/graph_rate.py && python bench/realtime_latency.py
 
 clean:
 	rm -rf build install log $(STAMP)

@@ -1,9 +1,16 @@
-"""Benchmark: wall-clock rate of the 4-node graph in lockstep vs a bare ring, same run.
+"""Benchmark: wall-clock rate of the graph in lockstep vs a bare ring, in the same run.
 
-    source install/setup.bash && python bench/graph_rate.py [--seconds 10] [--repeats 3]
+    source install/setup.bash && python bench/graph_rate.py [--seconds 20] [--repeats 3]
 
-Alternates graph and ring runs so both see the same machine state; reports medians and
-the ratio ring / graph.
+- whole graph: plant, observer, classifier, planner, controller, FTS evaluator and the bag
+  recorder (``prr_sim.demo.run_demo``) on the demo scenario for ``--seconds`` simulated
+  seconds: real-time factor = simulated s per wall s of stepping (the plant's own count);
+- its floor: ``bench/ring.py --full``, 7 processes with the same hops and no work;
+- the 4 control-loop nodes and the 4-process ring, and the 4-process ring on rclpy's stock
+  executor for reference.
+
+Alternates the runs so all see the same machine state; reports medians, the ratios, and
+writes ``results/bench_graph.json``.
 """
 
 from __future__ import annotations
@@ -67,12 +74,41 @@ def graph_rate(seconds: float, scenario: str, four: bool = True) -> float:
     return float(m.group(1))
 
 
-def ring_rate(samples: int) -> float:
+def full_graph_rate(seconds: float, scenario: str) -> float:
+    """Steps per wall s of the whole graph with recorder (from the plant's log file)."""
+    from prr_sim.demo import run_demo
+
+    log_dir = tempfile.mkdtemp(prefix="prr_bench_log_")
+    os.environ["ROS_LOG_DIR"] = log_dir
+    out = Path(tempfile.mkdtemp(prefix="prr_bench_bag_")) / "bag"
+    run_demo(scenario, seconds, out)
+    for f in Path(log_dir).glob("mujoco_plant*"):
+        m = re.findall(r"([0-9.]+) steps per wall s", f.read_text())
+        if m:
+            return float(m[-1])
+    raise RuntimeError(f"no rate in the plant's log under {log_dir}")
+
+
+def ring_rate(samples: int, full: bool = False, executor: str = "events") -> float:
     roles = ["observer", "planner", "controller"]
-    procs = [subprocess.Popen([sys.executable, str(HERE / "ring.py"), "--role", r]) for r in roles]
+    if full:
+        roles += ["classifier", "fts", "recorder"]
+    extra = ["--executor", executor] + (["--full"] if full else [])
+    procs = [
+        subprocess.Popen([sys.executable, str(HERE / "ring.py"), "--role", r, *extra])
+        for r in roles
+    ]
     try:
         out = subprocess.run(
-            [sys.executable, str(HERE / "ring.py"), "--role", "plant", "--samples", str(samples)],
+            [
+                sys.executable,
+                str(HERE / "ring.py"),
+                "--role",
+                "plant",
+                "--samples",
+                str(samples),
+                *extra,
+            ],
             capture_output=True,
             text=True,
             timeout=600,
@@ -86,21 +122,32 @@ def ring_rate(samples: int) -> float:
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--seconds", type=float, default=10.0, help="simulated seconds per graph run")
+    ap.add_argument("--seconds", type=float, default=20.0, help="simulated s per graph run")
     ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--scenario", default="free_motion")
+    ap.add_argument("--scenario", default="platform_collision")
+    ap.add_argument("--out", type=Path, default=Path("results/bench_graph.json"))
     a = ap.parse_args()
-    g, r, full = [], [], []
-    for _ in range(a.repeats):
-        g.append(graph_rate(a.seconds, a.scenario))
-        r.append(ring_rate(int(a.seconds * 1000)))
-        full.append(graph_rate(a.seconds, a.scenario, four=False))
-    res = {
-        "graph_4_nodes_samples_per_wall_s": {"median": statistics.median(g), "all": g},
-        "graph_all_nodes_samples_per_wall_s": {"median": statistics.median(full), "all": full},
-        "ring_samples_per_wall_s": {"median": statistics.median(r), "all": r},
-        "ratio_ring_over_graph": statistics.median(r) / statistics.median(g),
+    runs: dict[str, list[float]] = {
+        k: [] for k in ("full_graph", "full_ring", "graph_4", "ring_4", "ring_4_stock")
     }
+    n = int(a.seconds * 1000)
+    for _ in range(a.repeats):
+        runs["full_graph"].append(full_graph_rate(a.seconds, a.scenario))
+        runs["full_ring"].append(ring_rate(n, full=True))
+        runs["graph_4"].append(graph_rate(a.seconds, a.scenario))
+        runs["ring_4"].append(ring_rate(n))
+        runs["ring_4_stock"].append(ring_rate(n, executor="single"))
+    med = {k: statistics.median(v) for k, v in runs.items()}
+    res = {
+        "samples_per_wall_s": {k: {"median": med[k], "all": v} for k, v in runs.items()},
+        "full_graph_real_time_factor": med["full_graph"] / 1000.0,
+        "ratio_full_ring_over_full_graph": med["full_ring"] / med["full_graph"],
+        "ratio_ring_4_over_graph_4": med["ring_4"] / med["graph_4"],
+        "simulated_s": a.seconds,
+        "scenario": a.scenario,
+    }
+    a.out.parent.mkdir(parents=True, exist_ok=True)
+    a.out.write_text(json.dumps(res, indent=2))
     print(json.dumps(res, indent=2))
 
 

@@ -3,6 +3,10 @@
 Roles (one process each): plant -> (observer -> planner) and (controller); the controller
 answers when it has the plant's sample and the planner's set-point of the same stamp,
 the plant sends the next sample when it has the command. Same message types as the graph.
+With ``--full`` the plant also publishes a ground-truth wrench, and the roles classifier
+(estimate -> class -> planner), fts (ground truth, estimate) and recorder (every topic,
+raw) make the 7 processes of the whole graph. ``--executor`` picks rclpy's stock
+SingleThreadedExecutor or the EventsExecutor the prr nodes use.
 
     python bench/ring.py --role plant --samples 5000    (and the other roles)
 """
@@ -16,6 +20,7 @@ import rclpy
 import rclpy.executors
 from geometry_msgs.msg import WrenchStamped
 from rclpy.executors import SingleThreadedExecutor
+from rclpy.experimental import EventsExecutor
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
@@ -24,22 +29,31 @@ Q = 100
 
 def _spin(node, ex) -> None:
     try:
-        rclpy.spin(node, ex)
+        while rclpy.ok():
+            ex.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
         pass
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--role", choices=("plant", "observer", "planner", "controller"), required=True)
+    ap.add_argument(
+        "--role",
+        choices=("plant", "observer", "planner", "controller", "classifier", "fts", "recorder"),
+        required=True,
+    )
     ap.add_argument("--samples", type=int, default=5000)
+    ap.add_argument("--executor", choices=("single", "events"), default="events")
+    ap.add_argument("--full", action="store_true", help="plant also publishes /ring/gt")
     a = ap.parse_args()
     rclpy.init()
     node = rclpy.create_node(f"ring_{a.role}")
-    ex = SingleThreadedExecutor()
+    ex = SingleThreadedExecutor() if a.executor == "single" else EventsExecutor()
     ex.add_node(node)
     if a.role == "plant":
         pub = node.create_publisher(JointState, "/ring/js", Q)
+        pub_gt = node.create_publisher(WrenchStamped, "/ring/gt", Q)
+        gt = WrenchStamped()
         msg = JointState()
         state = {"k": 0, "t0": None}
 
@@ -51,6 +65,9 @@ def main() -> None:
                 state["t0"] = time.perf_counter()
             msg.header.stamp.nanosec = state["k"]
             pub.publish(msg)
+            if a.full:
+                gt.header.stamp.nanosec = state["k"]
+                pub_gt.publish(gt)
 
         node.create_subscription(JointState, "/ring/cmd", on_cmd, Q)
         while pub.get_subscription_count() < 2 or node.count_publishers("/ring/cmd") < 1:
@@ -92,6 +109,32 @@ def main() -> None:
                 pub.publish(out)
 
         node.create_subscription(WrenchStamped, "/ring/est", on_est, Q)
+        node.create_subscription(WrenchStamped, "/ring/cls", lambda m: None, Q)
+        _spin(node, ex)
+    elif a.role == "classifier":
+        pub = node.create_publisher(WrenchStamped, "/ring/cls", Q)
+        out = WrenchStamped()
+
+        def on_est_c(m):
+            out.header.stamp = m.header.stamp
+            pub.publish(out)
+
+        node.create_subscription(WrenchStamped, "/ring/est", on_est_c, Q)
+        _spin(node, ex)
+    elif a.role == "fts":
+        node.create_subscription(WrenchStamped, "/ring/gt", lambda m: None, Q)
+        node.create_subscription(WrenchStamped, "/ring/est", lambda m: None, Q)
+        _spin(node, ex)
+    elif a.role == "recorder":
+        for topic, kind in (
+            ("/ring/js", JointState),
+            ("/ring/gt", WrenchStamped),
+            ("/ring/est", WrenchStamped),
+            ("/ring/cls", WrenchStamped),
+            ("/ring/sp", MultiDOFJointTrajectory),
+            ("/ring/cmd", JointState),
+        ):
+            node.create_subscription(kind, topic, lambda m: None, Q, raw=True)
         _spin(node, ex)
     else:
         pub = node.create_publisher(JointState, "/ring/cmd", Q)

@@ -8,9 +8,11 @@ import torch
 from helpers.ros import InProcessNode
 
 from prr_model.kinematics import Kinematics
+from prr_model.params import load_params
 from prr_msgs_py import convert, status, topics
 from prr_reaction.classifier import MLP, MODEL_DIR, ContactClassifier
 from prr_reaction.classifier_node import ClassifierNode
+from prr_sim.scenario import load_scenario
 
 
 @pytest.fixture(scope="module")
@@ -75,3 +77,25 @@ def test_node_publishes_the_class_of_the_sample_it_used(params):
         assert [o[0] for o in out] == [3_000_000, 4_000_000]
         ref = ContactClassifier.load(Kinematics(params)).classify(4, (15.0, 0.0, 0.0), np.zeros(3))
         assert out[1][1:4] == (ref.clamping, ref.p_clamping, ref.chain)
+
+
+def test_compiled_classify_equals_the_numpy_reference():
+    """classify (compiled features, IK and networks) = features() + MLP.probabilities."""
+    from prr_reaction.classifier import inputs
+    from prr_reaction.features import features
+
+    kin = Kinematics(load_params())
+    clf = ContactClassifier.load(kin)
+    rng = np.random.default_rng(3)
+    home = np.array(load_scenario("free_motion").start_pose)
+    worst = 0.0
+    for _ in range(300):
+        x = home + rng.normal(0, [0.03, 0.03, 0.1])
+        F = rng.normal(0, [30, 30, 3])
+        f = features(F, kin.inverse(x, check=False))
+        p_ref = clf.clamp.probabilities(inputs(f, clf.clamp.feature_set, "clamp"))[1]
+        chain_ref = clf.chain.probabilities(inputs(f, clf.chain.feature_set, "chain"))
+        c = clf.classify(0, F, x)
+        worst = max(worst, abs(c.p_clamping - p_ref), *np.abs(np.array(c.p_chain) - chain_ref))
+        assert c.chain == int(np.argmax(chain_ref))
+    assert worst < 1e-12, worst

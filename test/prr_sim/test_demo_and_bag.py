@@ -36,7 +36,8 @@ def test_bag_holds_every_sample_the_plant_published(demo):
     for topic in (topics.JOINT_STATES, topics.GT_CONTACT_WRENCH, topics.CLOCK):
         stamp = (lambda m: m.clock) if topic == topics.CLOCK else (lambda m: m.header.stamp)
         st = sorted({stamp(m).sec * 10**9 + stamp(m).nanosec for _, m in msgs[topic]})
-        assert st == [k * 1_000_000 for k in range(n)], topic
+        every = 10 if topic == topics.CLOCK else 1  # the plant's clock_period
+        assert st == [k * 1_000_000 for k in range(0, n, every)], topic
     est = {
         m.header.stamp.nanosec + m.header.stamp.sec * 10**9
         for _, m in msgs[topics.EST_EXTERNAL_WRENCH]

@@ -102,9 +102,9 @@ def test_lockstep_clock_stamps_and_states(ros_node):
     assert code == 0, out
     stamps_ = sorted({s[0] for s in cmd.states})
     assert stamps_ == [k * 1_000_000 for k in range(501)]  # samples 0..500, none missing
-    clock = sorted(set(cmd.clock))
+    clock = sorted(set(cmd.clock))  # every clock_period = 10 samples
     assert clock[0] == 0 and clock[-1] == 500_000_000
-    assert np.all(np.diff(clock) == 1_000_000)
+    assert np.all(np.diff(clock) == 10_000_000)
     # at rest with zero torque and no gravity in the plane: the pose stays the start pose
     start = load_scenario("free_motion").start_pose
     cfg = Kinematics(_params()).inverse(start)

@@ -15,10 +15,11 @@ from __future__ import annotations
 import dataclasses
 import enum
 
+import numba
 import numpy as np
 
 from prr_model.dynamics import COULOMB_EPS, Dynamics
-from prr_model.fast import FastModel, ModelState
+from prr_model.fast import FastModel, ModelState, _solve3
 from prr_model.kinematics import Kinematics
 from prr_model.params import RobotParams
 
@@ -131,40 +132,36 @@ class ImpedanceController:
         M~ is the symmetric square root of M; K~ and D_xi are diagonal, so the products
         are column and row scalings of M~.
         """
-        w, V = np.linalg.eigh(M)
-        Mt = (V * np.sqrt(w)) @ V.T
-        s = np.sqrt(np.asarray(stiffness, dtype=float)) * np.asarray(damping_ratio, dtype=float)
-        return Mt * s + s[:, None] * Mt
+        return _damping(
+            np.asarray(M, dtype=float),
+            np.asarray(stiffness, dtype=float),
+            np.asarray(damping_ratio, dtype=float),
+        )
 
     def wrench(self, t: ModelState, x, x_d, xd_d, xdd_d, imp: Impedance) -> np.ndarray:
         """F_m of eq. 6 (or the zero-g wrench) at model terms ``t``."""
+        return self._wrench_tau(t, x, x_d, xd_d, xdd_d, imp)[0]
+
+    def _wrench_tau(self, t: ModelState, x, x_d, xd_d, xdd_d, imp: Impedance):
         c = self.comp
-        F = t.g.copy() if c.gravity else np.zeros(3)
-        if imp.mode == Mode.ZERO_G:
-            if self.zero_g_friction:
-                F += t.friction
-            return F
-        if c.coriolis:
-            F += t.C @ t.xd
-        if c.inertia:
-            F += t.M @ xdd_d
-        if c.friction:
-            F += t.friction
-        e = x_d - x
-        e[2] = (e[2] + np.pi) % (2 * np.pi) - np.pi
-        F += np.asarray(imp.stiffness) * e + self.damping(t.M, imp.stiffness, imp.damping_ratio) @ (
-            xd_d - t.xd
-        )
-        return F
+        F, tau, ok = _wrench_torques(
+            t.M, t.C, t.g, t.friction, t.J, t.xd, np.asarray(x, dtype=float),
+            np.asarray(x_d, dtype=float), np.asarray(xd_d, dtype=float),
+            np.asarray(xdd_d, dtype=float), np.asarray(imp.stiffness, dtype=float),
+            np.asarray(imp.damping_ratio, dtype=float), imp.mode == Mode.ZERO_G,
+            self.zero_g_friction, c.gravity, c.coriolis, c.inertia, c.friction,
+        )  # fmt: skip
+        if not ok:
+            raise ZeroDivisionError("singular J_qa,x: no torque for the wrench")
+        return F, tau
 
     def command(self, q, qd, x_d, xd_d, xdd_d, impedance: Impedance) -> ControlOutput:
         """Joint torques for one sample. Raises ValueError on non-finite input."""
         arrays = [np.asarray(v, dtype=float) for v in (q, qd, x_d, xd_d, xdd_d)]
-        if not all(np.all(np.isfinite(a)) for a in arrays):
+        if not all(np.isfinite(a).all() for a in arrays):
             raise ValueError("controller input is not finite")
         t = self.measured_state(arrays[0], arrays[1])
-        F = self.wrench(t, t.x, arrays[2], arrays[3], arrays[4], impedance)
-        tau = t.torques(F)
+        F, tau = self._wrench_tau(t, t.x, arrays[2], arrays[3], arrays[4], impedance)
         lim = self.torque_limit
         sat = bool(np.any(np.abs(tau) > lim))
         return ControlOutput(np.clip(tau, -lim, lim), F, t.x, t.xd, impedance.mode, sat, t)
@@ -175,3 +172,39 @@ class ImpedanceController:
             return np.zeros(3)
         t = self.dyn.terms(self.kin.inverse(self._x, check=False), np.zeros(3))
         return np.clip(t.torques(t.g), -self.torque_limit, self.torque_limit)
+
+
+@numba.njit(cache=True)
+def _damping(M, stiffness, damping_ratio):
+    w, V = np.linalg.eigh(M)
+    Mt = (V * np.sqrt(w)) @ V.T
+    s = np.sqrt(stiffness) * damping_ratio
+    return Mt * s + s.reshape(3, 1) * Mt
+
+
+@numba.njit(cache=True)
+def _wrench_torques(
+    M, C, g, fr, J, xd, x, x_d, xd_d, xdd_d, K, Dxi, zero_g, zg_friction, grav, cor, inert, fric
+):
+    """Eq. 6 (or zero-g) and tau_a = J_x,qa^T F_m: (F (3,), tau (3,), ok)."""
+    F = g.copy() if grav else np.zeros(3)
+    if zero_g:
+        if zg_friction:
+            F += fr
+    else:
+        if cor:
+            F += C @ xd
+        if inert:
+            F += M @ xdd_d
+        if fric:
+            F += fr
+        e = x_d - x
+        e[2] = (e[2] + np.pi) % (2 * np.pi) - np.pi
+        F += K * e + _damping(M, K, Dxi) @ (xd_d - xd)
+    ok, t0, t1, t2 = _solve3(
+        J[0, 0, 0], J[1, 0, 0], J[2, 0, 0], J[0, 0, 1], J[1, 0, 1], J[2, 0, 1],
+        J[0, 0, 2], J[1, 0, 2], J[2, 0, 2], F[0], F[1], F[2],
+    )  # fmt: skip
+    tau = np.empty(3)
+    tau[0], tau[1], tau[2] = t0, t1, t2
+    return F, tau, ok

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import dataclasses
 
+import numba
 import numpy as np
 
 from prr_model.dynamics import COULOMB_EPS
@@ -92,17 +93,29 @@ class MomentumObserver:
             raise ValueError("observer input is not finite")
         x0 = self.kin.forward(q[:3], q[3:6]) if self._x is None else self._x
         t = self.model.evaluate(q[:3], qd[:3], x0, qp_measured=q[3:6])
-        xd = t.xd
-        p = t.M @ xd
-        beta = t.g + t.friction - t.C.T @ xd
-        JT = t.J[:, 0, :].T
         if self._JT is None:
-            self._p0 = p
-            self._F = np.zeros(3)
-        else:
-            F_m = 0.5 * (JT + self._JT) @ tau[:3]
-            self._integral += self.dt * (F_m - 0.5 * (beta + self._beta) + self._F)
-            self._F = self.k_eff * (p - self._p0 - self._integral)
-        self._x, self._JT, self._beta = t.x, JT, beta
+            self._JT = np.empty((3, 3))
+        _advance(
+            t.M, t.C, t.g, t.friction, t.J, t.xd, tau, self.samples == 0, self.dt, self.k_eff,
+            self._JT, self._beta, self._integral, self._p0, self._F,
+        )  # fmt: skip
+        self._x = t.x
         self.samples += 1
-        return ObserverOutput(x=t.x, xd=xd, F_ext=self._F.copy(), terms=t)
+        return ObserverOutput(x=t.x, xd=t.xd, F_ext=self._F.copy(), terms=t)
+
+
+@numba.njit(cache=True)
+def _advance(M, C, g, fr, J, xd, tau, first, dt, k_eff, JT, beta, integral, p0, F):
+    """One observer sample in place: JT, beta, integral, p0 and F are the state."""
+    p = M @ xd
+    beta_new = g + fr - C.T @ xd
+    JT_new = J[:, 0, :].T.copy()
+    if first:
+        p0[:] = p
+        F[:] = 0.0
+    else:
+        F_m = 0.5 * (JT_new + JT) @ tau[:3]
+        integral += dt * (F_m - 0.5 * (beta_new + beta) + F)
+        F[:] = k_eff * (p - p0 - integral)
+    JT[:] = JT_new
+    beta[:] = beta_new

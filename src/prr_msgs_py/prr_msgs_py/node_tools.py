@@ -3,13 +3,18 @@ tally, and a Jazzy-style main() that shuts down cleanly."""
 
 from __future__ import annotations
 
+import os
 import sys
 from collections.abc import Callable
 
 import rclpy
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+
+EXECUTOR_ENV = "PRR_EXECUTOR"
+"""Environment variable choosing the executor of every prr node: ``events`` (default) or
+``single`` (rclpy's stock SingleThreadedExecutor, for comparison)."""
 
 
 class ParameterError(ValueError):
@@ -77,12 +82,45 @@ class FaultCounter:
         return sum(self.counts.values())
 
 
+def make_executor(context=None) -> Executor:
+    """The executor every prr node spins: rclpy's C++ EventsExecutor by default.
+
+    The stock SingleThreadedExecutor rebuilds its wait set in Python on every wake (about
+    150-180 us on this machine); the EventsExecutor dispatches from rmw callbacks and
+    closes a 4-process ring about 2.5 times faster (``bench/ring.py``). ``PRR_EXECUTOR=single``
+    selects the stock one.
+    """
+    kind = os.environ.get(EXECUTOR_ENV, "events")
+    if kind == "single":
+        return SingleThreadedExecutor(context=context)
+    if kind != "events":
+        raise ParameterError(f"{EXECUTOR_ENV}={kind!r} must be 'events' or 'single'")
+    from rclpy.experimental import EventsExecutor
+
+    return EventsExecutor(context=context)
+
+
+def spin_node(node: Node, executor: Executor | None = None) -> None:
+    """Spin ``node`` until shutdown.
+
+    Uses bounded ``spin_once`` calls: the EventsExecutor's unbounded wait does not return
+    to Python (no callbacks run, no signals handled) in rclpy 7.1.
+    """
+    ex = executor or make_executor(node.context)
+    ex.add_node(node)
+    try:
+        while node.context.ok():
+            ex.spin_once(timeout_sec=0.1)
+    finally:
+        ex.remove_node(node)
+
+
 def run_node(
     factory: Callable[[], Node], spin: Callable[[Node], None] | None = None, args=None
 ) -> int:
     """Init rclpy, build the node, spin it, and shut down the Jazzy way.
 
-    ``spin`` replaces ``rclpy.spin`` for nodes with their own loop. Returns the exit code:
+    ``spin`` replaces :func:`spin_node` for nodes with their own loop. Returns the exit code:
     1 (with one clear line on stderr) when the node refuses its parameters.
     """
     rclpy.init(args=args if args is not None else sys.argv)
@@ -90,7 +128,7 @@ def run_node(
     code = 0
     try:
         node = factory()
-        (spin or rclpy.spin)(node)
+        (spin or spin_node)(node)
     except ParameterError as exc:
         print(f"error: {exc}", file=sys.stderr)
         code = 1

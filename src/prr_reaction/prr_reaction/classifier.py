@@ -12,11 +12,12 @@ import dataclasses
 import math
 from pathlib import Path
 
+import numba
 import numpy as np
 
 from prr_model.kinematics import Kinematics
 
-from .features import Features, features, ours_features
+from .features import FastFeatures, Features, ours_features, ours_row
 from .planner import Classification
 
 MODEL_DIR = Path(__file__).resolve().parent / "models"
@@ -62,6 +63,15 @@ class MLP:
             **{k: np.asarray(v) for k, v in meta.items()},
         )
 
+    def compiled(self) -> tuple:
+        """Arguments of :func:`_mlp_probabilities` for this network (one input row)."""
+        return (
+            np.asarray(self.mean, dtype=float),
+            np.asarray(self.std, dtype=float),
+            tuple(np.ascontiguousarray(W, dtype=float) for W in self.weights),
+            tuple(np.asarray(b, dtype=float) for b in self.biases),
+        )
+
     def probabilities(self, x: np.ndarray) -> np.ndarray:
         """Class probabilities for inputs (n, d) or (d,)."""
         h = (np.asarray(x, dtype=float) - self.mean) / self.std
@@ -94,6 +104,8 @@ class ContactClassifier:
 
     def __init__(self, clamp: MLP, chain: MLP, kinematics: Kinematics):
         self.clamp, self.chain, self.kin = clamp, chain, kinematics
+        self._fast: FastFeatures | None = None
+        self._nets: tuple = ()
 
     @classmethod
     def load(cls, kinematics: Kinematics, directory: str | Path = MODEL_DIR) -> ContactClassifier:
@@ -103,11 +115,40 @@ class ContactClassifier:
 
     def classify(self, k: int, F, x, q=None) -> Classification:
         """Classify the estimate F^_ext (3,) at estimated pose x (3,) of sample k."""
-        cfg = self.kin.inverse(np.asarray(x, dtype=float), check=False)
-        f = features(F, cfg)
-        p_clamp = float(self.clamp.probabilities(inputs(f, self.clamp.feature_set, "clamp"))[1])
-        p_chain = self.chain.probabilities(inputs(f, self.chain.feature_set, "chain"))
-        chain = int(np.argmax(p_chain))
+        if self._fast is None:
+            self._fast = FastFeatures(self.kin)
+            self._nets = (self.clamp.compiled(), self.chain.compiled())
+        row = self._fast.row(F, x)
+        p_clamp, p_chain = _classify_row(
+            row,
+            self.clamp.feature_set == "ours",
+            *self._nets[0],
+            *self._nets[1],
+        )
         if not math.isfinite(p_clamp):
-            raise ValueError("classifier input is not finite")
-        return Classification(k, p_clamp >= 0.5, p_clamp, chain, tuple(float(v) for v in p_chain))
+            raise ValueError("classifier input is not finite (or the pose is unreachable)")
+        chain = int(np.argmax(p_chain))
+        return Classification(k, p_clamp >= 0.5, p_clamp, chain, tuple(p_chain.tolist()))
+
+
+@numba.njit(cache=True)
+def _mlp_probabilities(x, mean, std, Ws, bs):
+    """:meth:`MLP.probabilities` of one input row, compiled."""
+    h = (x - mean) / std
+    last = len(Ws) - 1
+    for i in range(len(Ws)):
+        h = h @ Ws[i] + bs[i]
+        if i < last:
+            h = np.tanh(h)
+    h = h - np.max(h)
+    e = np.exp(h)
+    return e / np.sum(e)
+
+
+@numba.njit(cache=True)
+def _classify_row(row, clamp_ours, m1, s1, W1, b1, m2, s2, W2, b2):
+    """P(clamping) and P(chain) (3,) from a feature row F, d, d_A, d_B (12,), with the
+    inputs of :func:`inputs` (FNN 2 takes F^_ext and d in both feature sets)."""
+    xc = ours_row(row) if clamp_ours else row[:3].copy()
+    p = _mlp_probabilities(xc, m1, s1, W1, b1)
+    return p[1], _mlp_probabilities(row[:6].copy(), m2, s2, W2, b2)

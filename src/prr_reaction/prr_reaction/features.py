@@ -17,6 +17,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import numba
 import numpy as np
 
 from prr_model.fast import ModelState
@@ -131,3 +132,75 @@ def features(F, cfg: Configuration) -> Features:
         d_base=line_distance(F, cfg.A - c),
         d_elbow=line_distance(F, cfg.B - c),
     )
+
+
+@numba.njit(cache=True)
+def _point_distance(lx, ly, nx, ny, px, py):
+    return abs((px - lx) * ny - (py - ly) * nx)
+
+
+@numba.njit(cache=True)
+def _feature_row(F, x, A, psi, beta, l1, l2, r, sign):
+    """F^_ext, d, d_A, d_B (12,) at pose x: the IK of :meth:`Kinematics.inverse` per chain."""
+    out = np.empty(12)
+    fx, fy, mz = F[0], F[1], F[2]
+    out[0], out[1], out[2] = fx, fy, mz
+    n2 = fx * fx + fy * fy
+    if n2 < MIN_FORCE * MIN_FORCE:
+        lx, ly = 0.0, 0.0
+    else:
+        lx, ly = mz * fy / n2, -mz * fx / n2
+    n = math.hypot(fx, fy)
+    nx, ny = (fx / n, fy / n) if n >= MIN_FORCE else (0.0, 0.0)
+    for i in range(3):
+        Cx = x[0] + r * math.cos(x[2] + beta[i])
+        Cy = x[1] + r * math.sin(x[2] + beta[i])
+        dx, dy = Cx - A[i, 0], Cy - A[i, 1]
+        cos_qp = (dx * dx + dy * dy - l1[i] ** 2 - l2[i] ** 2) / (2.0 * l1[i] * l2[i])
+        if abs(cos_qp) > 1.0:
+            out[:] = np.nan
+            return out
+        qp = sign * math.acos(cos_qp)
+        phi1 = math.atan2(dy, dx) - math.atan2(l2[i] * math.sin(qp), l1[i] + l2[i] * math.cos(qp))
+        Bx, By = A[i, 0] + l1[i] * math.cos(phi1), A[i, 1] + l1[i] * math.sin(phi1)
+        out[3 + i] = _point_distance(lx, ly, nx, ny, Cx - x[0], Cy - x[1])
+        out[6 + i] = _point_distance(lx, ly, nx, ny, A[i, 0] - x[0], A[i, 1] - x[1])
+        out[9 + i] = _point_distance(lx, ly, nx, ny, Bx - x[0], By - x[1])
+    return out
+
+
+class FastFeatures:
+    """:func:`features` of F^_ext at an estimated pose in one compiled call (the 1 kHz path).
+
+    ``row(F, x)`` returns F^_ext, d, d_A, d_B (12,) as :func:`features` at
+    ``kin.inverse(x)``; NaN if a chain cannot reach the pose.
+    """
+
+    def __init__(self, kin: Kinematics):
+        self._args = (
+            np.ascontiguousarray(kin.A, dtype=float),
+            np.asarray(kin.psi, dtype=float),
+            np.asarray(kin.beta, dtype=float),
+            np.asarray(kin.l1, dtype=float),
+            np.asarray(kin.l2, dtype=float),
+            float(kin.r),
+            float(kin.sign),
+        )
+
+    def row(self, F, x) -> np.ndarray:
+        """The 12 features (N, N, N m, then m)."""
+        return _feature_row(np.asarray(F, dtype=float), np.asarray(x, dtype=float), *self._args)
+
+
+@numba.njit(cache=True)
+def ours_row(X):
+    """:func:`ours_features` of one row (12,) -> (6,)."""
+    order = np.argsort(X[3:6])
+    out = np.empty(6)
+    out[0] = X[3 + order[0]]
+    out[1] = X[6 + order[0]]
+    out[2] = X[9 + order[0]]
+    out[3] = X[3 + order[1]]
+    out[4] = X[3 + order[2]]
+    out[5] = abs(X[2]) / max(math.hypot(X[0], X[1]), MIN_FORCE)
+    return out

@@ -11,4 +11,5 @@ mujoco_plant:
     realism: true              # encoder quantization, torque noise, friction error, cogging
     seed: -1                   # -1: the scenario's seed
     publish_ground_truth: true
+    clock_period: 10           # samples between /clock messages (10: 100 Hz)
     min_subscribers: 0         # joint-state subscribers to wait for before the first step

@@ -1,6 +1,8 @@
 """ROS node ``mujoco_plant``: the simulated robot on the plant's topics.
 
-Consumes ``JOINT_COMMAND`` (active torques for a sample), publishes ``/clock``,
+Consumes ``JOINT_COMMAND`` (active torques for a sample), publishes ``/clock`` (every
+``clock_period`` samples: every node with use_sim_time wakes for it, and no node times
+anything by it; the data's time is in the header stamps),
 ``JOINT_STATES`` and the ground truth (platform pose and twist, contact wrench at the
 partner's force-torque sensor), every message stamped with the sample it belongs to.
 
@@ -10,7 +12,10 @@ Modes:
   discovery cannot lose it). A command that does not come within ``lockstep_timeout``
   (wall s) is a counted miss: the plant then steps with zero torque and says so.
 - ``realtime``: one step per ``sample_time`` of wall clock with the latest command; no
-  valid command for ``command_timeout`` (wall s) means zero torque, logged.
+  valid command for ``command_timeout`` (wall s) means zero torque, logged. The plant
+  measures the latency from publishing a joint state to receiving its command, and
+  counts a deadline miss for every step taken without the command of its own sample
+  (the summary line and /diagnostics give p50/p99 and the share).
 
 Bad commands (NaN, wrong size, wrong names, stale or future stamps) are rejected and
 counted, never applied. Torques are clipped to the torque limit.
@@ -18,13 +23,13 @@ counted, never applied. Torques are clipped to the torque limit.
 
 from __future__ import annotations
 
+import collections
 import dataclasses
 import time
 
 import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 from prr_model.params import load_params
@@ -34,6 +39,7 @@ from prr_msgs_py.node_tools import (
     FaultCounter,
     ParameterError,
     declare,
+    make_executor,
     publisher,
     run_node,
     subscription,
@@ -86,6 +92,14 @@ class PlantNode(Node):
         self.publish_ground_truth = declare(
             self, "publish_ground_truth", True, "publish ground-truth topics"
         )
+        self.clock_period = declare(
+            self,
+            "clock_period",
+            10,
+            "samples between /clock messages (1: every sample)",
+            1,
+            1000,
+        )
         self.min_subscribers = declare(
             self,
             "min_subscribers",
@@ -127,6 +141,10 @@ class PlantNode(Node):
         self.cmd: np.ndarray | None = None  # command for the current sample (lockstep)
         self.latest_cmd = np.zeros(3)  # latest valid command (realtime)
         self.latest_cmd_wall = -np.inf
+        self.latest_cmd_stamp = -1
+        self._sent_wall: dict[int, float] = {}  # realtime: stamp -> wall time it was published
+        self.latencies: collections.deque = collections.deque(maxlen=3_600_000)
+        self.deadline_misses = 0
         self.steps = 0
         self.misses = 0
         self.first_step_wall: float | None = None
@@ -134,7 +152,7 @@ class PlantNode(Node):
         self.duplicates = 0
         self.zero_torque_steps = 0
         self._in_timeout = False
-        self.executor_ = SingleThreadedExecutor(context=self.context)
+        self.executor_ = make_executor(self.context)
         self.executor_.add_node(self)
         self.get_logger().info(
             f"scenario '{self.scenario.name}', mode {self.mode}, realism {'on' if self.realism_on else 'off'}, "
@@ -174,8 +192,13 @@ class PlantNode(Node):
                     "future torque command ignored", f"stamp {stamp} ns > sample {self.stamp_ns} ns"
                 )
                 return
+            now = time.monotonic()
             self.latest_cmd = tau
-            self.latest_cmd_wall = time.monotonic()
+            self.latest_cmd_wall = now
+            self.latest_cmd_stamp = stamp
+            sent = self._sent_wall.get(stamp)
+            if sent is not None and len(self.latencies) < self.latencies.maxlen:
+                self.latencies.append(now - sent)
 
     def publish_sample(self, fill: bool = True) -> None:
         """Publish clock, joint states and ground truth of the current sample.
@@ -198,8 +221,12 @@ class PlantNode(Node):
                     w[:2] = gt.sensor.force
                     w[5] = gt.sensor.torque
                 convert.wrench6_to_msg(ns, w, frame_id=FRAME_FTS, msg=m["wrench"])
-        self.pub_clock.publish(m["clock"])
+        if self.plant.sample % self.clock_period == 0:
+            self.pub_clock.publish(m["clock"])
         self.pub_js.publish(m["js"])
+        if self.mode == "realtime":
+            self._sent_wall[self.stamp_ns] = time.monotonic()
+            self._sent_wall.pop(self.stamp_ns - 100 * self.dt_ns, None)
         if self.publish_ground_truth:
             self.pub_pose.publish(m["pose"])
             self.pub_twist.publish(m["twist"])
@@ -227,6 +254,7 @@ class PlantNode(Node):
             "zero_torque_steps": self.zero_torque_steps,
             "loop_error_m": f"{self.plant.loop_error():.3e}",
             "steps_per_wall_s": f"{self.wall_rate():.1f}",
+            **({"deadline_misses": self.deadline_misses} if self.mode == "realtime" else {}),
             **{k: v for k, v in self.faults.counts.items()},
         }
         level = (
@@ -332,6 +360,8 @@ class PlantNode(Node):
             elif fresh and self._in_timeout:
                 self.get_logger().info("commands back")
             self._in_timeout = not fresh
+            if self.latest_cmd_stamp != self.stamp_ns:
+                self.deadline_misses += 1  # the command of this sample is not here in time
             self._step(self.latest_cmd if fresh else None)
             self.publish_sample()
             nxt += dt
@@ -353,13 +383,30 @@ class PlantNode(Node):
             return 0.0
         return (self.steps - 1) / max(self.last_step_wall - self.first_step_wall, 1e-9)
 
+    def latency_stats(self) -> dict:
+        """Realtime: joint state to command latency (ms, p50/p99) and deadline misses."""
+        lat = np.asarray(self.latencies) * 1e3
+        return {
+            "latency_p50_ms": float(np.percentile(lat, 50)) if lat.size else float("nan"),
+            "latency_p99_ms": float(np.percentile(lat, 99)) if lat.size else float("nan"),
+            "deadline_misses": self.deadline_misses,
+            "deadline_miss_share": self.deadline_misses / max(self.steps, 1),
+        }
+
     def summary(self) -> str:
         """One line of counters for the log."""
-        return (
+        line = (
             f"simulated {self.plant.time:.3f} s in {self.steps} steps, {self.wall_rate():.1f} steps per wall s; "
             f"lockstep misses {self.misses}, "
             f"zero-torque steps {self.zero_torque_steps}, rejected {self.faults.counts or 0}"
         )
+        if self.mode == "realtime":
+            st = self.latency_stats()
+            line += (
+                f"; command latency p50 {st['latency_p50_ms']:.3f} ms p99 {st['latency_p99_ms']:.3f} ms, "
+                f"deadline misses {st['deadline_misses']} ({100 * st['deadline_miss_share']:.3f} %)"
+            )
+        return line
 
 
 def main(args=None) -> int:
