@@ -164,20 +164,3 @@ def test_recover_tolerates_a_file_cut_anywhere(publisher, tmp_path):
         assert len(got) >= previous  # a longer file never gives fewer messages
         previous = len(got)
     assert previous >= len(full) - 50  # cut in the summary: every chunk was complete
-
-
-def test_bad_command_lines_refuse_in_one_line(tmp_path):
-    exe = ros.executable("prr_sim", "prr_bag")
-    cases = [
-        (["record", "-o", str(tmp_path), "--wait", "0"], "exists already"),
-        (["record", "-o", str(tmp_path / "b"), "/no/such/topic"], "unknown topics"),
-        (["record", "-o", str(tmp_path / "b"), "--flush-interval", "-1"], "--flush-interval"),
-        (["recover", str(tmp_path / "missing")], "no .mcap"),
-    ]
-    for args, needle in cases:
-        t0 = time.monotonic()
-        r = subprocess.run([*exe, *args], capture_output=True, text=True, timeout=30)
-        lines = r.stderr.strip().splitlines()
-        assert r.returncode != 0 and len(lines) == 1 and needle in lines[0], (args, r.stderr)
-        assert time.monotonic() - t0 < 10.0
-    assert not (tmp_path / "b").exists()

@@ -92,9 +92,15 @@ class ReactionConfig:
             if v.shape != (3,) or not np.all(np.isfinite(v)) or np.any(v <= 0):
                 raise ValueError(f"reaction {name} must be 3 positive numbers, got {v.tolist()}")
         if np.any(g <= r):
-            raise ValueError(f"eps_g {g.tolist()} must be above eps_r {r.tolist()} on every axis")
+            raise ValueError(
+                f"eps_g {g.tolist()} must be above eps_r {r.tolist()} on every axis "
+                f"({_axes(g <= r, g, '<=', r)})"
+            )
         if np.any(rel >= r):
-            raise ValueError(f"release threshold {rel.tolist()} must be below eps_r {r.tolist()}")
+            raise ValueError(
+                f"release threshold {rel.tolist()} must be below eps_r {r.tolist()} on every "
+                f"axis ({_axes(rel >= r, rel, '>=', r)})"
+            )
         if not 0 < self.d_react <= 0.3:
             raise ValueError(f"d_react must be in (0, 0.3] m, got {self.d_react}")
         if not 0 <= self.gamma <= math.radians(30):
@@ -102,6 +108,14 @@ class ReactionConfig:
         if not self.dwell >= 0:
             raise ValueError(f"dwell must be >= 0 s, got {self.dwell}")
         Impedance(Mode.REDUCED, tuple(self.reaction_stiffness)).validated()
+
+
+_AXES = ("f_x", "f_y", "m_z")
+
+
+def _axes(bad: np.ndarray, a: np.ndarray, op: str, b: np.ndarray) -> str:
+    """The offending axes of an element-wise threshold check, e.g. ``m_z: 0.5 <= 1.0``."""
+    return ", ".join(f"{_AXES[i]}: {a[i]:g} {op} {b[i]:g}" for i in np.flatnonzero(bad))
 
 
 def reaction_from_dict(raw: dict | None) -> ReactionConfig:

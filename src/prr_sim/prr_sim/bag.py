@@ -150,6 +150,7 @@ def make_recorder(
     bound what a SIGKILL loses: the messages received since the last flush.
     """
     from rclpy.clock import Clock, ClockType
+    from rclpy.exceptions import ParameterException
     from rclpy.node import Node
     from rclpy.qos import HistoryPolicy, QoSProfile
     from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
@@ -162,7 +163,10 @@ def make_recorder(
         """Writes every message of the chosen topics, as received, into one bag."""
 
         def __init__(self, **kwargs):
-            super().__init__("prr_bag_recorder", **kwargs)
+            try:
+                super().__init__("prr_bag_recorder", **kwargs)
+            except ParameterException as exc:  # e.g. -p use_sim_time:=maybe
+                raise ParameterError(f"ROS argument: {exc}") from exc
             names = topic_names or list(topics.TOPIC_TYPES)
             self.writer = Writer(output, version=WRITER_VERSION, storage_plugin=StoragePlugin.MCAP)
             try:

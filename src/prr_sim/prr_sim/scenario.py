@@ -16,11 +16,16 @@ Unknown keys are an error, so a typo never silently falls back to a default.
 from __future__ import annotations
 
 import dataclasses
+import functools
+import math
 import os
 from pathlib import Path
 
 import numpy as np
 import yaml
+
+from prr_model.kinematics import Kinematics, WorkspaceError
+from prr_model.params import load_params
 
 from .contact import ClampObject, Obstacle
 from .plant import Realism
@@ -98,6 +103,34 @@ def _pose(v, where: str) -> np.ndarray:
     return np.array([a[0], a[1], np.deg2rad(a[2])])
 
 
+def _positive(raw: dict, key: str, default: float, where: str, prefix: str = "") -> float:
+    """``raw[key]`` (or the default) as a finite positive float; ScenarioError naming it."""
+    try:
+        v = float(raw.get(key, default))
+    except (TypeError, ValueError):
+        raise ScenarioError(
+            f"{where}: {prefix}{key} must be a number, got {raw.get(key)!r}"
+        ) from None
+    if not (math.isfinite(v) and v > 0):
+        raise ScenarioError(f"{where}: {prefix}{key} must be positive and finite, got {v}")
+    return v
+
+
+@functools.lru_cache(maxsize=1)
+def _kinematics() -> Kinematics:
+    """Kinematics of the installed robot parameter file, the one the plant is built from."""
+    return Kinematics(load_params())
+
+
+def _reachable(x: np.ndarray, where: str) -> None:
+    """ScenarioError unless the plant can be reset to pose ``x`` (workspace, singularities)."""
+    try:
+        _kinematics().inverse(x, check=True)
+    except WorkspaceError as exc:
+        shown = [round(float(x[0]), 4), round(float(x[1]), 4), round(math.degrees(x[2]), 3)]
+        raise ScenarioError(f"{where} {shown} is outside the workspace: {exc}") from None
+
+
 def _kwargs(cls, raw: dict, where: str, drop=("type",)) -> dict:
     fields = {f.name for f in dataclasses.fields(cls)}
     out = {}
@@ -122,6 +155,7 @@ def load_scenario(name_or_path: str | os.PathLike) -> Scenario:
     if unknown:
         raise ScenarioError(f"{where}: unknown keys {sorted(unknown)}")
     start = _pose(raw.get("start_pose", [0, 0, 0]), f"{where}: start_pose")
+    _reachable(start, f"{where}: start_pose")
     t = raw.get("task", {}) or {}
     wps = [_pose(w, f"{where}: task.waypoints[{i}]") for i, w in enumerate(t.get("waypoints", []))]
     speed = float(t.get("speed", 0.25))
@@ -130,9 +164,9 @@ def load_scenario(name_or_path: str | os.PathLike) -> Scenario:
     task = Task(
         waypoints=np.array(wps).reshape(-1, 3),
         speed=speed,
-        angular_speed=np.deg2rad(float(t.get("angular_speed_deg", 60.0))),
-        acceleration=float(t.get("acceleration", 2.0)),
-        jerk=float(t.get("jerk", 100.0)),
+        angular_speed=np.deg2rad(_positive(t, "angular_speed_deg", 60.0, where, "task.")),
+        acceleration=_positive(t, "acceleration", 2.0, where, "task."),
+        jerk=_positive(t, "jerk", 100.0, where, "task."),
     )
     c = raw.get("contact", {"type": "none"}) or {"type": "none"}
     kind = c.get("type", "none")
@@ -156,9 +190,7 @@ def load_scenario(name_or_path: str | os.PathLike) -> Scenario:
         raise ScenarioError(f"{where}: {exc}") from exc
     if "seed" in raw:
         realism = dataclasses.replace(realism, seed=int(raw["seed"]))
-    duration = float(raw.get("duration", 2.0))
-    if not duration > 0:
-        raise ScenarioError(f"{where}: duration must be positive, got {duration}")
+    duration = _positive(raw, "duration", 2.0, where)
     return Scenario(
         name=str(raw.get("name", path.stem)),
         start_pose=start,
