@@ -50,6 +50,14 @@ def classification_to_msg(
     return msg
 
 
+def _stamp(msg: DiagnosticArray) -> int:
+    """The header stamp in ns; MessageError (not ValueError/TypeError) if it is malformed."""
+    try:
+        return stamp_to_ns(msg.header.stamp)
+    except (TypeError, ValueError) as exc:
+        raise MessageError("header.stamp", str(exc)) from None
+
+
 def classification_from_msg(
     msg: DiagnosticArray,
 ) -> tuple[int, bool, float, int, tuple[float, float, float]]:
@@ -69,7 +77,7 @@ def classification_from_msg(
         )
     if not all(math.isfinite(v) and 0.0 <= v <= 1.0 for v in p):
         raise MessageError("status[0].values", f"probabilities out of [0, 1]: {p}")
-    return stamp_to_ns(msg.header.stamp), bool(clamping), p[0], chain, (p[1], p[2], p[3])
+    return _stamp(msg), bool(clamping), p[0], chain, (p[1], p[2], p[3])
 
 
 def event_to_msg(stamp_ns: int, kind: str, detail: str = "") -> DiagnosticArray:
@@ -89,4 +97,4 @@ def event_from_msg(msg: DiagnosticArray) -> tuple[int, str, str]:
     vals = {kv.key: kv.value for kv in msg.status[0].values}
     if "kind" not in vals:
         raise MessageError("status[0].values", "missing kind")
-    return stamp_to_ns(msg.header.stamp), vals["kind"], vals.get("detail", "")
+    return _stamp(msg), vals["kind"], vals.get("detail", "")
