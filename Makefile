@@ -23,6 +23,7 @@ setup: $(STAMP)/venv
 $(STAMP)/build: $(STAMP)/venv $(SRC)
 	source $(VENV)/bin/activate && python -m colcon build --base-paths src \
 	  --event-handlers console_cohesion- summary- 2>&1 | tail -n 3
+	$(ROS_ENV) && python -m prr_reaction.loop
 	@touch $@
 
 build: $(STAMP)/build

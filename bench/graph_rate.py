@@ -82,7 +82,7 @@ def full_graph_rate(seconds: float, scenario: str) -> float:
     os.environ["ROS_LOG_DIR"] = log_dir
     out = Path(tempfile.mkdtemp(prefix="prr_bench_bag_")) / "bag"
     run_demo(scenario, seconds, out)
-    for f in Path(log_dir).glob("mujoco_plant*"):
+    for f in Path(log_dir).glob("*.log"):
         m = re.findall(r"([0-9.]+) steps per wall s", f.read_text())
         if m:
             return float(m[-1])

@@ -94,6 +94,8 @@ class ControllerNode(Node):
         self.last_js = -1
         self.safe_count = 0
         self.commanded = False
+        self.planner_lost = False
+        self.setpoint_wall = -float("inf")
         self._imp_key: tuple | None = None
         self._imp: Impedance | None = None
         self.pub = publisher(self, topics.JOINT_COMMAND)
@@ -126,6 +128,10 @@ class ControllerNode(Node):
             self.faults("rejected set-point", str(exc))
             entry = None
         self.setpoints[stamp] = entry
+        self.setpoint_wall = time.monotonic()
+        if self.planner_lost:
+            self.planner_lost = False
+            self.get_logger().info(f"set-points back at sample stamp {stamp} ns")
         if self.pending is not None and self.pending[0] == stamp:
             s, q, qd, _ = self.pending
             self.pending = None
@@ -165,11 +171,23 @@ class ControllerNode(Node):
         if self.sync == "lockstep":
             if stamp in self.setpoints:
                 self.command(stamp, q, qd, self.setpoints[stamp])
+            elif self.planner_lost:  # do not wait a timeout per sample for a dead planner
+                self.publish(stamp, None)
             else:
                 self.pending = (stamp, q, qd, time.monotonic())
             self._prune(stamp)
             return
         older = [s for s in self.setpoints if s <= stamp]
+        age = time.monotonic() - self.setpoint_wall
+        if older and self.commanded and age > self.timeout:  # the planner stopped
+            if not self.planner_lost:
+                self.planner_lost = True
+                self.get_logger().warning(
+                    f"lost the planner's set-points: none for {age:.3f} s at sample stamp "
+                    f"{stamp} ns; safe state (zero-g) until they are back"
+                )
+            self.publish(stamp, None)
+            return
         self.command(stamp, q, qd, self.setpoints[max(older)] if older else None)
         self._prune(max(older) if older else stamp)
 
@@ -184,6 +202,12 @@ class ControllerNode(Node):
             stamp = self.pending[0]
             self.pending = None
             self.faults("no set-point in time: safe state", f"sample {stamp} ns")
+            if self.commanded and not self.planner_lost:
+                self.planner_lost = True
+                self.get_logger().warning(
+                    f"lost the planner's set-points: none for {limit} s at sample stamp "
+                    f"{stamp} ns; safe state (zero-g) until they are back"
+                )
             self.publish(stamp, None)
 
     # ------------------------------------------------------------------ output

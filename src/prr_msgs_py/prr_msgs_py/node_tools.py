@@ -82,6 +82,49 @@ class FaultCounter:
         return sum(self.counts.values())
 
 
+class InputWatch:
+    """Says once when an input stops (a dead neighbour node) and once when it is back.
+
+    ``seen(stamp)`` on every valid message; ``check()`` from a steady timer: silent for
+    more than ``timeout`` wall s after the first message -> one warning naming what was
+    lost and the last sample received; :attr:`lost` stays True until the next message.
+    """
+
+    def __init__(self, logger, what: str, timeout: float, consequence: str = ""):
+        self._logger, self.what, self.timeout = logger, what, float(timeout)
+        self.consequence = consequence
+        self.last_wall: float | None = None
+        self.last_stamp = -1
+        self.lost = False
+        self.times_lost = 0
+
+    def seen(self, stamp: int) -> None:
+        """A valid message of sample ``stamp`` (ns) arrived now."""
+        import time
+
+        self.last_wall, self.last_stamp = time.monotonic(), stamp
+        if self.lost:
+            self.lost = False
+            self._logger.info(f"{self.what} back at sample stamp {stamp} ns")
+
+    def check(self) -> bool:
+        """True (and one warning) when the input has just been declared lost."""
+        import time
+
+        if self.lost or self.last_wall is None:
+            return False
+        silent = time.monotonic() - self.last_wall
+        if silent <= self.timeout:
+            return False
+        self.lost = True
+        self.times_lost += 1
+        self._logger.warning(
+            f"lost {self.what}: nothing for {silent:.3f} s since sample stamp "
+            f"{self.last_stamp} ns{'; ' + self.consequence if self.consequence else ''}"
+        )
+        return True
+
+
 def make_executor(context=None) -> Executor:
     """The executor every prr node spins: rclpy's C++ EventsExecutor by default.
 
@@ -103,14 +146,18 @@ def make_executor(context=None) -> Executor:
 def spin_node(node: Node, executor: Executor | None = None) -> None:
     """Spin ``node`` until shutdown.
 
-    Uses bounded ``spin_once`` calls: the EventsExecutor's unbounded wait does not return
-    to Python (no callbacks run, no signals handled) in rclpy 7.1.
+    Waits on a future that never completes, in bounded slices: the EventsExecutor's
+    ``spin()`` does not dispatch at all in rclpy 7.1, and its ``spin_once`` returns after
+    every callback (a Python loop turn per message).
     """
+    from rclpy.task import Future
+
     ex = executor or make_executor(node.context)
     ex.add_node(node)
+    never = Future()
     try:
         while node.context.ok():
-            ex.spin_once(timeout_sec=0.1)
+            ex.spin_until_future_complete(never, timeout_sec=0.2)
     finally:
         ex.remove_node(node)
 

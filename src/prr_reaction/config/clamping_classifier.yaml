@@ -3,3 +3,4 @@ clamping_classifier:
   ros__parameters:
     use_sim_time: true
     model_dir: ""      # directory with clamp_fnn.npz and chain_fnn.npz; "" = the shipped networks
+    input_timeout: 0.5         # wall s without estimates before saying the observer is lost

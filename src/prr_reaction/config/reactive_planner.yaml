@@ -17,3 +17,4 @@ reactive_planner:
     release: [3.0, 3.0, 0.3]           # force below this for `dwell` s ends the hold
     dwell: 0.3                         # s
     classifier_timeout: 0.2            # wall s to wait for a needed classification
+    input_timeout: 0.5         # wall s without estimates before saying the observer is lost

@@ -7,6 +7,7 @@ prr_msgs_py.status) with the networks' scores. The planner uses it one sample la
 
 from __future__ import annotations
 
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from prr_model.kinematics import Kinematics
@@ -14,6 +15,7 @@ from prr_model.params import load_params
 from prr_msgs_py import convert, status, topics
 from prr_msgs_py.node_tools import (
     FaultCounter,
+    InputWatch,
     ParameterError,
     StampSync,
     declare,
@@ -49,6 +51,15 @@ class ClassifierNode(Node):
                 self, topic, lambda m, kind=kind, conv=conv: self.on_estimate(kind, conv, m)
             )
         self._msg = topics.TOPIC_TYPES[topics.CLASSIFICATION]()
+        self.watch = InputWatch(
+            self.get_logger(),
+            "the observer's estimates",
+            declare(
+                self, "input_timeout", 0.5, "wall s without estimates: observer lost", 1e-3, 60.0
+            ),
+            "no classification until they are back",
+        )
+        self.create_timer(0.05, self.watch.check, clock=Clock(clock_type=ClockType.STEADY_TIME))
         c = self.classifier
         self.get_logger().info(
             f"networks: clamp {c.clamp.feature_set} {[w.shape[1] for w in c.clamp.weights]}, "
@@ -61,6 +72,7 @@ class ClassifierNode(Node):
         if done is None:
             return
         stamp, got = done
+        self.watch.seen(stamp)
         x, F = got["pose"], got["wrench"]
         if stamp == self.last:  # re-sent sample: answer again
             self.pub.publish(self._msg)

@@ -13,7 +13,7 @@ import dataclasses
 
 import numpy as np
 
-from prr_control.impedance import ImpedanceController
+from prr_control.impedance import ImpedanceController, Mode
 from prr_estimation.observer import MomentumObserver
 from prr_model.params import RobotParams, load_params
 from prr_sim.plant import Plant, Realism
@@ -124,3 +124,30 @@ class InProcessLoop:
             mode=a["mode"],
             loop_error=a["loop"],
         )
+
+
+def compile_cores(samples: int = 3) -> float:
+    """Compile (or load from numba's cache) every compiled core by running the loop.
+
+    The first call of a compiled core in a fresh install takes seconds; ``make build``
+    runs this once so that nodes start in well under a second. Returns the wall s taken.
+    """
+    import time
+
+    from prr_sim.scenario import load_scenario
+
+    from .classifier import ContactClassifier
+
+    t0 = time.monotonic()
+    loop = InProcessLoop(load_scenario("platform_collision"))
+    loop.classifier = ContactClassifier.load(loop.observer.kin)
+    for _ in range(samples):
+        loop.step()
+    m, sp = loop.plant.measure(), loop.setpoint
+    zero_g = dataclasses.replace(sp.impedance, mode=Mode.ZERO_G)
+    loop.controller.command(m.q, m.qd, sp.x, sp.xd, sp.xdd, zero_g)
+    return time.monotonic() - t0
+
+
+if __name__ == "__main__":
+    print(f"compiled cores in {compile_cores():.1f} s")

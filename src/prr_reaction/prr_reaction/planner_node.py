@@ -31,6 +31,7 @@ from prr_model.params import load_params
 from prr_msgs_py import convert, status, topics
 from prr_msgs_py.node_tools import (
     FaultCounter,
+    InputWatch,
     ParameterError,
     StampSync,
     declare,
@@ -162,6 +163,14 @@ class PlannerNode(Node):
             0.005, self.check_classifier, clock=Clock(clock_type=ClockType.STEADY_TIME)
         )
         self._msg = topics.TOPIC_TYPES[topics.DESIRED_TRAJECTORY]()
+        self.watch = InputWatch(
+            self.get_logger(),
+            "the observer's estimates",
+            declare(
+                self, "input_timeout", 0.5, "wall s without estimates: observer lost", 1e-3, 60.0
+            ),
+            "no set-points: the controller goes to its safe state",
+        )
         self.get_logger().info(
             f"scenario '{sc.name}', strategy {reaction.strategy}, eps_r {list(reaction.eps_r)}, "
             f"eps_g {list(reaction.eps_g)}: task of {self.planner.task.duration:.3f} s; delay 1 sample, "
@@ -174,6 +183,7 @@ class PlannerNode(Node):
         done = self.sync.feed(kind, conv, msg, self.faults)
         if done is not None:
             stamp, got = done
+            self.watch.seen(stamp)
             self.on_sample(stamp, got["wrench"], got["pose"], got["twist"])
 
     def on_classification(self, msg) -> None:
@@ -196,7 +206,9 @@ class PlannerNode(Node):
             self.plan(k_w, *est, self.classes.get(k))
 
     def check_classifier(self) -> None:
-        """A needed classification that does not come in time: plan without it."""
+        """A needed classification that does not come in time: plan without it (and say
+        when the estimates stop)."""
+        self.watch.check()
         if self.waiting is not None and time.monotonic() - self.waiting[2] > self.cls_timeout:
             k, est, _ = self.waiting
             self.waiting = None
