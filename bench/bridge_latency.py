@@ -103,7 +103,7 @@ def hold_setpoint(seconds: float) -> None:
         rclpy.try_shutdown()
 
 
-def run(kind: str, seconds: float, tmp: Path) -> dict:
+def run(kind: str, seconds: float, tmp: Path, bridge_params: dict | None = None) -> dict:
     from helpers import ros
 
     from prr_sim.bridge_demo import device_cmd, free_ports
@@ -117,7 +117,7 @@ def run(kind: str, seconds: float, tmp: Path) -> dict:
         bridge = ros.start(
             "prr_control",
             "hardware_bridge",
-            {"port": br_port, "peer_port": dev_port, "min_subscribers": 1},
+            {"port": br_port, "peer_port": dev_port, "min_subscribers": 1, **(bridge_params or {})},
             tmp,
         )
         procs.append(bridge)

@@ -30,7 +30,6 @@ from __future__ import annotations
 import collections
 import select
 import socket
-import sys
 import threading
 import time
 
@@ -135,23 +134,15 @@ class BridgeNode(Node):
             0,
             100,
         )
-        self.executor_kind = declare(
+        self.io = declare(
             self,
-            "executor",
-            "single",
-            "executor of the command subscription: single-threaded or the experimental events one",
-            choices=("single", "events"),
+            "io",
+            "thread",
+            "where datagrams are handled: the reader thread or the executor thread",
+            choices=("thread", "executor"),
         )
         self.diag_period = declare(
             self, "diagnostics_period", 1.0, "wall s between /diagnostics", 0.01, 60.0
-        )
-        switch = declare(
-            self,
-            "switch_interval",
-            0.0005,
-            "Python thread switch interval (s): bounds how long the reader waits for the GIL",
-            1e-5,
-            0.1,
         )
         try:
             cfg = BridgeConfig(dt_ns, timeout, max_age, safe_period, latch, origin, limit, scale)
@@ -175,7 +166,6 @@ class BridgeNode(Node):
                 f"parameter 'address'/'port': cannot bind {self.address}:{self.port}: {exc}"
             ) from exc
         self.sock.setblocking(False)
-        sys.setswitchinterval(switch)
 
         self.faults = FaultCounter(self.get_logger())
         self.lock = threading.Lock()
@@ -197,6 +187,9 @@ class BridgeNode(Node):
         self._subscribed = self.min_subscribers == 0
         self.held_back = 0  # samples not published while waiting for subscribers
         self._stop = threading.Event()
+        self._handled = threading.Event()
+        self._handled.set()
+        self._wake = self.create_guard_condition(self._on_wake)
         self._reader = threading.Thread(target=self._read_loop, name="udp_reader", daemon=True)
         self._reader.start()
         self.get_logger().info(
@@ -207,8 +200,17 @@ class BridgeNode(Node):
 
     # ------------------------------------------------------------------ target -> graph
     def _read_loop(self) -> None:
+        """The reader thread: wait for the socket (or the watchdog's next deadline).
+
+        ``io: thread`` handles what arrived right here; ``io: executor`` wakes the executor
+        thread through a guard condition and waits until it has handled it.
+        """
         sock = self.sock
         while not self._stop.is_set():
+            if self.io == "executor":
+                if not self._handled.wait(0.1):
+                    continue
+                self._handled.clear()
             t_call = time.monotonic()
             with self.lock:
                 wait = self.core.next_wakeup(t_call)
@@ -216,42 +218,56 @@ class BridgeNode(Node):
                 ready, _, _ = select.select([sock], [], [], wait)
             except (OSError, ValueError):
                 break  # socket closed at shutdown
-            batch = []
-            wall_ns = time.time_ns()
-            now = time.monotonic()
             if not ready:  # woke by the timeout: how late (the host's scheduling)
-                self.wake_delay_max = max(self.wake_delay_max, now - t_call - wait)
-            if ready:
-                while True:
-                    try:
-                        data, addr = sock.recvfrom(proto.MAX_DATAGRAM)
-                    except (BlockingIOError, InterruptedError):
-                        break
-                    except OSError as exc:
-                        if self._stop.is_set():
-                            return
-                        with self.lock:
-                            self.faults("socket error", str(exc))
-                        break
-                    batch.append((data, addr))
-            with self.lock:
-                safe, events = self.core.poll(now)
-                samples, more = self.core.on_datagrams(batch, now, wall_ns)
-            if safe is not None:
-                self._send(safe)
-            for ev in events + more:
-                self._log(ev)
-            if samples and not self._subscribed:
-                self._subscribed = self.pub_js.get_subscription_count() >= self.min_subscribers
-                if not self._subscribed:
-                    self.held_back += len(samples)
-                    continue
-                self.get_logger().info(
-                    f"{self.min_subscribers} joint-state subscribers matched: publishing "
-                    f"from sample {samples[0].sample} ({self.held_back} held back)"
-                )
-            for s in samples:
-                self._publish(s, now)
+                late = time.monotonic() - t_call - wait
+                self.wake_delay_max = max(self.wake_delay_max, late)
+            if self.io == "executor":
+                self._wake.trigger()
+            else:
+                self._service()
+
+    def _on_wake(self) -> None:
+        try:
+            self._service()
+        finally:
+            self._handled.set()
+
+    def _service(self) -> None:
+        """Drain the socket, run the watchdog, publish the fresh samples."""
+        sock = self.sock
+        batch = []
+        wall_ns = time.time_ns()
+        now = time.monotonic()
+        while True:
+            try:
+                data, addr = sock.recvfrom(proto.MAX_DATAGRAM)
+            except (BlockingIOError, InterruptedError):
+                break
+            except OSError as exc:
+                if self._stop.is_set():
+                    return
+                with self.lock:
+                    self.faults("socket error", str(exc))
+                break
+            batch.append((data, addr))
+        with self.lock:
+            safe, events = self.core.poll(now)
+            samples, more = self.core.on_datagrams(batch, now, wall_ns)
+        if safe is not None:
+            self._send(safe)
+        for ev in events + more:
+            self._log(ev)
+        if samples and not self._subscribed:
+            self._subscribed = self.pub_js.get_subscription_count() >= self.min_subscribers
+            if not self._subscribed:
+                self.held_back += len(samples)
+                return
+            self.get_logger().info(
+                f"{self.min_subscribers} joint-state subscribers matched: publishing "
+                f"from sample {samples[0].sample} ({self.held_back} held back)"
+            )
+        for s in samples:
+            self._publish(s, now)
 
     def _publish(self, s: Sample, t_rx: float) -> None:
         convert.joint_state_to_msg(s.stamp_ns, s.q, s.qd, s.tau, self._js)
@@ -371,12 +387,7 @@ class BridgeNode(Node):
 
     def spin(self) -> None:
         """Spin the command subscription, the service and the timer until shutdown."""
-        if self.executor_kind == "events":
-            from rclpy.experimental import EventsExecutor
-
-            ex = EventsExecutor(context=self.context)
-        else:
-            ex = SingleThreadedExecutor(context=self.context)
+        ex = SingleThreadedExecutor(context=self.context)
         ex.add_node(self)
         try:
             ex.spin()
@@ -388,6 +399,7 @@ class BridgeNode(Node):
         if self._stop.is_set():
             return
         self._stop.set()
+        self._handled.set()
         self._reader.join(timeout=1.0)
         with self.lock:
             safe = self.core.safe_stop(time.monotonic()) if self.core.armed else None
