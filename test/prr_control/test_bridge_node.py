@@ -42,8 +42,8 @@ class FakeTarget:
         """Send one state; ``sample=None``: the sample of the target's clock (1 ms)."""
         now = time.monotonic()
         self.t0 = getattr(self, "t0", now)
-        if sample is None:
-            sample = int((now - self.t0) / 1e-3)
+        if sample is None:  # by the clock, never repeating one
+            sample = max(int((now - self.t0) / 1e-3), getattr(self, "last_sample", -1) + 1)
         self.seq += 1
         data = data or p.encode_state(
             self.seq,
@@ -121,33 +121,37 @@ def test_port_in_use_refuses_to_start():
 def test_states_published_commands_forwarded_watchdog_trips(rig):
     n, target, port = rig
     node = n.node
-    for k in range(20):
-        target.send(k, port)
+    sent = []
+    for _ in range(20):  # samples by the target's clock: on time however this host sleeps
+        target.send(None, port)
+        sent.append(target.last_sample)
         time.sleep(0.001)
     wait_for(lambda: len(states(n)) == 20, 2.0, what="20 joint states")
     js = states(n)
     ks = [stamps.stamp_to_ns(m.header.stamp) for m in js]
     epoch = node.core.epoch_ns
-    assert ks == [epoch + k * 1_000_000 for k in range(20)] and epoch % 1_000_000 == 0
+    assert ks == [epoch + k * 1_000_000 for k in sent] and epoch % 1_000_000 == 0
     assert abs(epoch - time.time_ns()) < 5e9  # wall time
+    k5 = sent[5]
     stamp, q, _, tau = convert.joint_state_from_msg(js[5])
-    np.testing.assert_array_equal(q, Q + 5e-4)
+    np.testing.assert_array_equal(q, Q + k5 * 1e-4)
     assert list(tau) == [0.5, -0.5, 0.1, 0, 0, 0]
     w = n.sent[topics.GT_CONTACT_WRENCH][5]
     assert w.header.frame_id == FRAME_FTS and convert.wrench6_from_msg(w)[0] == stamp
     np.testing.assert_array_equal(convert.wrench6_from_msg(w)[1], [3.0, -4.0, 0, 0, 0, 0.2])
     assert topics.GT_PLATFORM_POSE not in n.sent and topics.CLOCK not in n.sent
 
-    bad = convert.torque_command_to_msg(epoch + 19 * 1_000_000, [0.0, 0.0, 0.0])
+    k19 = sent[-1]
+    bad = convert.torque_command_to_msg(epoch + k19 * 1_000_000, [0.0, 0.0, 0.0])
     bad.effort = [float("nan"), 0.0, 0.0]
     node.on_command(bad)  # rejected by the message check: never forwarded
     assert node.faults.counts["rejected torque command"] == 1
-    node.on_command(convert.torque_command_to_msg(epoch + 19 * 1_000_000, [1.0, -2.0, 3.0]))
+    node.on_command(convert.torque_command_to_msg(epoch + k19 * 1_000_000, [1.0, -2.0, 3.0]))
     # silence from now: the watchdog (armed by that command) trips after 20 ms
     t_last = target.send(None, port)  # the sample of now: not late
     wait_for(lambda: len(target.poll()) >= 1, 2.0, what="the command at the target")
     _, cmd = target.received[0]
-    assert (cmd.sample, cmd.flags, cmd.tau) == (19, 0, (1.0, -2.0, 3.0))
+    assert (cmd.sample, cmd.flags, cmd.tau) == (k19, 0, (1.0, -2.0, 3.0))
     wait_for(lambda: len(states(n)) == 21, 2.0, what="sample 20")
     wait_for(lambda: any(c.safe_stop for _, c in target.poll()), 2.0, what="the safe stop")
     t_safe = next(t for t, c in target.received if c.safe_stop)

@@ -16,5 +16,4 @@ hardware_bridge:
     torque_limit: 100.0          # N m per active joint; commands are clipped to it
     time_scale: 1.0              # wall s per target s: 1 for a real target (> 1: a slowed-down udp_device)
     min_subscribers: 0           # joint-state subscribers to wait for before publishing the first sample
-    io: thread                   # datagrams handled in the reader thread | in the executor thread
     diagnostics_period: 1.0      # wall s between /diagnostics

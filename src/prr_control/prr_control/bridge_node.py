@@ -16,8 +16,9 @@ sample_time``, on the sample grid), freshness and the watchdog are the pure
 ``prr_control.bridge.BridgeCore``; every reject is counted per reason and logged once.
 
 Threads: a reader thread waits on the socket (``select``, GIL released), drains what
-arrived, validates it and publishes at once; the executor thread runs the command
-subscription, which encodes and sends the command. One lock guards the core. The
+arrived, validates it and publishes at once; the executor thread (the graph's executor,
+``node_tools.spin_node``) runs the command subscription, which encodes and sends the
+command. One lock guards the core. The
 watchdog runs in the reader thread: no valid datagram for ``timeout`` -> nothing is
 published, every command is dropped and ``CMD_SAFE_STOP`` goes out at once and every
 ``safe_period``. With ``latch`` (default) the safe stop stays after the target is back
@@ -36,7 +37,6 @@ import time
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from std_srvs.srv import Trigger
 
@@ -134,13 +134,6 @@ class BridgeNode(Node):
             0,
             100,
         )
-        self.io = declare(
-            self,
-            "io",
-            "thread",
-            "where datagrams are handled: the reader thread or the executor thread",
-            choices=("thread", "executor"),
-        )
         self.diag_period = declare(
             self, "diagnostics_period", 1.0, "wall s between /diagnostics", 0.01, 60.0
         )
@@ -187,9 +180,6 @@ class BridgeNode(Node):
         self._subscribed = self.min_subscribers == 0
         self.held_back = 0  # samples not published while waiting for subscribers
         self._stop = threading.Event()
-        self._handled = threading.Event()
-        self._handled.set()
-        self._wake = self.create_guard_condition(self._on_wake)
         self._reader = threading.Thread(target=self._read_loop, name="udp_reader", daemon=True)
         self._reader.start()
         self.get_logger().info(
@@ -200,17 +190,10 @@ class BridgeNode(Node):
 
     # ------------------------------------------------------------------ target -> graph
     def _read_loop(self) -> None:
-        """The reader thread: wait for the socket (or the watchdog's next deadline).
-
-        ``io: thread`` handles what arrived right here; ``io: executor`` wakes the executor
-        thread through a guard condition and waits until it has handled it.
-        """
+        """The reader thread: wait for the socket (or the watchdog's next deadline), then
+        handle what arrived right here (the GIL is released while it waits)."""
         sock = self.sock
         while not self._stop.is_set():
-            if self.io == "executor":
-                if not self._handled.wait(0.1):
-                    continue
-                self._handled.clear()
             t_call = time.monotonic()
             with self.lock:
                 wait = self.core.next_wakeup(t_call)
@@ -221,16 +204,7 @@ class BridgeNode(Node):
             if not ready:  # woke by the timeout: how late (the host's scheduling)
                 late = time.monotonic() - t_call - wait
                 self.wake_delay_max = max(self.wake_delay_max, late)
-            if self.io == "executor":
-                self._wake.trigger()
-            else:
-                self._service()
-
-    def _on_wake(self) -> None:
-        try:
             self._service()
-        finally:
-            self._handled.set()
 
     def _service(self) -> None:
         """Drain the socket, run the watchdog, publish the fresh samples."""
@@ -385,21 +359,11 @@ class BridgeNode(Node):
             f"reader wake delay max {self.wake_delay_max * 1e6:.0f}"
         )
 
-    def spin(self) -> None:
-        """Spin the command subscription, the service and the timer until shutdown."""
-        ex = SingleThreadedExecutor(context=self.context)
-        ex.add_node(self)
-        try:
-            ex.spin()
-        finally:
-            ex.shutdown(timeout_sec=0.5)
-
     def close(self) -> None:
         """Stop the reader, command the safe stop, close the socket (idempotent)."""
         if self._stop.is_set():
             return
         self._stop.set()
-        self._handled.set()
         self._reader.join(timeout=1.0)
         with self.lock:
             safe = self.core.safe_stop(time.monotonic()) if self.core.armed else None
@@ -416,7 +380,7 @@ class BridgeNode(Node):
 
 def main(args=None) -> int:
     """Entry point of ``ros2 run prr_control hardware_bridge``."""
-    return run_node(BridgeNode, spin=lambda n: n.spin(), args=args)
+    return run_node(BridgeNode, args=args)
 
 
 if __name__ == "__main__":
