@@ -56,7 +56,7 @@ def ros_echo() -> None:
     import rclpy
 
     from prr_msgs_py import convert, topics
-    from prr_msgs_py.node_tools import publisher, subscription
+    from prr_msgs_py.node_tools import publisher, spin_node, subscription
 
     rclpy.init()
     node = rclpy.create_node("bench_ros_echo")
@@ -70,7 +70,7 @@ def ros_echo() -> None:
 
     subscription(node, topics.JOINT_STATES, on_state)
     try:
-        rclpy.spin(node)
+        spin_node(node)  # the graph's executor
     except KeyboardInterrupt:
         pass
     finally:

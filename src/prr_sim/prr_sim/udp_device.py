@@ -287,7 +287,7 @@ def run_device(a: argparse.Namespace) -> dict:
     cnt = collections.Counter()
     lateness: list[float] = []
     sent_at: dict[int, float] = {}  # sample -> monotonic s its state first went out
-    rtt: list[float] = []  # state sent -> the command answering it received (s)
+    rtt: list[float] = []  # state sent -> the first command answering it received (s)
     first_safe_after_silence = None
     first_zero_after_silence = None
     silence_t0 = None
@@ -317,17 +317,18 @@ def run_device(a: argparse.Namespace) -> dict:
                     sock.sendto(data, peer)
                     cnt["states_sent"] += 1
                     sent_at.setdefault(n, time.monotonic())
+                    if len(sent_at) > 2000:  # unanswered samples: keep the last 1000
+                        for k in [k for k in sent_at if k < n - 1000]:
+                            del sent_at[k]
                 except OSError:
                     cnt["send_errors"] += 1
             while in_q and in_q[0][0] <= now:
                 _, _, data = heapq.heappop(in_q)
                 verdict = core.on_command(data, now)
                 cnt["rx_" + verdict.replace(" ", "_")] += 1
-                if verdict == "accepted" and core.cmd.sample in sent_at:
-                    rtt.append(now - sent_at[core.cmd.sample])
-                    if len(sent_at) > 2000:
-                        for k in [k for k in sent_at if k < core.cmd.sample - 1000]:
-                            del sent_at[k]
+                c = core.cmd
+                if verdict == "accepted" and not c.safe_stop and c.sample in sent_at:
+                    rtt.append(now - sent_at.pop(c.sample))  # the first answer of a sample
             if now >= until or stop:
                 return
             wake = min(until, out_q[0][0] if out_q else until, in_q[0][0] if in_q else until)
