@@ -236,7 +236,7 @@ def test_silence_trips_the_watchdog_and_the_target_gets_the_safe_stop(tmp_path):
     print(
         f"\nsilence of 100 ms at 0.8 s: bridge tripped after {trip} ms; at the target the safe "
         f"stop was applied {s['safe_stop_after_silence_s'] * 1e3:.1f} ms and zero torque "
-        f"{s['zero_torque_after_silence_s'] * 1e3:.1f} ms after its last state datagram"
+        f"{s['zero_torque_after_silence_s'] * 1e3:.1f} ms after its first withheld datagram"
     )
     assert 20.0 <= float(trip) < 35.0
     assert 0.020 <= s["safe_stop_after_silence_s"] < 0.040

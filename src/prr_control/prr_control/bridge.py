@@ -35,6 +35,7 @@ Rules (see ``docs/protocol.md`` for the datagrams):
 
 from __future__ import annotations
 
+import collections
 import dataclasses
 import enum
 from collections.abc import Callable, Iterable
@@ -187,7 +188,8 @@ class BridgeCore:
         self.forwarded = 0
         self.safe_sent = 0
         self.trips = 0
-        self.trip_delays: list[float] = []  # s from the last valid datagram to each trip
+        self.trip_delays: collections.deque[float] = collections.deque(maxlen=1000)
+        """s from the last valid datagram (or the arming) to each trip, the last 1000."""
 
     # ------------------------------------------------------------------ state datagrams
     def on_datagrams(

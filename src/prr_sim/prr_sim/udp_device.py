@@ -285,9 +285,10 @@ def run_device(a: argparse.Namespace) -> dict:
     )
     s_lo, s_hi = (round(v / plant.dt) if math.isfinite(v) else None for v in silence)
     cnt = collections.Counter()
-    lateness: list[float] = []
+    window = 600_000  # statistics over the last 10 min at 1 kHz: bounded memory when forever
+    lateness: collections.deque[float] = collections.deque(maxlen=window)  # step - deadline
     sent_at: dict[int, float] = {}  # sample -> monotonic s its state first went out
-    rtt: list[float] = []  # state sent -> the first command answering it received (s)
+    rtt: collections.deque[float] = collections.deque(maxlen=window)  # state -> first answer
     first_safe_after_silence = None
     first_zero_after_silence = None
     silence_t0 = None
