@@ -1,8 +1,10 @@
 """The recorder stopped by signals: SIGTERM leaves a complete bag, SIGKILL loses at most
-the last flush interval, and ``prr_bag info``/``recover`` read and repair what is left."""
+the last flush interval, and ``prr_bag info``/``recover`` read and repair what is left; a
+recorder stalled (SIGSTOP) loses nothing while the publishers' history holds the samples."""
 
 from __future__ import annotations
 
+import copy
 import shutil
 import signal
 import struct
@@ -26,29 +28,47 @@ SLACK = 0.25  # wall s allowed for delivery and scheduling on a loaded CI machin
 
 
 @pytest.fixture
-def publisher():
-    """A node publishing joint states the way the plant does (same topic, type, QoS)."""
+def make_publisher():
+    """Publishers of joint states, the plant's QoS unless another depth is asked for."""
     ctx = rclpy.Context()
     rclpy.init(context=ctx)
     node = rclpy.create_node("bag_kill_publisher", context=ctx)
     ex = SingleThreadedExecutor(context=ctx)
     ex.add_node(node)
-    pub = node.create_publisher(
-        topics.TOPIC_TYPES[topics.JOINT_STATES],
-        topics.JOINT_STATES,
-        topics.TOPIC_QOS[topics.JOINT_STATES],
-    )
-    yield pub, ex
+
+    def make(depth: int | None = None):
+        qos = copy.copy(topics.TOPIC_QOS[topics.JOINT_STATES])
+        if depth is not None:
+            qos.depth = depth
+        pub = node.create_publisher(
+            topics.TOPIC_TYPES[topics.JOINT_STATES], topics.JOINT_STATES, qos
+        )
+        return pub, ex
+
+    yield make
     node.destroy_node()
     ex.shutdown()
     rclpy.try_shutdown(context=ctx)
 
 
+@pytest.fixture
+def publisher(make_publisher):
+    """A node publishing joint states the way the plant does (same topic, type, QoS)."""
+    return make_publisher()
+
+
 def record(
-    publisher, out: Path, n: int, sig: int, *flags: str, settle: float = 0.0
+    publisher,
+    out: Path,
+    n: int,
+    sig: int,
+    *flags: str,
+    settle: float = 0.0,
+    stall: tuple[int, float] | None = None,
 ) -> tuple[list[float], float]:
     """Record ``n`` joint states (stamps 0..n-1 ms) published at RATE, then send ``sig``
-    ``settle`` wall s after the last one.
+    ``settle`` wall s after the last one. ``stall = (k, s)`` stops the recorder (SIGSTOP)
+    at sample k for s wall seconds.
 
     Returns the wall time of every publish and of the signal.
     """
@@ -66,9 +86,16 @@ def record(
         zero = np.zeros(6)
         sent = []
         t0 = time.monotonic()
+        stopped_until = None
         for k in range(n):
             while time.monotonic() < t0 + k / RATE:
                 pass
+            if stall is not None and k == stall[0]:
+                proc.send_signal(signal.SIGSTOP)
+                stopped_until = time.monotonic() + stall[1]
+            if stopped_until is not None and time.monotonic() >= stopped_until:
+                proc.send_signal(signal.SIGCONT)
+                stopped_until = None
             pub.publish(convert.joint_state_to_msg(k * 1_000_000, zero + k * 1e-6, zero, zero))
             sent.append(time.monotonic())
         time.sleep(settle)
@@ -164,3 +191,34 @@ def test_recover_tolerates_a_file_cut_anywhere(publisher, tmp_path):
         assert len(got) >= previous  # a longer file never gives fewer messages
         previous = len(got)
     assert previous >= len(full) - 50  # cut in the summary: every chunk was complete
+
+
+STALL = (500, 1.5)
+"""SIGSTOP the recorder at sample 500 for 1.5 s: 1500 samples at 1 kHz, more than the
+publisher's history of 100 and the recorder's shared-memory port (Fast DDS: 512 messages)
+can hold, less than a history of 2000."""
+
+
+def test_stalled_recorder_loses_nothing_while_the_writer_holds_the_samples(
+    make_publisher, tmp_path
+):
+    out = tmp_path / "bag"
+    pub = make_publisher(depth=2000)  # 2 s at 1 kHz
+    sent, _ = record(pub, out, 2500, signal.SIGTERM, settle=0.5, stall=STALL)
+    assert samples(out) == list(range(len(sent)))
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="qos.STATE_QOS (and COMMAND_QOS, CLOCK_QOS) keep 100 samples per writer: 0.1 s at "
+    "1 kHz (plus what the recorder's 512-message shared-memory port buffers). A recorder that "
+    "falls further behind loses the overwritten samples: here about 900 of the 1500 of a "
+    "1.5-s stall; the 10-minute soak lost 34 consecutive samples of every topic once on a "
+    "loaded machine. Fix: depth 2000 in src/prr_msgs_py/prr_msgs_py/qos.py (2 s at 1 kHz, "
+    "about 0.6 MB per writer of joint states)",
+)
+def test_stalled_recorder_loses_nothing_with_the_graphs_qos(publisher, tmp_path):
+    out = tmp_path / "bag"
+    sent, _ = record(publisher, out, 2500, signal.SIGTERM, settle=0.5, stall=STALL)
+    got = samples(out)
+    assert got == list(range(len(sent))), f"{len(sent) - len(got)} samples lost"
