@@ -110,6 +110,19 @@ def test_duplicates_old_gaps_and_rejects_are_counted_never_published():
     assert core.published == 3
 
 
+def test_a_target_holding_its_first_sample_is_not_late_when_it_starts():
+    core = make(max_age=0.005)
+    for now, seq, n in ((10.0, 1, 0), (10.06, 2, 1), (10.061, 3, 2), (10.062, 4, 3)):
+        out, _ = core.on_datagrams([(state(seq, n), PEER)], now, WALL0)
+        assert [s.sample for s in out] == [n]  # held 60 ms without a repeat
+    held = make(max_age=0.005)
+    for now, seq, n in ((10.0, 1, 0), (10.1, 2, 0), (10.15, 3, 1), (10.151, 4, 2)):
+        out, _ = held.on_datagrams([(state(seq, n), PEER)], now, WALL0)
+        assert [s.sample for s in out] == [n]  # re-sent once, answered 50 ms later
+    out, _ = held.on_datagrams([(state(5, 3), PEER)], 10.160, WALL0)
+    assert out == [] and held.faults.counts == {"stale datagram dropped": 1}  # 8 ms late
+
+
 def test_repeated_sample_is_published_again_with_its_stamp():
     core = make()
     c = Clock(core)

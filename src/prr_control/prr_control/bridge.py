@@ -19,8 +19,10 @@ Rules (see ``docs/protocol.md`` for the datagrams):
   time_scale`` (``time_scale`` 1 for a real target), ``t_ref``
   following the earliest arrivals (and creeping slowly toward later ones, for clock
   drift). A datagram later than ``max_age`` is stale and dropped (a host that stalled
-  does not publish what queued up meanwhile). After a trip only the newest queued
-  datagram is used.
+  does not publish what queued up meanwhile). The reference is anchored anew by the
+  first new sample after the first datagram or a repeat (a target that holds sample 0
+  until it is answered starts its clock then) and after a trip, when only the newest
+  queued datagram is used.
 - Watchdog: armed by the first forwarded command (the silence is counted from then or
   from the last valid datagram, whichever is later). No valid, fresh datagram for
   ``timeout`` -> tripped: nothing is published (there is nothing fresh), every torque
@@ -181,6 +183,7 @@ class BridgeCore:
         self.last_valid: float | None = None  # monotonic s of the last published datagram
         self.last_safe: float = -1e18
         self.t_ref: float | None = None
+        self._anchor_next = True
         self.tx_seq = 0
         self.flags = 0
         self.published = 0
@@ -260,8 +263,13 @@ class BridgeCore:
                 return None
             repeat = msg.sample == self.last_sample
         recovering = self.link is not Link.RUNNING
-        if recovering or repeat or self.t_ref is None:
-            self.t_ref = now - msg.sample * self.dt_wall  # (re)anchor the arrival reference
+        first = self.t_ref is None
+        if recovering or repeat or first or self._anchor_next:
+            # (re)anchor the arrival reference; after the first datagram and after a repeat
+            # the next new sample anchors it again: a target that held its sample until it
+            # was answered starts its clock only then
+            self.t_ref = now - msg.sample * self.dt_wall
+            self._anchor_next = first or repeat
         else:
             late = now - (self.t_ref + msg.sample * self.dt_wall)
             if late < 0.0:
