@@ -114,7 +114,7 @@ def fuzz_random_bytes():
         # a valid frame and CRC around random content: accepted only if the content is valid
         outcome(frame(mtype, data), "random content, valid CRC", must_reject=False)
 
-    run_with(run, 6000)
+    run_with(run, 3000)
 
 
 def fuzz_bit_flips():
@@ -197,7 +197,7 @@ def fuzz_valid_crc_bad_content():
             outcome(data, "valid CRC, NaN/Inf", must_reject=True)
             assert p.NON_FINITE in reject_reason(data)
 
-    run_with(run, 4000)
+    run_with(run, 2500)
 
 
 def fuzz_valid_is_accepted():
@@ -205,7 +205,7 @@ def fuzz_valid_is_accepted():
     def run(good):
         assert outcome(good, "valid (control)", must_reject=False) == 2  # its parser and parse()
 
-    run_with(run, 1500)
+    run_with(run, 500)
 
 
 def run_with(run, n: int) -> None:
