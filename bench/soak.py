@@ -122,6 +122,20 @@ def slope(points: list[tuple[float, float]]) -> float | None:
     return sum((x - mx) * (y - my) for x, y in points) / sxx
 
 
+def theil_sen(points: list[tuple[float, float]]) -> float | None:
+    """Median of the pairwise slopes: robust to the steps all processes show at once when
+    the kernel reclaims or faults in pages (DAMON runs here)."""
+    if len(points) > 400:  # thin out: the median does not need every pair
+        points = points[:: len(points) // 400 + 1]
+    slopes = sorted(
+        (y2 - y1) / (x2 - x1)
+        for i, (x1, y1) in enumerate(points)
+        for x2, y2 in points[i + 1 :]
+        if x2 > x1
+    )
+    return slopes[len(slopes) // 2] if slopes else None
+
+
 def memory_report(samples: list[dict], names: list[str], warmup_min: float) -> dict:
     """Start, end, peak and slope (kB per simulated minute) of every process's RSS."""
     out = {}
@@ -132,7 +146,7 @@ def memory_report(samples: list[dict], names: list[str], warmup_min: float) -> d
             out[name] = {"samples": len(pts)}
             continue
         late = [p for p in running if p[0] >= warmup_min]
-        s_all, s_late = slope(running), slope(late)
+        s_all, s_late, s_robust = slope(running), slope(late), theil_sen(late)
         out[name] = {
             "samples": len(running),
             "start_kb": running[0][1],
@@ -141,6 +155,7 @@ def memory_report(samples: list[dict], names: list[str], warmup_min: float) -> d
             "growth_kb": running[-1][1] - running[0][1],
             "slope_kb_per_sim_min": None if s_all is None else round(s_all, 1),
             "slope_after_warmup_kb_per_sim_min": None if s_late is None else round(s_late, 1),
+            "slope_theil_sen_kb_per_sim_min": None if s_robust is None else round(s_robust, 1),
         }
     return out
 
@@ -334,7 +349,11 @@ def main(argv=None) -> int:
     summary = {k: report[k] for k in ("minutes", "wall_s", "ok", "plant")}
     summary["bag_complete"] = report["bag"] and report["bag"]["complete"]
     summary["memory"] = {
-        n: {k: v for k, v in m.items() if k in ("start_kb", "end_kb", "slope_kb_per_sim_min")}
+        n: {
+            k: v
+            for k, v in m.items()
+            if k in ("start_kb", "end_kb", "slope_kb_per_sim_min", "slope_theil_sen_kb_per_sim_min")
+        }
         for n, m in report["memory"].items()
     }
     print(json.dumps(summary, indent=1))
