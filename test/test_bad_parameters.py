@@ -22,8 +22,8 @@ from helpers import ros
 from prr_reaction.planner import reaction_from_dict
 from prr_sim.scenario import ScenarioError, load_scenario
 
-EXIT_WITHIN = 12.0  # wall s: a refusing node exits long before (1-2 s alone, 2-6 s here)
-HANG = 15.0  # wall s after which a node that did not refuse is killed
+EXIT_WITHIN = 40.0  # wall s: refusing takes 1-2 s alone, 12 s seen on a loaded CI
+HANG = 45.0  # wall s after which a node that did not refuse is killed
 WORKERS = 3
 
 SCENARIOS = {

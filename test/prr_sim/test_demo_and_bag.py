@@ -96,7 +96,8 @@ def test_recorder_closes_the_bag_on_signal(tmp_path, sig):
         ]
     )
     deadline = time.monotonic() + 30
-    while not (out / f"{out.name}.mcap").exists() and time.monotonic() < deadline:
+    opened = (out / f"{out.name}.mcap", out / "metadata.yaml")  # provisional metadata at open
+    while not all(f.exists() for f in opened) and time.monotonic() < deadline:
         time.sleep(0.05)
     time.sleep(0.5)
     p.send_signal(getattr(signal, sig))
