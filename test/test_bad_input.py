@@ -469,11 +469,6 @@ def fts_events(mutate, stamp_fault: bool) -> None:
 
 
 # ---------------------------------------------------------------- the matrix
-FRAME_FIX = (
-    "{node} does not check header.frame_id of {topic}: pass frame_id={frame} to "
-    "convert.{conv} where it subscribes (e.g. functools.partial(convert.{conv}, "
-    "frame_id={frame}))"
-)
 INPUTS = [
     # node, topic, run, faults, {fault id: xfail reason}
     (
@@ -509,88 +504,42 @@ INPUTS = [
         topics.DESIRED_TRAJECTORY,
         controller_setpoints,
         list(trajectory_faults()),
-        {
-            "frame-platform": FRAME_FIX.format(
-                node="ControllerNode.on_setpoint",
-                topic="DESIRED_TRAJECTORY",
-                frame="FRAME_WORLD",
-                conv="setpoint_from_msg",
-            )
-        },
+        {},
     ),
     (
         "clamping_classifier",
         topics.EST_PLATFORM_POSE,
         _classifier(topics.EST_PLATFORM_POSE),
         list(pose_faults()),
-        {
-            "frame-platform": FRAME_FIX.format(
-                node="ClassifierNode",
-                topic="EST_PLATFORM_POSE",
-                frame="FRAME_WORLD",
-                conv="pose_from_msg",
-            ),
-            "unreachable-pose": "ClassifierNode.on_estimate: classify() raises ValueError for a "
-            "finite pose the robot cannot reach; the exception leaves the callback and kills "
-            "the node. Catch it: try: c = self.classifier.classify(...) except ValueError as "
-            'exc: self.faults("rejected estimate: cannot classify", str(exc)); return',
-        },
+        {},
     ),
     (
         "clamping_classifier",
         topics.EST_EXTERNAL_WRENCH,
         _classifier(topics.EST_EXTERNAL_WRENCH),
         list(wrench_faults("platform")),
-        {
-            "frame-platform": FRAME_FIX.format(
-                node="ClassifierNode",
-                topic="EST_EXTERNAL_WRENCH",
-                frame="FRAME_PLATFORM_ALIGNED",
-                conv="wrench_from_msg",
-            )
-        },
+        {},
     ),
     (
         "reactive_planner",
         topics.EST_PLATFORM_POSE,
         _planner(topics.EST_PLATFORM_POSE),
         [f for f in pose_faults() if f[0] != "unreachable-pose"],  # planned from, not checked
-        {
-            "frame-platform": FRAME_FIX.format(
-                node="PlannerNode",
-                topic="EST_PLATFORM_POSE",
-                frame="FRAME_WORLD",
-                conv="pose_from_msg",
-            )
-        },
+        {},
     ),
     (
         "reactive_planner",
         topics.EST_PLATFORM_TWIST,
         _planner(topics.EST_PLATFORM_TWIST),
         list(twist_faults()),
-        {
-            "frame-platform": FRAME_FIX.format(
-                node="PlannerNode",
-                topic="EST_PLATFORM_TWIST",
-                frame="FRAME_WORLD",
-                conv="twist_from_msg",
-            )
-        },
+        {},
     ),
     (
         "reactive_planner",
         topics.EST_EXTERNAL_WRENCH,
         _planner(topics.EST_EXTERNAL_WRENCH),
         list(wrench_faults("platform")),
-        {
-            "frame-platform": FRAME_FIX.format(
-                node="PlannerNode",
-                topic="EST_EXTERNAL_WRENCH",
-                frame="FRAME_PLATFORM_ALIGNED",
-                conv="wrench_from_msg",
-            )
-        },
+        {},
     ),
     (
         "reactive_planner",
@@ -604,14 +553,7 @@ INPUTS = [
         topics.GT_CONTACT_WRENCH,
         fts_sensor,
         list(wrench_faults("world")),
-        {
-            "frame-world": FRAME_FIX.format(
-                node="FtsNode.on_wrench",
-                topic="GT_CONTACT_WRENCH",
-                frame="FRAME_FTS",
-                conv="wrench6_from_msg",
-            )
-        },
+        {},
     ),
     ("fts_evaluator", topics.PLANNER_EVENTS, fts_events, list(event_faults()), {}),
 ]

@@ -143,9 +143,6 @@ CASES = [
         "momentum_observer",
         {"gain": "[20.0,20.0]"},
         needle="gain",
-        fix="ObserverNode.__init__: the core's ValueError from MomentumObserver(...) is not "
-        "caught. Wrap the construction: except ValueError as exc: raise "
-        "ParameterError(f\"parameter 'gain': {exc}\") from exc",
     ),
     Case(
         "observer-robot_params-missing",
@@ -153,7 +150,6 @@ CASES = [
         "momentum_observer",
         {"robot_params": "{dir}/no_such_robot.yaml"},
         needle="robot_params",
-        fix=NOT_ONE_LINE_LOAD_PARAMS.format(node="ObserverNode"),
     ),
     Case(
         "observer-robot_params-negative-link-length",
@@ -161,7 +157,6 @@ CASES = [
         "momentum_observer",
         {"robot_params": "{dir}/robot_negative_link.yaml"},
         needle="robot_params",
-        fix=NOT_ONE_LINE_LOAD_PARAMS.format(node="ObserverNode"),
     ),
     Case(
         "observer-use_sim_time-type",
@@ -169,10 +164,6 @@ CASES = [
         "momentum_observer",
         {"use_sim_time": "maybe"},
         needle="use_sim_time",
-        fix="rclpy's Node.__init__ raises InvalidParameterTypeException for a bad override "
-        "of a parameter rclpy declares itself (use_sim_time), before declare() runs; the same "
-        "in every node. node_tools.run_node: also catch rclpy.exceptions.ParameterException "
-        "around factory() and print it as the one line with exit code 1 (prr_bag does this)",
     ),
     # ------------------------------------------------------------ impedance_controller
     Case(
@@ -188,12 +179,6 @@ CASES = [
         "impedance_controller",
         {"max_stiffness": "[20000.0,1000.0]"},
         needle="max_stiffness",
-        fix="ControllerNode.__init__ accepts a max_stiffness of any length and the node "
-        "starts; Impedance.validated() then raises a numpy broadcast ValueError (not a "
-        "CommandError) on the first set-point, inside on_setpoint, which kills the node. "
-        'After declare(): if len(max_k) != 3: raise ParameterError("parameter '
-        "'max_stiffness' must have 3 entries (N/m, N/m, N m/rad), got ...\") (or check the "
-        "shape in ImpedanceController.__init__ and convert its ValueError)",
     ),
     Case(
         "controller-torque_limit-negative",
@@ -208,7 +193,6 @@ CASES = [
         "impedance_controller",
         {"robot_params": "{dir}/no_such_robot.yaml"},
         needle="robot_params",
-        fix=NOT_ONE_LINE_LOAD_PARAMS.format(node="ControllerNode"),
     ),
     # ------------------------------------------------------------ clamping_classifier
     Case(
@@ -224,9 +208,6 @@ CASES = [
         "clamping_classifier",
         {"model_dir": "{dir}/corrupt_models"},
         needle="model_dir",
-        fix="ClassifierNode.__init__ catches only (OSError, KeyError) from "
-        "ContactClassifier.load; np.load of a damaged .npz raises ValueError (or "
-        "zipfile.BadZipFile). Catch (OSError, KeyError, ValueError, zipfile.BadZipFile)",
     ),
     # ------------------------------------------------------------ reactive_planner
     Case(
@@ -270,10 +251,6 @@ CASES = [
         "reactive_planner",
         {"stiffness": "[2000.0,85.0]"},
         needle="stiffness",
-        fix="PlannerNode.__init__ builds ReactivePlanner(...) outside its try: the "
-        "CommandError (a ValueError) of Impedance.validated() ends in a traceback. Wrap "
-        "it: except ValueError as exc: raise ParameterError(f\"parameter 'stiffness' / "
-        "'damping_ratio': {exc}\") from exc",
     ),
     Case(
         "planner-damping_ratio-two-axes",
@@ -281,7 +258,6 @@ CASES = [
         "reactive_planner",
         {"damping_ratio": "[1.0,1.0]"},
         needle="damping_ratio",
-        fix="as planner-stiffness-two-axes (the same try around ReactivePlanner(...))",
     ),
     Case(
         "planner-d_react-above-range",
@@ -346,11 +322,6 @@ CASES = [
         "fts_evaluator",
         {"output_json": "{dir}/a_file/contacts.json"},
         needle="output_json",
-        fix="FtsNode accepts any output_json and only writes it in close(), at shutdown: "
-        "a path that cannot be written ends in a traceback then and the metrics of the run "
-        "are lost. In __init__: if self.output and not "
-        'os.access(Path(self.output).parent, os.W_OK): raise ParameterError("parameter '
-        "'output_json': directory ... does not exist or is not writable\")",
     ),
     # ------------------------------------------------------------ prr_bag
     Case(

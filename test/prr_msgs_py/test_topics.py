@@ -67,14 +67,14 @@ def test_stream_qos(name):
     assert qos.reliability == ReliabilityPolicy.RELIABLE
     assert qos.durability == DurabilityPolicy.VOLATILE
     assert qos.history == HistoryPolicy.KEEP_LAST
-    assert qos.depth == 100
+    assert qos.depth == 2000  # 2 s at 1 kHz for a stalled recorder
 
 
 def test_clock_qos():
     qos = pm.CLOCK_QOS
     assert qos.reliability == ReliabilityPolicy.RELIABLE
     assert qos.history == HistoryPolicy.KEEP_LAST
-    assert qos.depth == 100
+    assert qos.depth == 2000  # 2 s at 1 kHz for a stalled recorder
     assert qos.durability == DurabilityPolicy.VOLATILE
 
 

@@ -208,15 +208,6 @@ def test_stalled_recorder_loses_nothing_while_the_writer_holds_the_samples(
     assert samples(out) == list(range(len(sent)))
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="qos.STATE_QOS (and COMMAND_QOS, CLOCK_QOS) keep 100 samples per writer: 0.1 s at "
-    "1 kHz (plus what the recorder's 512-message shared-memory port buffers). A recorder that "
-    "falls further behind loses the overwritten samples: here about 900 of the 1500 of a "
-    "1.5-s stall; the 10-minute soak lost 34 consecutive samples of every topic once on a "
-    "loaded machine. Fix: depth 2000 in src/prr_msgs_py/prr_msgs_py/qos.py (2 s at 1 kHz, "
-    "about 0.6 MB per writer of joint states)",
-)
 def test_stalled_recorder_loses_nothing_with_the_graphs_qos(publisher, tmp_path):
     out = tmp_path / "bag"
     sent, _ = record(publisher, out, 2500, signal.SIGTERM, settle=0.5, stall=STALL)

@@ -69,7 +69,7 @@ def test_qos_is_in_the_metadata(demo):
         "reliable",
         "volatile",
         "keep_last",
-        100,
+        2000,  # prr_msgs_py.qos.DEPTH
     )
     assert js["message_count"] >= round(DURATION / 1e-3) + 1
 

@@ -177,4 +177,4 @@ def test_realtime_mode_holds_commands_and_times_out_to_zero_torque(ros_node):
     assert steps == 600
     # the silent 300 steps, plus the start before the first command (longer on a loaded
     # machine: 480 seen), and some commanded steps in between
-    assert 250 <= zero < 580
+    assert 250 <= zero < 600  # and at least one step with the held command

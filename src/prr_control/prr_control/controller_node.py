@@ -20,6 +20,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
+import yaml
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
@@ -27,7 +28,15 @@ from prr_model.dynamics import COULOMB_EPS
 from prr_model.kinematics import WorkspaceError
 from prr_model.params import load_params
 from prr_msgs_py import convert, stamps, topics
-from prr_msgs_py.node_tools import FaultCounter, declare, publisher, run_node, subscription
+from prr_msgs_py.names import FRAME_WORLD
+from prr_msgs_py.node_tools import (
+    FaultCounter,
+    ParameterError,
+    declare,
+    publisher,
+    run_node,
+    subscription,
+)
 
 from .impedance import (
     MAX_STIFFNESS,
@@ -68,7 +77,10 @@ class ControllerNode(Node):
             self, "coulomb_eps", COULOMB_EPS, "Coulomb smoothing velocity (rad/s)", 1e-6, 10.0
         )
         path = declare(self, "robot_params", "", "robot parameter file (empty: the installed one)")
-        params = load_params(path or None)
+        try:
+            params = load_params(path or None)
+        except (OSError, ValueError, KeyError, TypeError, yaml.YAMLError) as exc:
+            raise ParameterError(f"parameter 'robot_params': {exc}") from exc
         lim = declare(
             self, "torque_limit", params.torque_limit, "N m per active joint", 0.0, 1000.0
         )
@@ -122,7 +134,7 @@ class ControllerNode(Node):
             )
             return
         try:
-            _, x, xd, xdd, imp = convert.setpoint_from_msg(msg)
+            _, x, xd, xdd, imp = convert.setpoint_from_msg(msg, frame_id=FRAME_WORLD)
             entry = (x, xd, xdd, self.impedance(imp))
         except (convert.MessageError, CommandError) as exc:
             self.faults("rejected set-point", str(exc))

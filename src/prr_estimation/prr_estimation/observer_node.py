@@ -10,13 +10,21 @@ outside the workspace) are rejected, counted and produce no output.
 from __future__ import annotations
 
 import numpy as np
+import yaml
 from rclpy.node import Node
 
 from prr_model.dynamics import COULOMB_EPS
 from prr_model.kinematics import WorkspaceError
 from prr_model.params import load_params
 from prr_msgs_py import convert, topics
-from prr_msgs_py.node_tools import FaultCounter, declare, publisher, run_node, subscription
+from prr_msgs_py.node_tools import (
+    FaultCounter,
+    ParameterError,
+    declare,
+    publisher,
+    run_node,
+    subscription,
+)
 
 from .observer import DEFAULT_GAIN, MomentumObserver
 
@@ -34,7 +42,10 @@ class ObserverNode(Node):
         )
         friction = declare(self, "friction", True, "model friction in beta")
         path = declare(self, "robot_params", "", "robot parameter file (empty: the installed one)")
-        params = load_params(path or None)
+        try:
+            params = load_params(path or None)
+        except (OSError, ValueError, KeyError, TypeError, yaml.YAMLError) as exc:
+            raise ParameterError(f"parameter 'robot_params': {exc}") from exc
         self.observer = MomentumObserver(params, gain=gain, coulomb_eps=eps, friction=friction)
         self.faults = FaultCounter(self.get_logger())
         self.last_stamp = -1

@@ -9,6 +9,7 @@ from collections.abc import Callable
 
 import rclpy
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.exceptions import ParameterException
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 
@@ -51,6 +52,10 @@ def declare(
         value = node.declare_parameter(name, default, desc).value
     except Exception as exc:  # rclpy raises several types for a bad override
         raise ParameterError(f"parameter '{name}': {exc}") from exc
+    if isinstance(default, list | tuple) and len(value) != len(default):
+        raise ParameterError(
+            f"parameter '{name}' = {list(value)} must have {len(default)} entries: {description}"
+        )
     if lo is not None and hi is not None and not isinstance(value, bool | str):
         vals = value if isinstance(value, list | tuple) else [value]
         for v in vals:
@@ -176,8 +181,8 @@ def run_node(
     try:
         node = factory()
         (spin or spin_node)(node)
-    except ParameterError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+    except (ParameterError, ParameterException) as exc:
+        print(f"error: {exc}".replace("\n", " "), file=sys.stderr)
         code = 1
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

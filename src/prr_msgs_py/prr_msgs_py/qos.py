@@ -8,22 +8,27 @@ reliable. Treat these profiles as read-only; copy one before changing it.
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+DEPTH = 2000
+"""Samples a writer keeps for a slow reader: 2 s at 1 kHz (about 0.6 MB per joint-state
+writer). With 100 the 10-minute soak once lost 34 samples of every topic when the recorder
+stalled on a loaded machine (``test/prr_sim/test_bag_kill.py``)."""
+
 STATE_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
-    depth=100,
+    depth=DEPTH,
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.VOLATILE,
 )
 """Measured and estimated state streams (joint states, ground truth, estimates).
 
-RELIABLE so that no sample is lost and the recorder sees every one. KEEP_LAST depth 100 is the
-slack a slow reader (e.g. the recorder) gets: 100 ms at 1 kHz before the oldest unread samples
-are overwritten. VOLATILE because a late joiner must not receive stale states.
+RELIABLE so that no sample is lost and the recorder sees every one. KEEP_LAST ``DEPTH`` is
+the slack a slow reader (e.g. the recorder) gets: 2 s at 1 kHz before the oldest unread
+samples are overwritten. VOLATILE because a late joiner must not receive stale states.
 """
 
 COMMAND_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
-    depth=100,
+    depth=DEPTH,
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.VOLATILE,
 )
@@ -36,7 +41,7 @@ applied, hence VOLATILE.
 
 CLOCK_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
-    depth=100,
+    depth=DEPTH,
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.VOLATILE,
 )
@@ -65,6 +70,6 @@ EVENT_QOS = QoSProfile(
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.TRANSIENT_LOCAL,
     history=HistoryPolicy.KEEP_LAST,
-    depth=100,
+    depth=DEPTH,
 )
 """Planner events: rare, reliable, and kept for late joiners (the last 100)."""

@@ -7,12 +7,16 @@ prr_msgs_py.status) with the networks' scores. The planner uses it one sample la
 
 from __future__ import annotations
 
+import zipfile
+from functools import partial
+
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from prr_model.kinematics import Kinematics
 from prr_model.params import load_params
 from prr_msgs_py import convert, status, topics
+from prr_msgs_py.names import FRAME_PLATFORM_ALIGNED, FRAME_WORLD
 from prr_msgs_py.node_tools import (
     FaultCounter,
     InputWatch,
@@ -37,15 +41,23 @@ class ClassifierNode(Node):
         )
         try:
             self.classifier = ContactClassifier.load(Kinematics(load_params()), models or MODEL_DIR)
-        except (OSError, KeyError) as exc:
+        except (OSError, KeyError, ValueError, zipfile.BadZipFile) as exc:
             raise ParameterError(f"parameter 'model_dir': cannot load the networks: {exc}") from exc
         self.faults = FaultCounter(self.get_logger())
         self.sync = StampSync(("pose", "wrench"))
         self.last = -1
         self.pub = publisher(self, topics.CLASSIFICATION)
         for topic, kind, conv in (
-            (topics.EST_PLATFORM_POSE, "pose", convert.pose_from_msg),
-            (topics.EST_EXTERNAL_WRENCH, "wrench", convert.wrench_from_msg),
+            (
+                topics.EST_PLATFORM_POSE,
+                "pose",
+                partial(convert.pose_from_msg, frame_id=FRAME_WORLD),
+            ),
+            (
+                topics.EST_EXTERNAL_WRENCH,
+                "wrench",
+                partial(convert.wrench_from_msg, frame_id=FRAME_PLATFORM_ALIGNED),
+            ),
         ):
             subscription(
                 self, topic, lambda m, kind=kind, conv=conv: self.on_estimate(kind, conv, m)
@@ -81,7 +93,11 @@ class ClassifierNode(Node):
             self.faults("stale estimate ignored", f"stamp {stamp} ns after {self.last} ns")
             return
         self.last = stamp
-        c = self.classifier.classify(stamp, F, x)
+        try:
+            c = self.classifier.classify(stamp, F, x)
+        except ValueError as exc:
+            self.faults("rejected estimate: cannot classify", str(exc))
+            return
         status.classification_to_msg(stamp, c.clamping, c.p_clamping, c.chain, c.p_chain, self._msg)
         self.pub.publish(self._msg)
 

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 import time
+from functools import partial
 
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -29,6 +30,7 @@ from prr_control.impedance import NOMINAL_STIFFNESS
 from prr_model.kinematics import Kinematics
 from prr_model.params import load_params
 from prr_msgs_py import convert, status, topics
+from prr_msgs_py.names import FRAME_PLATFORM_ALIGNED, FRAME_WORLD
 from prr_msgs_py.node_tools import (
     FaultCounter,
     InputWatch,
@@ -150,9 +152,21 @@ class PlannerNode(Node):
         self.pub = publisher(self, topics.DESIRED_TRAJECTORY)
         self.pub_events = publisher(self, topics.PLANNER_EVENTS)
         for topic, kind, conv in (
-            (topics.EST_PLATFORM_POSE, "pose", convert.pose_from_msg),
-            (topics.EST_PLATFORM_TWIST, "twist", convert.twist_from_msg),
-            (topics.EST_EXTERNAL_WRENCH, "wrench", convert.wrench_from_msg),
+            (
+                topics.EST_PLATFORM_POSE,
+                "pose",
+                partial(convert.pose_from_msg, frame_id=FRAME_WORLD),
+            ),
+            (
+                topics.EST_PLATFORM_TWIST,
+                "twist",
+                partial(convert.twist_from_msg, frame_id=FRAME_WORLD),
+            ),
+            (
+                topics.EST_EXTERNAL_WRENCH,
+                "wrench",
+                partial(convert.wrench_from_msg, frame_id=FRAME_PLATFORM_ALIGNED),
+            ),
         ):
             subscription(
                 self, topic, lambda m, kind=kind, conv=conv: self.on_estimate(kind, conv, m)

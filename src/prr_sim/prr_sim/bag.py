@@ -231,7 +231,7 @@ def make_recorder(
                 q = topics.TOPIC_QOS[name]
                 deep = QoSProfile(
                     history=HistoryPolicy.KEEP_LAST,
-                    depth=1000,
+                    depth=max(q.depth, 1000),
                     reliability=q.reliability,
                     durability=q.durability,
                 )

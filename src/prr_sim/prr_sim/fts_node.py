@@ -9,11 +9,15 @@ ISO/TS 15066 transient limit of ``body_region``.
 
 from __future__ import annotations
 
+import os
+from pathlib import Path
+
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 
 from prr_msgs_py import convert, stamps, status, topics
+from prr_msgs_py.names import FRAME_FTS
 from prr_msgs_py.node_tools import (
     FaultCounter,
     ParameterError,
@@ -46,6 +50,12 @@ class FtsNode(Node):
         self.output = declare(
             self, "output_json", "", "file for all contacts at shutdown ('' = none)"
         )
+        out_dir = Path(self.output).resolve().parent
+        if self.output and not (out_dir.is_dir() and os.access(out_dir, os.W_OK)):
+            raise ParameterError(
+                f"parameter 'output_json': directory of {self.output} does not exist or is not "
+                "writable"
+            )
         self.threshold = declare(
             self, "force_threshold", 0.0, "N: contact while |f| > this", 0.0, 100.0
         )
@@ -68,7 +78,7 @@ class FtsNode(Node):
     def on_wrench(self, msg) -> None:
         """One sensor sample."""
         try:
-            stamp, w = convert.wrench6_from_msg(msg)
+            stamp, w = convert.wrench6_from_msg(msg, frame_id=FRAME_FTS)
         except convert.MessageError as exc:
             self.faults("rejected sensor wrench", str(exc))
             return
