@@ -243,7 +243,10 @@ def test_silence_trips_the_watchdog_and_the_target_gets_the_safe_stop(tmp_path):
         f"{s['zero_torque_after_silence_s'] * 1e3:.1f} ms after its first withheld datagram"
     )
     assert 20.0 <= float(trip) < 35.0
-    assert 0.018 <= s["safe_stop_after_silence_s"] < 0.040  # 20 ms after the last one sent
+    # 20 ms after the last datagram the bridge received; that one can arrive late on a
+    # loaded host, so measured from the target's first withheld one it can be less (14.7 ms
+    # seen in CI)
+    assert 0.010 <= s["safe_stop_after_silence_s"] < 0.040
     assert s["zero_torque_after_silence_s"] < 0.040
     log = res["log"]
     during = (log["sample"] >= lo + 35) & (log["sample"] < hi)

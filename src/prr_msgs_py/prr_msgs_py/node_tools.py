@@ -164,7 +164,10 @@ def spin_node(node: Node, executor: Executor | None = None) -> None:
         while node.context.ok():
             ex.spin_until_future_complete(never, timeout_sec=0.2)
     finally:
+        # release the node's handles: destroy_node() otherwise busy-waits for ever on a
+        # node the EventsExecutor still uses (seen once after SIGINT mid-callback)
         ex.remove_node(node)
+        ex.shutdown()
 
 
 def run_node(

@@ -377,6 +377,11 @@ class PlantNode(Node):
             self.run_realtime()
         self.publish_diagnostics()
 
+    def close(self) -> None:
+        """Release the node from its executor before it is destroyed (run_node calls this)."""
+        self.executor_.remove_node(self)
+        self.executor_.shutdown()
+
     def wall_rate(self) -> float:
         """Steps per wall second since the first step."""
         if self.first_step_wall is None or self.steps < 2:
