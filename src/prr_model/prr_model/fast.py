@@ -257,10 +257,13 @@ class FastModel:
             np.asarray(qa, dtype=float), np.asarray(x0, dtype=float), self._ch,
             self._sc[0], tol, max_iter,
         )  # fmt: skip
-        self._raise(code, value, -1)
+        self._raise(code, value, -1, tol)
         return [X, Y, R]
 
-    def _raise(self, code: int, value: float, chain: int, tol: float = 1e-13) -> None:
+    def _raise(
+        self, code: int, value: float, chain: int, tol: float = 1e-13, mode_tol: float = 0.0
+    ) -> None:
+        """The exception of a kernel's status code (nothing for OK)."""
         if code == _OK:
             return
         if code == _SINGULAR:
@@ -271,7 +274,7 @@ class FastModel:
             raise WorkspaceError(
                 "assembly_mode",
                 value,
-                math.radians(5.0),
+                mode_tol,
                 f"chain {chain + 1}: elbow angle disagrees with the model",
             )
         raise ZeroDivisionError("singular chain Jacobian")
@@ -298,14 +301,6 @@ class FastModel:
             1e-13,
             30,
         )
-        if code != _OK:
-            if code == _ASSEMBLY_MODE:
-                raise WorkspaceError(
-                    "assembly_mode",
-                    value,
-                    mode_tol,
-                    f"chain {chain + 1}: elbow angle disagrees with the model",
-                )
-            self._raise(code, value, chain)
+        self._raise(code, value, chain, mode_tol=mode_tol)
         g = np.zeros(3) if self._ref is None else self._ref.at_pose(x, xd).g
         return ModelState(x=x, xd=xd, qp=qp, J=J, M=M, C=C, g=g, friction=fr)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import os
 import sys
+import time
 from collections.abc import Callable
 
 import rclpy
@@ -105,8 +106,6 @@ class InputWatch:
 
     def seen(self, stamp: int) -> None:
         """A valid message of sample ``stamp`` (ns) arrived now."""
-        import time
-
         self.last_wall, self.last_stamp = time.monotonic(), stamp
         if self.lost:
             self.lost = False
@@ -114,8 +113,6 @@ class InputWatch:
 
     def check(self) -> bool:
         """True (and one warning) when the input has just been declared lost."""
-        import time
-
         if self.lost or self.last_wall is None:
             return False
         silent = time.monotonic() - self.last_wall
@@ -128,6 +125,14 @@ class InputWatch:
             f"{self.last_stamp} ns{'; ' + self.consequence if self.consequence else ''}"
         )
         return True
+
+
+def input_watch(node: Node, what: str, consequence: str = "") -> InputWatch:
+    """An :class:`InputWatch` with the node's ``input_timeout`` parameter (wall s)."""
+    timeout = declare(
+        node, "input_timeout", 0.5, f"wall s without {what} before saying so", 1e-3, 60.0
+    )
+    return InputWatch(node.get_logger(), what, timeout, consequence)
 
 
 def make_executor(context=None) -> Executor:

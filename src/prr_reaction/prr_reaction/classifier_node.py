@@ -19,10 +19,10 @@ from prr_msgs_py import convert, status, topics
 from prr_msgs_py.names import FRAME_PLATFORM_ALIGNED, FRAME_WORLD
 from prr_msgs_py.node_tools import (
     FaultCounter,
-    InputWatch,
     ParameterError,
     StampSync,
     declare,
+    input_watch,
     publisher,
     run_node,
     subscription,
@@ -63,13 +63,8 @@ class ClassifierNode(Node):
                 self, topic, lambda m, kind=kind, conv=conv: self.on_estimate(kind, conv, m)
             )
         self._msg = topics.TOPIC_TYPES[topics.CLASSIFICATION]()
-        self.watch = InputWatch(
-            self.get_logger(),
-            "the observer's estimates",
-            declare(
-                self, "input_timeout", 0.5, "wall s without estimates: observer lost", 1e-3, 60.0
-            ),
-            "no classification until they are back",
+        self.watch = input_watch(
+            self, "the observer's estimates", "no classification until they are back"
         )
         self.create_timer(0.05, self.watch.check, clock=Clock(clock_type=ClockType.STEADY_TIME))
         c = self.classifier

@@ -33,10 +33,10 @@ from prr_msgs_py import convert, status, topics
 from prr_msgs_py.names import FRAME_PLATFORM_ALIGNED, FRAME_WORLD
 from prr_msgs_py.node_tools import (
     FaultCounter,
-    InputWatch,
     ParameterError,
     StampSync,
     declare,
+    input_watch,
     publisher,
     run_node,
     subscription,
@@ -177,13 +177,8 @@ class PlannerNode(Node):
             0.005, self.check_classifier, clock=Clock(clock_type=ClockType.STEADY_TIME)
         )
         self._msg = topics.TOPIC_TYPES[topics.DESIRED_TRAJECTORY]()
-        self.watch = InputWatch(
-            self.get_logger(),
-            "the observer's estimates",
-            declare(
-                self, "input_timeout", 0.5, "wall s without estimates: observer lost", 1e-3, 60.0
-            ),
-            "no set-points: the controller goes to its safe state",
+        self.watch = input_watch(
+            self, "the observer's estimates", "no set-points: the controller goes to its safe state"
         )
         self.get_logger().info(
             f"scenario '{sc.name}', strategy {reaction.strategy}, eps_r {list(reaction.eps_r)}, "
