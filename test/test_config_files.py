@@ -1,5 +1,7 @@
 """Every node's config/<node>.yaml holds exactly the node's declared defaults."""
 
+from pathlib import Path
+
 import pytest
 import yaml
 from helpers.ros import InProcessNode
@@ -9,7 +11,7 @@ from prr_estimation.observer_node import ObserverNode
 from prr_reaction.classifier_node import ClassifierNode
 from prr_reaction.planner_node import PlannerNode
 from prr_sim.fts_node import FtsNode
-from prr_sim.graph import load_graph, share_dir
+from prr_sim.graph import ContainerSpec, load_graph, share_dir
 from prr_sim.plant_node import PlantNode
 
 NODES = {
@@ -38,7 +40,7 @@ def test_yaml_matches_declared_defaults(pkg, name):
 
 
 def test_graph_lists_every_node_with_its_parameter_file():
-    specs = load_graph("platform_collision", {"mujoco_plant": {"duration": 1.0}})
+    specs = load_graph("platform_collision", {"mujoco_plant": {"duration": 1.0}}, compose=False)
     assert {(s.package, s.executable) for s in specs} == set(NODES)
     plant = next(s for s in specs if s.executable == "mujoco_plant")
     assert plant.params == {"scenario": "platform_collision", "duration": 1.0}
@@ -47,3 +49,27 @@ def test_graph_lists_every_node_with_its_parameter_file():
     assert args[:2] == ["--ros-args", "--params-file"] and "scenario:=platform_collision" in args
     with pytest.raises(ValueError, match="not in the graph"):
         load_graph(overrides={"nobody": {"x": 1}})
+
+
+def test_composed_graph_gives_each_node_its_own_file_and_overrides():
+    specs = load_graph(
+        "platform_collision",
+        {"momentum_observer": {"gain": [30.0, 30.0, 30.0]}, "mujoco_plant": {"duration": 1.0}},
+    )
+    box = next(s for s in specs if isinstance(s, ContainerSpec))
+    assert [s.executable for s in specs] == ["mujoco_plant", "prr_container"]
+    assert {m.executable for m in box.members} == {e for _, e in NODES} - {"mujoco_plant"}
+    args = box.ros_args()
+    cut = args.index("--ros-args")
+    assert [p.split(":")[1] for p in args[:cut]] == [
+        "ObserverNode",
+        "ControllerNode",
+        "ClassifierNode",
+        "PlannerNode",
+        "FtsNode",
+    ]
+    files = [args[i + 1] for i, a in enumerate(args) if a == "--params-file"]
+    assert [Path(f).stem for f in files] == [m.executable for m in box.members]
+    assert "momentum_observer:gain:=[30.0, 30.0, 30.0]" in args
+    assert "reactive_planner:scenario:=platform_collision" in args
+    assert "momentum_observer:use_sim_time:=true" in args

@@ -64,7 +64,7 @@ def listener():
 def _run_and_kill(listener, tmp_path, victim: str, scenario: str, kill_after: int, over=None):
     _node, ex, cmds = listener
     overrides = {"mujoco_plant": {"duration": 0.0, "min_subscribers": 2}, **(over or {})}
-    specs = load_graph(scenario, overrides)
+    specs = load_graph(scenario, overrides, compose=False)  # each node its own process
     procs = {s.executable: _start(s, tmp_path) for s in specs}
     spin = lambda: ex.spin_once(timeout_sec=0.01)  # noqa: E731
     try:

@@ -25,6 +25,7 @@ setup(
         "console_scripts": [
             "mujoco_plant = prr_sim.plant_node:main",
             "bringup = prr_sim.bringup:main",
+            "prr_container = prr_sim.container:main",
             "demo = prr_sim.demo:main",
             "fts_evaluator = prr_sim.fts_node:main",
             "prr_bag = prr_sim.bag:main",

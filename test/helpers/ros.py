@@ -90,10 +90,17 @@ class InProcessNode:
             raise
         import copy
 
+        from rclpy.serialization import deserialize_message
+
+        def capture(msg, sent, msg_type):
+            if isinstance(msg, bytes):  # published serialized (prr_msgs_py.wire)
+                sent.append(deserialize_message(msg, msg_type))
+            else:  # nodes reuse their messages: keep a copy as DDS would serialise it
+                sent.append(copy.deepcopy(msg))
+
         for pub in list(self.node.publishers):
             sent = self.sent.setdefault(pub.topic_name, [])
-            # nodes reuse their messages: keep a copy as DDS would serialise it
-            pub.publish = lambda msg, sent=sent: sent.append(copy.deepcopy(msg))
+            pub.publish = lambda msg, sent=sent, t=pub.msg_type: capture(msg, sent, t)
         return self
 
     def __exit__(self, *exc):

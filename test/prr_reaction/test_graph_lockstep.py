@@ -15,9 +15,9 @@ from prr_sim.scenario import load_scenario
 DURATION = 1.0
 
 
-@pytest.fixture(scope="module")
-def graph_run(tmp_path_factory):
-    """Run plant, observer, planner and controller as processes; record the estimates."""
+@pytest.fixture(scope="module", params=[True, False], ids=["composed", "separate"])
+def graph_run(request):
+    """Run the graph (its container, or one process per node); record the estimates."""
     ctx = rclpy.Context()
     rclpy.init(context=ctx)
     node = rclpy.create_node("graph_test_recorder", context=ctx)
@@ -45,7 +45,9 @@ def graph_run(tmp_path_factory):
         on_wrench,
         qos.STATE_QOS,
     )
-    specs = load_graph("platform_collision", {"mujoco_plant": {"duration": DURATION}})
+    specs = load_graph(
+        "platform_collision", {"mujoco_plant": {"duration": DURATION}}, compose=request.param
+    )
     procs = {s.executable: start(s, quiet=True) for s in specs if s.executable != "mujoco_plant"}
     try:
         ros.wait_for(  # our recorder must be matched before the first sample is sent

@@ -41,8 +41,7 @@ from rclpy.node import Node
 from std_srvs.srv import Trigger
 
 from prr_model.params import load_params
-from prr_msgs_py import convert, stamps, topics
-from prr_msgs_py.names import FRAME_FTS
+from prr_msgs_py import convert, stamps, topics, wire
 from prr_msgs_py.node_tools import (
     FaultCounter,
     ParameterError,
@@ -166,12 +165,10 @@ class BridgeNode(Node):
         self.pub_js = publisher(self, topics.JOINT_STATES)
         self.pub_wrench = publisher(self, topics.GT_CONTACT_WRENCH)
         self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        subscription(self, topics.JOINT_COMMAND, self.on_command)
+        subscription(self, topics.JOINT_COMMAND, self.on_command, raw=True)
         self.create_service(Trigger, REARM_SERVICE, self.on_rearm)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(self.diag_period, self.publish_diagnostics, clock=steady)
-        self._js = topics.TOPIC_TYPES[topics.JOINT_STATES]()
-        self._wrench = topics.TOPIC_TYPES[topics.GT_CONTACT_WRENCH]()
         self._rx_time = np.full(_RING, np.nan)  # monotonic receive time per sample % _RING
         self.publish_latency: collections.deque[float] = collections.deque(maxlen=20000)
         self.command_latency: collections.deque[float] = collections.deque(maxlen=20000)
@@ -244,11 +241,9 @@ class BridgeNode(Node):
             self._publish(s, now)
 
     def _publish(self, s: Sample, t_rx: float) -> None:
-        convert.joint_state_to_msg(s.stamp_ns, s.q, s.qd, s.tau, self._js)
-        self.pub_js.publish(self._js)
+        self.pub_js.publish(wire.joint_state_to_raw(s.stamp_ns, s.q, s.qd, s.tau))
         if s.wrench is not None:
-            convert.wrench6_to_msg(s.stamp_ns, s.wrench, frame_id=FRAME_FTS, msg=self._wrench)
-            self.pub_wrench.publish(self._wrench)
+            self.pub_wrench.publish(wire.wrench6_to_raw(s.stamp_ns, s.wrench))
         self._rx_time[s.sample % _RING] = t_rx
         self.publish_latency.append(time.monotonic() - t_rx)
 
@@ -269,11 +264,11 @@ class BridgeNode(Node):
                 self.faults("send failed", str(exc))
 
     # ------------------------------------------------------------------ graph -> target
-    def on_command(self, msg) -> None:
-        """Forward one torque command of the graph to the target."""
+    def on_command(self, data: bytes) -> None:
+        """Forward one (serialized) torque command of the graph to the target."""
         t0 = time.monotonic()
         try:
-            stamp, tau = convert.torque_command_from_msg(msg)
+            stamp, tau = convert.torque_command_from_msg(wire.TORQUE_COMMAND.message(data))
         except convert.MessageError as exc:
             with self.lock:
                 self.faults("rejected torque command", str(exc))

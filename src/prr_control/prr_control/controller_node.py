@@ -27,7 +27,7 @@ from rclpy.node import Node
 from prr_model.dynamics import COULOMB_EPS
 from prr_model.kinematics import WorkspaceError
 from prr_model.params import load_params
-from prr_msgs_py import convert, stamps, topics
+from prr_msgs_py import convert, stamps, topics, wire
 from prr_msgs_py.names import FRAME_WORLD
 from prr_msgs_py.node_tools import (
     FaultCounter,
@@ -111,16 +111,17 @@ class ControllerNode(Node):
         self._imp_key: tuple | None = None
         self._imp: Impedance | None = None
         self.pub = publisher(self, topics.JOINT_COMMAND)
-        subscription(self, topics.JOINT_STATES, self.on_joint_state)
-        subscription(self, topics.DESIRED_TRAJECTORY, self.on_setpoint)
+        subscription(self, topics.JOINT_STATES, self.on_joint_state, raw=True)
+        subscription(self, topics.DESIRED_TRAJECTORY, self.on_setpoint, raw=True)
         self.create_timer(0.01, self.check_timeout, clock=Clock(clock_type=ClockType.STEADY_TIME))
-        self._cmd = topics.TOPIC_TYPES[topics.JOINT_COMMAND]()
+        self._cmd: bytes | None = None  # the last command, serialized
         self.get_logger().info(f"sync {self.sync}; adds no delay (commands the sample it measured)")
 
     # ------------------------------------------------------------------ inputs
-    def on_setpoint(self, msg) -> None:
-        """Store a set-point by its stamp (None if invalid: that sample goes safe)."""
+    def on_setpoint(self, data: bytes) -> None:
+        """Store a (serialized) set-point by its stamp (None if invalid: that sample goes safe)."""
         try:
+            msg = wire.SETPOINT.message(data)
             stamp = stamps.stamp_to_ns(msg.header.stamp)
         except (ValueError, TypeError) as exc:
             self.faults("rejected set-point stamp", str(exc))
@@ -159,15 +160,17 @@ class ControllerNode(Node):
             self._imp_key = key
         return self._imp
 
-    def on_joint_state(self, msg) -> None:
-        """Command the sample of this joint state (now, or when its set-point arrives)."""
+    def on_joint_state(self, data: bytes) -> None:
+        """Command the sample of this (serialized) joint state (now, or when its set-point
+        arrives)."""
         try:
+            msg = wire.JOINT_STATE.message(data)
             stamp = stamps.stamp_to_ns(msg.header.stamp)
         except (ValueError, TypeError) as exc:
             self.faults("rejected joint-state stamp", str(exc))
             return
         if stamp == self.last_js:  # a re-sent sample (start-up handshake): answer again
-            if self.pending is None:
+            if self.pending is None and self._cmd is not None:
                 self.pub.publish(self._cmd)
             return
         if stamp < self.last_js:
@@ -245,7 +248,8 @@ class ControllerNode(Node):
             tau = self.ctl.safe_command()
             self.safe_count += 1
         self.commanded = True
-        self.pub.publish(convert.torque_command_to_msg(stamp, tau, self._cmd))
+        self._cmd = wire.torque_command_to_raw(stamp, tau)
+        self.pub.publish(self._cmd)
 
 
 def main(args=None) -> int:

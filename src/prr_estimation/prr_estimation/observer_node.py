@@ -16,7 +16,7 @@ from rclpy.node import Node
 from prr_model.dynamics import COULOMB_EPS
 from prr_model.kinematics import WorkspaceError
 from prr_model.params import load_params
-from prr_msgs_py import convert, topics
+from prr_msgs_py import convert, topics, wire
 from prr_msgs_py.node_tools import (
     FaultCounter,
     ParameterError,
@@ -52,18 +52,14 @@ class ObserverNode(Node):
         self.pub_pose = publisher(self, topics.EST_PLATFORM_POSE)
         self.pub_twist = publisher(self, topics.EST_PLATFORM_TWIST)
         self.pub_wrench = publisher(self, topics.EST_EXTERNAL_WRENCH)
-        subscription(self, topics.JOINT_STATES, self.on_joint_state)
-        self._msgs = (
-            topics.TOPIC_TYPES[topics.EST_PLATFORM_POSE](),
-            topics.TOPIC_TYPES[topics.EST_PLATFORM_TWIST](),
-            topics.TOPIC_TYPES[topics.EST_EXTERNAL_WRENCH](),
-        )
+        subscription(self, topics.JOINT_STATES, self.on_joint_state, raw=True)
+        self._out: tuple[bytes, bytes, bytes] | None = None  # the last sample's, serialized
         self.get_logger().info(f"gain {gain} 1/s, model {params.source}; output delay 0 samples")
 
-    def on_joint_state(self, msg) -> None:
-        """Estimate from one joint-state sample and publish with its stamp."""
+    def on_joint_state(self, data: bytes) -> None:
+        """Estimate from one (serialized) joint-state sample and publish with its stamp."""
         try:
-            stamp, q, qd, tau = convert.joint_state_from_msg(msg)
+            stamp, q, qd, tau = convert.joint_state_from_msg(wire.JOINT_STATE.message(data))
         except convert.MessageError as exc:
             self.faults("rejected joint state", str(exc))
             return
@@ -81,14 +77,17 @@ class ObserverNode(Node):
             self.faults("joint state outside the model", str(exc))
             return
         self.last_stamp = stamp
-        pose, twist, wrench = self._msgs
-        convert.pose_to_msg(stamp, out.x, msg=pose)
-        convert.twist_to_msg(stamp, out.xd, msg=twist)
-        convert.wrench_to_msg(stamp, out.F_ext, msg=wrench)
+        self._out = (
+            wire.pose_to_raw(stamp, out.x),
+            wire.twist_to_raw(stamp, out.xd),
+            wire.wrench_to_raw(stamp, out.F_ext),
+        )
         self._publish()
 
     def _publish(self) -> None:
-        pose, twist, wrench = self._msgs
+        if self._out is None:
+            return
+        pose, twist, wrench = self._out
         self.pub_pose.publish(pose)
         self.pub_twist.publish(twist)
         self.pub_wrench.publish(wrench)

@@ -308,17 +308,29 @@ def torque_command_from_msg(msg: JointState) -> tuple[int, Vec]:
     return stamp_ns, _joint_values(msg.effort, "effort", names, perm)
 
 
+def planar_pose_values(px: float, py: float, yaw: float) -> tuple[float, ...]:
+    """The 7 numbers of a planar pose in message order: position x, y, z, quaternion x, y, z, w."""
+    half = 0.5 * yaw
+    return (px, py, 0.0, 0.0, 0.0, math.sin(half), math.cos(half))
+
+
+def planar_twist_values(vx: float, vy: float, wz: float) -> tuple[float, ...]:
+    """The 6 numbers of a planar twist in message order: linear x, y, z, angular x, y, z."""
+    return (vx, vy, 0.0, 0.0, 0.0, wz)
+
+
 def _write_planar_pose(
     translation: Point | Vector3, rotation: Quaternion, px: float, py: float, yaw: float
 ) -> None:
-    translation.x = px
-    translation.y = py
-    translation.z = 0.0
-    half = 0.5 * yaw
-    rotation.x = 0.0
-    rotation.y = 0.0
-    rotation.z = math.sin(half)
-    rotation.w = math.cos(half)
+    (
+        translation.x,
+        translation.y,
+        translation.z,
+        rotation.x,
+        rotation.y,
+        rotation.z,
+        rotation.w,
+    ) = planar_pose_values(px, py, yaw)
 
 
 def _read_planar_pose(
@@ -338,14 +350,8 @@ def _read_planar_pose(
 
 
 def _write_planar_twist(twist: Twist, vx: float, vy: float, wz: float) -> None:
-    linear = twist.linear
-    linear.x = vx
-    linear.y = vy
-    linear.z = 0.0
-    angular = twist.angular
-    angular.x = 0.0
-    angular.y = 0.0
-    angular.z = wz
+    linear, angular = twist.linear, twist.angular
+    linear.x, linear.y, linear.z, angular.x, angular.y, angular.z = planar_twist_values(vx, vy, wz)
 
 
 def _read_planar_twist(twist: Twist, field: str) -> Vec:
@@ -610,6 +616,28 @@ def trajectory_to_msg(
     time_from_start.sec = 0
     time_from_start.nanosec = 0
     return msg
+
+
+def setpoint_values(
+    x: ArrayLike, xd: ArrayLike, xdd: ArrayLike, impedance: tuple[int, ArrayLike, ArrayLike]
+) -> tuple[float, ...]:
+    """The 38 numbers of ``trajectory_to_msg(stamp, x, xd, xdd, impedance)`` in message order.
+
+    Validated as there: transforms[0], transforms[1], velocities[0], velocities[1],
+    accelerations[0], accelerations[1] (units and layout in the module docstring).
+    """
+    px, py, yaw = _vector(x, 3, "x")
+    vx, vy, wz = _vector(xd, 3, "xd")
+    ax, ay, alpha = _vector(xdd, 3, "xdd")
+    mode, (kx, ky, kr), (zx, zy, zr) = _impedance_values(impedance)
+    return (
+        *planar_pose_values(px, py, yaw),
+        *(kx, ky, kr, 0.0, 0.0, 0.0, 1.0),
+        *planar_twist_values(vx, vy, wz),
+        *(zx, zy, zr, 0.0, 0.0, mode),
+        *planar_twist_values(ax, ay, alpha),
+        *(0.0,) * 6,
+    )
 
 
 def _labelled_xyz(v: Vector3, field: str, labels: Sequence[str]) -> tuple[float, float, float]:

@@ -153,8 +153,8 @@ def make_executor(context=None) -> Executor:
     return EventsExecutor(context=context)
 
 
-def spin_node(node: Node, executor: Executor | None = None) -> None:
-    """Spin ``node`` until shutdown.
+def spin_nodes(nodes: list[Node], executor: Executor | None = None) -> None:
+    """Spin ``nodes`` on one executor until shutdown.
 
     Waits on a future that never completes, in bounded slices: the EventsExecutor's
     ``spin()`` does not dispatch at all in rclpy 7.1, and its ``spin_once`` returns after
@@ -162,17 +162,24 @@ def spin_node(node: Node, executor: Executor | None = None) -> None:
     """
     from rclpy.task import Future
 
-    ex = executor or make_executor(node.context)
-    ex.add_node(node)
+    ex = executor or make_executor(nodes[0].context)
+    for node in nodes:
+        ex.add_node(node)
     never = Future()
     try:
-        while node.context.ok():
+        while nodes[0].context.ok():
             ex.spin_until_future_complete(never, timeout_sec=0.2)
     finally:
-        # release the node's handles: destroy_node() otherwise busy-waits for ever on a
+        # release the nodes' handles: destroy_node() otherwise busy-waits for ever on a
         # node the EventsExecutor still uses (seen once after SIGINT mid-callback)
-        ex.remove_node(node)
+        for node in nodes:
+            ex.remove_node(node)
         ex.shutdown()
+
+
+def spin_node(node: Node, executor: Executor | None = None) -> None:
+    """Spin one node until shutdown (see :func:`spin_nodes`)."""
+    spin_nodes([node], executor)
 
 
 def run_node(
@@ -183,19 +190,32 @@ def run_node(
     ``spin`` replaces :func:`spin_node` for nodes with their own loop. Returns the exit code:
     1 (with one clear line on stderr) when the node refuses its parameters.
     """
+    return run_nodes([factory], (lambda nodes: spin(nodes[0])) if spin else None, args)
+
+
+def run_nodes(
+    factories: list[Callable[[], Node]],
+    spin: Callable[[list[Node]], None] | None = None,
+    args=None,
+) -> int:
+    """Init rclpy, build every node, spin them on one executor, and shut down.
+
+    Returns 1 (with one clear line on stderr) when a node refuses its parameters.
+    """
     rclpy.init(args=args if args is not None else sys.argv)
-    node = None
+    nodes: list[Node] = []
     code = 0
     try:
-        node = factory()
-        (spin or spin_node)(node)
+        for factory in factories:
+            nodes.append(factory())
+        (spin or spin_nodes)(nodes)
     except (ParameterError, ParameterException) as exc:
         print(f"error: {exc}".replace("\n", " "), file=sys.stderr)
         code = 1
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        if node is not None:
+        for node in reversed(nodes):
             close = getattr(node, "close", None)
             if close is not None:
                 close()
@@ -250,8 +270,11 @@ def publisher(node: Node, topic: str):
     return node.create_publisher(TOPIC_TYPES[topic], topic, TOPIC_QOS[topic])
 
 
-def subscription(node: Node, topic: str, callback):
-    """A subscription to one of the graph's topics, with its message type and QoS."""
+def subscription(node: Node, topic: str, callback, raw: bool = False):
+    """A subscription to one of the graph's topics, with its message type and QoS.
+
+    ``raw``: the callback gets the serialized bytes (read them with ``wire.Layout.message``).
+    """
     from .topics import TOPIC_QOS, TOPIC_TYPES
 
-    return node.create_subscription(TOPIC_TYPES[topic], topic, callback, TOPIC_QOS[topic])
+    return node.create_subscription(TOPIC_TYPES[topic], topic, callback, TOPIC_QOS[topic], raw=raw)

@@ -8,14 +8,13 @@ prr_msgs_py.status) with the networks' scores. The planner uses it one sample la
 from __future__ import annotations
 
 import zipfile
-from functools import partial
 
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from prr_model.kinematics import Kinematics
 from prr_model.params import load_params
-from prr_msgs_py import convert, status, topics
+from prr_msgs_py import convert, status, topics, wire
 from prr_msgs_py.names import FRAME_PLATFORM_ALIGNED, FRAME_WORLD
 from prr_msgs_py.node_tools import (
     FaultCounter,
@@ -51,16 +50,19 @@ class ClassifierNode(Node):
             (
                 topics.EST_PLATFORM_POSE,
                 "pose",
-                partial(convert.pose_from_msg, frame_id=FRAME_WORLD),
+                wire.reader(wire.POSE, convert.pose_from_msg, frame_id=FRAME_WORLD),
             ),
             (
                 topics.EST_EXTERNAL_WRENCH,
                 "wrench",
-                partial(convert.wrench_from_msg, frame_id=FRAME_PLATFORM_ALIGNED),
+                wire.reader(wire.WRENCH, convert.wrench_from_msg, frame_id=FRAME_PLATFORM_ALIGNED),
             ),
         ):
             subscription(
-                self, topic, lambda m, kind=kind, conv=conv: self.on_estimate(kind, conv, m)
+                self,
+                topic,
+                lambda m, kind=kind, conv=conv: self.on_estimate(kind, conv, m),
+                raw=True,
             )
         self._msg = topics.TOPIC_TYPES[topics.CLASSIFICATION]()
         self.watch = input_watch(

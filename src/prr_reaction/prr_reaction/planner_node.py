@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import math
 import time
-from functools import partial
 
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -29,7 +28,7 @@ from std_srvs.srv import Trigger
 from prr_control.impedance import NOMINAL_STIFFNESS
 from prr_model.kinematics import Kinematics
 from prr_model.params import load_params
-from prr_msgs_py import convert, status, topics
+from prr_msgs_py import convert, status, topics, wire
 from prr_msgs_py.names import FRAME_PLATFORM_ALIGNED, FRAME_WORLD
 from prr_msgs_py.node_tools import (
     FaultCounter,
@@ -155,28 +154,30 @@ class PlannerNode(Node):
             (
                 topics.EST_PLATFORM_POSE,
                 "pose",
-                partial(convert.pose_from_msg, frame_id=FRAME_WORLD),
+                wire.reader(wire.POSE, convert.pose_from_msg, frame_id=FRAME_WORLD),
             ),
             (
                 topics.EST_PLATFORM_TWIST,
                 "twist",
-                partial(convert.twist_from_msg, frame_id=FRAME_WORLD),
+                wire.reader(wire.TWIST, convert.twist_from_msg, frame_id=FRAME_WORLD),
             ),
             (
                 topics.EST_EXTERNAL_WRENCH,
                 "wrench",
-                partial(convert.wrench_from_msg, frame_id=FRAME_PLATFORM_ALIGNED),
+                wire.reader(wire.WRENCH, convert.wrench_from_msg, frame_id=FRAME_PLATFORM_ALIGNED),
             ),
         ):
             subscription(
-                self, topic, lambda m, kind=kind, conv=conv: self.on_estimate(kind, conv, m)
+                self,
+                topic,
+                lambda m, kind=kind, conv=conv: self.on_estimate(kind, conv, m),
+                raw=True,
             )
         subscription(self, topics.CLASSIFICATION, self.on_classification)
         self.create_service(Trigger, topics.RESUME_SERVICE, self.on_resume)
         self.create_timer(
             0.005, self.check_classifier, clock=Clock(clock_type=ClockType.STEADY_TIME)
         )
-        self._msg = topics.TOPIC_TYPES[topics.DESIRED_TRAJECTORY]()
         self.watch = input_watch(
             self, "the observer's estimates", "no set-points: the controller goes to its safe state"
         )
@@ -285,15 +286,15 @@ class PlannerNode(Node):
     def publish(self, sp: Setpoint) -> None:
         """Send one set-point stamped with the sample it is for."""
         imp = sp.impedance
-        msg = convert.trajectory_to_msg(
-            sp.stamp_sample * self.dt_ns,
-            sp.x,
-            sp.xd,
-            sp.xdd,
-            impedance=(int(imp.mode), imp.stiffness, imp.damping_ratio),
-            msg=self._msg,
+        self.pub.publish(
+            wire.setpoint_to_raw(
+                sp.stamp_sample * self.dt_ns,
+                sp.x,
+                sp.xd,
+                sp.xdd,
+                (int(imp.mode), imp.stiffness, imp.damping_ratio),
+            )
         )
-        self.pub.publish(msg)
 
 
 def main(args=None) -> int:

@@ -9,13 +9,23 @@ from launch.actions import DeclareLaunchArgument, OpaqueFunction, Shutdown
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
-from prr_sim.graph import load_graph
+from prr_sim.graph import ContainerSpec, load_graph
 
 
 def _nodes(context):
     scenario = LaunchConfiguration("scenario").perform(context)
     nodes = []
     for spec in load_graph(scenario or None):
+        if isinstance(spec, ContainerSpec):  # its node classes and per-node parameters
+            nodes.append(
+                Node(
+                    package=spec.package,
+                    executable=spec.executable,
+                    arguments=spec.ros_args(),
+                    output="screen",
+                )
+            )
+            continue
         params = ([str(spec.params_file)] if spec.params_file else []) + [spec.params]
         nodes.append(
             Node(

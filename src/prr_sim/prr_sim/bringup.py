@@ -2,7 +2,9 @@
 
 This machine has no ``ros2 launch``; this starts the same nodes with the same parameter
 files as ``launch/prr_graph.launch.py``, waits until the plant has simulated its duration,
-then stops the other nodes with SIGINT. Exit code: the plant's.
+then stops the other nodes with SIGINT. Exit code: the plant's. The nodes listed under
+``container`` in graph.yaml run in one ``prr_container`` process (``--separate``: one process
+per node).
 
     ros2 run prr_sim bringup --scenario platform_collision \\
         --set mujoco_plant.duration=2.0 --set momentum_observer.gain=[30.0,30.0,30.0]
@@ -19,7 +21,7 @@ import time
 
 import yaml
 
-from .graph import NodeSpec, executable_path, load_graph
+from .graph import ContainerSpec, NodeSpec, executable_path, load_graph
 
 
 def parse_overrides(items: list[str]) -> dict[str, dict]:
@@ -41,7 +43,7 @@ def _pump(proc: subprocess.Popen, name: str, quiet: bool) -> None:
             sys.stdout.flush()
 
 
-def start(spec: NodeSpec, quiet: bool = False) -> subprocess.Popen:
+def start(spec: NodeSpec | ContainerSpec, quiet: bool = False) -> subprocess.Popen:
     """Start one node process with its ROS arguments; its output is prefixed with its name."""
     cmd = [sys.executable, str(executable_path(spec.package, spec.executable)), *spec.ros_args()]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
@@ -50,7 +52,10 @@ def start(spec: NodeSpec, quiet: bool = False) -> subprocess.Popen:
 
 
 def run_graph(
-    specs: list[NodeSpec], plant: str = "mujoco_plant", timeout: float | None = None, quiet=False
+    specs: list[NodeSpec | ContainerSpec],
+    plant: str = "mujoco_plant",
+    timeout: float | None = None,
+    quiet=False,
 ) -> int:
     """Start every node, wait for the plant to finish, stop the rest. Returns its code."""
     procs = {s.executable: start(s, quiet) for s in specs}
@@ -100,8 +105,13 @@ def main(argv=None) -> int:
         "--timeout", type=float, default=None, help="wall s before the graph is stopped"
     )
     ap.add_argument("--quiet", action="store_true", help="do not echo node output")
+    ap.add_argument(
+        "--separate",
+        action="store_true",
+        help="every node in its own process (default: the graph's container composes some)",
+    )
     a = ap.parse_args(argv)
-    specs = load_graph(a.scenario, parse_overrides(a.set), a.graph)
+    specs = load_graph(a.scenario, parse_overrides(a.set), a.graph, compose=not a.separate)
     return run_graph(specs, timeout=a.timeout, quiet=a.quiet)
 
 

@@ -16,7 +16,7 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 
-from prr_msgs_py import convert, stamps, status, topics
+from prr_msgs_py import convert, stamps, status, topics, wire
 from prr_msgs_py.names import FRAME_FTS
 from prr_msgs_py.node_tools import (
     FaultCounter,
@@ -72,13 +72,13 @@ class FtsNode(Node):
         self.faults = FaultCounter(self.get_logger())
         self.last = -1
         self.pub = publisher(self, topics.CONTACT_METRICS)
-        subscription(self, topics.GT_CONTACT_WRENCH, self.on_wrench)
+        subscription(self, topics.GT_CONTACT_WRENCH, self.on_wrench, raw=True)
         subscription(self, topics.PLANNER_EVENTS, self.on_event)
 
-    def on_wrench(self, msg) -> None:
-        """One sensor sample."""
+    def on_wrench(self, data: bytes) -> None:
+        """One (serialized) sensor sample."""
         try:
-            stamp, w = convert.wrench6_from_msg(msg, frame_id=FRAME_FTS)
+            stamp, w = convert.wrench6_from_msg(wire.WRENCH6.message(data), frame_id=FRAME_FTS)
         except convert.MessageError as exc:
             self.faults("rejected sensor wrench", str(exc))
             return

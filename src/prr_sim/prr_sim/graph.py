@@ -30,6 +30,30 @@ class NodeSpec:
         return args
 
 
+@dataclasses.dataclass
+class ContainerSpec:
+    """Nodes composed into one ``prr_container`` process (see ``prr_sim.container``)."""
+
+    name: str
+    members: list[NodeSpec]
+    plugins: list[str]
+    package: str = "prr_sim"
+    executable: str = "prr_container"
+
+    def ros_args(self) -> list[str]:
+        """Node classes, then ``--ros-args``: every member's file and its own overrides."""
+        args = [*self.plugins, "--ros-args"]
+        for m in self.members:
+            if m.params_file is not None:
+                args += ["--params-file", str(m.params_file)]
+        for m in self.members:
+            for k, v in m.params.items():
+                if isinstance(v, bool):
+                    v = "true" if v else "false"
+                args += ["-p", f"{m.executable}:{k}:={v}"]
+        return args
+
+
 def prefixes() -> list[Path]:
     """Install prefixes on AMENT_PREFIX_PATH."""
     return [Path(p) for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
@@ -61,8 +85,14 @@ def load_graph(
     overrides: dict[str, dict] | None = None,
     path: str | os.PathLike | None = None,
     use_sim_time: bool = True,
-) -> list[NodeSpec]:
-    """The graph's nodes with their parameter files, scenario and per-node overrides."""
+    compose: bool = True,
+) -> list[NodeSpec | ContainerSpec]:
+    """The graph's nodes with their parameter files, scenario and per-node overrides.
+
+    With ``compose`` the nodes of the file's ``container`` entry are one
+    :class:`ContainerSpec`, in the place of the first of them; without, every node is its own
+    process.
+    """
     path = Path(path) if path else share_dir("prr_sim") / "config" / "graph.yaml"
     raw = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
     overrides = overrides or {}
@@ -80,4 +110,15 @@ def load_graph(
     unknown = set(overrides) - {s.executable for s in out}
     if unknown:
         raise ValueError(f"overrides for nodes not in the graph: {sorted(unknown)}")
-    return out
+    box = raw.get("container")
+    if not compose or not box:
+        return out
+    plugins = {n["executable"]: n.get("plugin") for n in raw["nodes"]}
+    members = [s for s in out if s.executable in box["nodes"]]
+    missing = sorted(set(box["nodes"]) - {s.executable for s in members})
+    if missing or any(not plugins[s.executable] for s in members):
+        raise ValueError(f"container nodes not in the graph or without a plugin: {box['nodes']}")
+    first = out.index(members[0])
+    rest = [s for s in out if s not in members]
+    spec = ContainerSpec(box["name"], members, [plugins[s.executable] for s in members])
+    return rest[:first] + [spec] + rest[first:]

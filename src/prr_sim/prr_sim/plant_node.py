@@ -33,8 +33,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 
 from prr_model.params import load_params
-from prr_msgs_py import convert, stamps, topics
-from prr_msgs_py.names import FRAME_FTS
+from prr_msgs_py import convert, stamps, topics, wire
 from prr_msgs_py.node_tools import (
     FaultCounter,
     ParameterError,
@@ -130,7 +129,7 @@ class PlantNode(Node):
         self.pub_twist = publisher(self, topics.GT_PLATFORM_TWIST)
         self.pub_wrench = publisher(self, topics.GT_CONTACT_WRENCH)
         self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        self.sub_cmd = subscription(self, topics.JOINT_COMMAND, self._on_command)
+        self.sub_cmd = subscription(self, topics.JOINT_COMMAND, self._on_command, raw=True)
         self._msgs = {
             "clock": topics.TOPIC_TYPES[topics.CLOCK](),
             "js": topics.TOPIC_TYPES[topics.JOINT_STATES](),
@@ -165,9 +164,9 @@ class PlantNode(Node):
         """Stamp of the current sample (simulated ns)."""
         return self.plant.sample * self.dt_ns
 
-    def _on_command(self, msg) -> None:
+    def _on_command(self, data: bytes) -> None:
         try:
-            stamp, tau = convert.torque_command_from_msg(msg)
+            stamp, tau = convert.torque_command_from_msg(wire.TORQUE_COMMAND.message(data))
         except convert.MessageError as exc:
             self.faults("rejected torque command", str(exc))
             return
@@ -211,16 +210,16 @@ class PlantNode(Node):
             ns = self.stamp_ns
             stamps.clock_msg(ns, m["clock"])
             meas = self.plant.measure()
-            convert.joint_state_to_msg(ns, meas.q, meas.qd, meas.tau, m["js"])
+            m["js"] = wire.joint_state_to_raw(ns, meas.q, meas.qd, meas.tau)
             if self.publish_ground_truth:
                 gt = self.plant.ground_truth()
-                convert.pose_to_msg(ns, gt.pose, msg=m["pose"])
-                convert.twist_to_msg(ns, gt.twist, msg=m["twist"])
+                m["pose"] = wire.pose_to_raw(ns, gt.pose)
+                m["twist"] = wire.twist_to_raw(ns, gt.twist)
                 w = np.zeros(6)
                 if gt.sensor is not None:
                     w[:2] = gt.sensor.force
                     w[5] = gt.sensor.torque
-                convert.wrench6_to_msg(ns, w, frame_id=FRAME_FTS, msg=m["wrench"])
+                m["wrench"] = wire.wrench6_to_raw(ns, w)
         if self.plant.sample % self.clock_period == 0:
             self.pub_clock.publish(m["clock"])
         self.pub_js.publish(m["js"])

@@ -1,0 +1,310 @@
+"""Serialized (CDR) fast paths for the graph's fixed-layout messages.
+
+On the lockstep critical path rclpy's Python<->C message conversion costs more than the
+algorithms: about 30-130 us to deserialize a message into Python objects and 20-90 us to
+build and convert one for publishing. Every hot message of the graph has a fixed layout (fixed
+names, frame and array sizes), so its serialized bytes differ from sample to sample only in the
+stamp and the float64 values. A :class:`Layout` holds those bytes, serialized once by rclpy
+from a message that ``convert`` built, with every float64 located:
+
+- ``encode`` patches the stamp and the values into a copy and returns bytes, which
+  ``Publisher.publish`` sends as they are (``publish_raw``);
+- ``message`` (``view``) checks that received bytes (``raw=True`` subscriptions) equal the
+  template everywhere except stamp, values and alignment padding (so names, frame, sizes and
+  encapsulation), and returns a light object with the message's attributes; the ``convert``
+  functions read it as they read a message, so validation and errors are the same code.
+
+Anything else (another layout, a 1-joint set-point, a differently padded writer) falls back to
+``rclpy.serialization.deserialize_message`` and the same ``convert`` function: the fast path
+changes speed, never a result. ``test/prr_msgs_py/test_wire.py`` holds encode to
+``serialize_message`` byte for byte and decode to ``convert``.
+"""
+
+from __future__ import annotations
+
+import struct
+from array import array
+from types import SimpleNamespace
+
+import numpy as np
+from numpy.typing import ArrayLike
+from rclpy.serialization import deserialize_message, serialize_message
+
+from prr_msgs_py import convert
+from prr_msgs_py.stamps import ns_to_stamp
+
+_STAMP = struct.Struct("<iI")
+_SENTINEL_SEC, _SENTINEL_NSEC = 0x5A17C0DE, 0x3B9AC9FF - 0x1234
+
+
+def _sentinel(i: int) -> float:
+    """A float64 whose 8 bytes are unlikely anywhere else in a serialized message."""
+    return struct.unpack("<d", struct.pack("<Q", 0x7FE5A5A500000000 | (i * 2654435761 % 2**32)))[0]
+
+
+_PRIMITIVE_SIZES = {
+    **dict.fromkeys(("boolean", "octet", "byte", "char", "int8", "uint8"), 1),
+    **dict.fromkeys(("int16", "uint16"), 2),
+    **dict.fromkeys(("int32", "uint32", "float"), 4),
+    **dict.fromkeys(("int64", "uint64", "double"), 8),
+}
+
+
+def _cdr_padding(msg) -> tuple[int, list[tuple[int, int]]]:
+    """End offset and alignment gaps of ``msg`` in little-endian CDR (XCDR1) as ROS 2 writes it.
+
+    Offsets count from the start of the bytes, alignment from the end of the 4-byte
+    encapsulation header.
+    """
+    gaps: list[tuple[int, int]] = []
+    pos = 4
+
+    def align(n: int) -> None:
+        nonlocal pos
+        pad = -(pos - 4) % n
+        if pad:
+            gaps.append((pos, pos + pad))
+            pos += pad
+
+    def element(kind: str, value) -> None:
+        nonlocal pos
+        if kind in _PRIMITIVE_SIZES:
+            size = _PRIMITIVE_SIZES[kind]
+            align(size)
+            pos += size
+        elif kind == "string" or kind.startswith("string<"):
+            align(4)
+            pos += 4 + len(value.encode()) + 1
+        else:
+            message(value)
+
+    def message(m) -> None:
+        for field, kind in m.get_fields_and_field_types().items():
+            value = getattr(m, field)
+            if kind.startswith("sequence<"):
+                align(4)
+                pos_count()
+                inner = kind[len("sequence<") :].rstrip(">").split(",")[0]
+                for item in value:
+                    element(inner, item)
+            elif kind.endswith("]"):
+                inner = kind[: kind.index("[")]
+                for item in value:
+                    element(inner, item)
+            else:
+                element(kind, value)
+
+    def pos_count() -> None:
+        nonlocal pos
+        pos += 4
+
+    message(msg)
+    return pos, gaps
+
+
+class Layout:
+    """The serialized form of one message shape, with its stamp and float64 slots located.
+
+    ``msg`` is a message of the shape (its strings, sequence sizes and non-float fields are the
+    template); it must start with a ``std_msgs/Header``. Slots are numbered in serialization
+    order: every ``double`` field and every element of a ``double`` sequence or array.
+    """
+
+    def __init__(self, msg) -> None:
+        self.msg_type = type(msg)
+        leaves: list[tuple[object, str, int]] = []  # (object, attribute, n values; -1: scalar)
+        self.view_root = self._walk(msg, leaves)
+        probe = deserialize_message(serialize_message(msg), self.msg_type)
+        values = [_sentinel(i) for i in range(sum(1 if n < 0 else n for _, _, n in leaves))]
+        self._set_values(probe, values)
+        probe.header.stamp.sec, probe.header.stamp.nanosec = _SENTINEL_SEC, _SENTINEL_NSEC
+        data = serialize_message(probe)
+        self.stamp_offset = data.find(_STAMP.pack(_SENTINEL_SEC, _SENTINEL_NSEC))
+        offsets = [data.find(struct.pack("<d", v)) for v in values]
+        if self.stamp_offset < 0 or min(offsets, default=0) < 0:
+            raise ValueError(f"cannot locate the fields of {self.msg_type.__name__}")
+        if any((o - 4) % 8 for o in offsets) or offsets != sorted(offsets):
+            raise ValueError(f"unexpected float64 alignment in {self.msg_type.__name__}")
+        self.size = len(data)
+        self.template = serialize_message(msg)
+        if len(self.template) != self.size:
+            raise ValueError(f"{self.msg_type.__name__}: the layout depends on the values")
+        self._index = np.array([(o - 4) // 8 for o in offsets], dtype=np.intp)
+        end, padding = _cdr_padding(msg)
+        if end > self.size:
+            raise ValueError(f"{self.msg_type.__name__}: CDR size {end} > rclpy's {self.size}")
+        variable = np.zeros(self.size, dtype=bool)
+        # alignment bytes, and the tail rclpy reserves beyond the data, are not initialised
+        for a, b in [*padding, (end, self.size)]:
+            variable[a:b] = True
+        variable[self.stamp_offset : self.stamp_offset + 8] = True
+        for o in offsets:
+            variable[o : o + 8] = True
+        step = np.diff(np.concatenate(([0], (~variable).astype(np.int8), [0])))
+        self._fixed = [
+            (int(a), int(b), self.template[a:b])
+            for a, b in zip(np.flatnonzero(step == 1), np.flatnonzero(step == -1), strict=True)
+        ]
+        self._leaves = leaves
+        self._stamp = self.view_root.header.stamp
+        self.fast = 0
+        self.slow = 0
+
+    def _walk(self, msg, leaves: list) -> SimpleNamespace:
+        """A namespace tree mirroring ``msg``; float64 fields are registered in ``leaves``."""
+        node = SimpleNamespace()
+        for field, kind in msg.get_fields_and_field_types().items():
+            value = getattr(msg, field)
+            if kind == "double":
+                leaves.append((node, field, -1))
+                setattr(node, field, value)
+            elif kind.startswith("sequence<double") or kind.startswith("double["):
+                leaves.append((node, field, len(value)))
+                setattr(node, field, np.asarray(value, dtype=np.float64))
+            elif kind.startswith("sequence<") and "/" in kind:
+                setattr(node, field, [self._walk(item, leaves) for item in value])
+            elif "/" in kind:
+                setattr(node, field, self._walk(value, leaves))
+            else:
+                setattr(node, field, list(value) if kind.startswith("sequence<") else value)
+        return node
+
+    @staticmethod
+    def _set_values(msg, values: list[float]) -> None:
+        """Write ``values`` in slot order into the float64 fields of the real message ``msg``."""
+        it = iter(values)
+
+        def fill(m) -> None:
+            for field, kind in m.get_fields_and_field_types().items():
+                value = getattr(m, field)
+                if kind == "double":
+                    setattr(m, field, next(it))
+                elif kind.startswith("sequence<double") or kind.startswith("double["):
+                    setattr(m, field, array("d", [next(it) for _ in range(len(value))]))
+                elif kind.startswith("sequence<") and "/" in kind:
+                    for item in value:
+                        fill(item)
+                elif "/" in kind:
+                    fill(value)
+
+        fill(msg)
+
+    def encode(self, stamp_ns: int, values: ArrayLike) -> bytes:
+        """The template with ``stamp_ns`` [ns] and the slot ``values`` (already validated)."""
+        buf = bytearray(self.template)
+        np.frombuffer(buf, dtype="<f8", count=(self.size - 4) // 8, offset=4)[self._index] = values
+        stamp = ns_to_stamp(stamp_ns, _SCRATCH_STAMP)
+        _STAMP.pack_into(buf, self.stamp_offset, stamp.sec, stamp.nanosec)
+        return bytes(buf)
+
+    def message(self, data):
+        """The message in ``data`` (serialized bytes from a ``raw=True`` subscription).
+
+        Bytes of this layout come back as :meth:`view` (counted in ``fast``); anything else is
+        deserialized by rclpy (``slow``); a message object is passed through. Raises
+        ``convert.MessageError`` for bytes that do not deserialize.
+        """
+        if not isinstance(data, bytes):
+            return data
+        view = self.view(data)
+        if view is not None:
+            self.fast += 1
+            return view
+        self.slow += 1
+        try:
+            return deserialize_message(data, self.msg_type)
+        except Exception as exc:  # rclpy raises several types for undecodable bytes
+            raise convert.MessageError(
+                "serialized message", f"not a {self.msg_type.__name__} ({exc})"
+            ) from None
+
+    def view(self, data: bytes) -> SimpleNamespace | None:
+        """The message of ``data`` as attributes, or None if its layout is not this one.
+
+        The view is reused by the next call; read it before decoding again.
+        """
+        if len(data) != self.size:
+            return None
+        for a, b, fixed in self._fixed:
+            if data[a:b] != fixed:
+                return None
+        vals = np.frombuffer(data, dtype="<f8", count=(self.size - 4) // 8, offset=4)[self._index]
+        scalars = vals.tolist()
+        i = 0
+        for obj, attr, n in self._leaves:
+            if n < 0:
+                setattr(obj, attr, scalars[i])
+                i += 1
+            elif n:
+                setattr(obj, attr, vals[i : i + n])
+                i += n
+        self._stamp.sec, self._stamp.nanosec = _STAMP.unpack_from(data, self.stamp_offset)
+        return self.view_root
+
+
+_SCRATCH_STAMP = SimpleNamespace(sec=0, nanosec=0)
+
+
+_Z3 = np.zeros(3)
+_Z6 = np.zeros(6)
+
+JOINT_STATE = Layout(convert.joint_state_to_msg(0, _Z6, _Z6, _Z6))
+TORQUE_COMMAND = Layout(convert.torque_command_to_msg(0, _Z3))
+POSE = Layout(convert.pose_to_msg(0, _Z3))
+TWIST = Layout(convert.twist_to_msg(0, _Z3))
+WRENCH = Layout(convert.wrench_to_msg(0, _Z3))
+WRENCH6 = Layout(convert.wrench6_to_msg(0, _Z6))
+SETPOINT = Layout(convert.trajectory_to_msg(0, _Z3, _Z3, _Z3, (0, _Z3, _Z3)))
+
+
+def joint_state_to_raw(stamp_ns: int, q: ArrayLike, qd: ArrayLike, tau: ArrayLike) -> bytes:
+    """``convert.joint_state_to_msg`` serialized: q [rad], qd [rad/s], tau [N m], (6,) each."""
+    names = convert.JOINT_NAMES
+    values = (
+        convert._vector(q, 6, "q", names)
+        + convert._vector(qd, 6, "qd", names)
+        + convert._vector(tau, 6, "tau", names)
+    )
+    return JOINT_STATE.encode(stamp_ns, values)
+
+
+def torque_command_to_raw(stamp_ns: int, tau_a: ArrayLike) -> bytes:
+    """``convert.torque_command_to_msg`` serialized: tau_a [N m], (3,)."""
+    return TORQUE_COMMAND.encode(
+        stamp_ns, convert._vector(tau_a, 3, "tau_a", convert.ACTIVE_JOINT_NAMES)
+    )
+
+
+def pose_to_raw(stamp_ns: int, x: ArrayLike) -> bytes:
+    """``convert.pose_to_msg`` (world frame) serialized: x = (x [m], y [m], yaw [rad])."""
+    return POSE.encode(stamp_ns, convert.planar_pose_values(*convert._vector(x, 3, "x")))
+
+
+def twist_to_raw(stamp_ns: int, xd: ArrayLike) -> bytes:
+    """``convert.twist_to_msg`` (world frame) serialized: xd = (v_x, v_y [m/s], w_z [rad/s])."""
+    return TWIST.encode(stamp_ns, convert.planar_twist_values(*convert._vector(xd, 3, "xd")))
+
+
+def wrench_to_raw(stamp_ns: int, F: ArrayLike) -> bytes:
+    """``convert.wrench_to_msg`` (platform_aligned) serialized: F = (f_x, f_y [N], m_z [N m])."""
+    fx, fy, mz = convert._vector(F, 3, "F")
+    return WRENCH.encode(stamp_ns, (fx, fy, 0.0, 0.0, 0.0, mz))
+
+
+def wrench6_to_raw(stamp_ns: int, w: ArrayLike) -> bytes:
+    """``convert.wrench6_to_msg`` (fts frame) serialized: w = (f [N], t [N m]), (6,)."""
+    return WRENCH6.encode(stamp_ns, convert._vector(w, 6, "w"))
+
+
+def setpoint_to_raw(stamp_ns: int, x: ArrayLike, xd: ArrayLike, xdd: ArrayLike, impedance) -> bytes:
+    """``convert.trajectory_to_msg`` with an impedance entry, serialized (units there)."""
+    return SETPOINT.encode(stamp_ns, convert.setpoint_values(x, xd, xdd, impedance))
+
+
+def reader(layout: Layout, from_msg, **kwargs):
+    """``data -> from_msg(layout.message(data), **kwargs)``: a ``convert`` decoder of bytes."""
+
+    def read(data):
+        return from_msg(layout.message(data), **kwargs)
+
+    return read

@@ -1,0 +1,186 @@
+"""The serialized fast paths give exactly what rclpy serialization and ``convert`` give."""
+
+import math
+
+import numpy as np
+import pytest
+import rclpy
+from helpers import ros
+from rclpy.serialization import deserialize_message, serialize_message
+
+from prr_msgs_py import convert, qos, topics, wire
+from prr_msgs_py.names import FRAME_FTS, FRAME_PLATFORM_ALIGNED, FRAME_WORLD
+
+rng = np.random.default_rng(7)
+
+
+def _cases():
+    """(layout, encode(stamp, *args), to_msg(stamp, *args), from_msg, arg shapes)."""
+    imp = lambda: (int(rng.integers(0, 3)), rng.normal(size=3) * 1e3, rng.random(3))  # noqa: E731
+    return {
+        "joint_state": (
+            wire.JOINT_STATE,
+            wire.joint_state_to_raw,
+            convert.joint_state_to_msg,
+            convert.joint_state_from_msg,
+            lambda: [rng.normal(size=6) for _ in range(3)],
+        ),
+        "torque_command": (
+            wire.TORQUE_COMMAND,
+            wire.torque_command_to_raw,
+            convert.torque_command_to_msg,
+            convert.torque_command_from_msg,
+            lambda: [rng.normal(size=3)],
+        ),
+        "pose": (
+            wire.POSE,
+            wire.pose_to_raw,
+            convert.pose_to_msg,
+            lambda m: convert.pose_from_msg(m, FRAME_WORLD),
+            lambda: [rng.normal(size=3)],
+        ),
+        "twist": (
+            wire.TWIST,
+            wire.twist_to_raw,
+            convert.twist_to_msg,
+            lambda m: convert.twist_from_msg(m, FRAME_WORLD),
+            lambda: [rng.normal(size=3)],
+        ),
+        "wrench": (
+            wire.WRENCH,
+            wire.wrench_to_raw,
+            convert.wrench_to_msg,
+            lambda m: convert.wrench_from_msg(m, FRAME_PLATFORM_ALIGNED),
+            lambda: [rng.normal(size=3)],
+        ),
+        "wrench6": (
+            wire.WRENCH6,
+            wire.wrench6_to_raw,
+            convert.wrench6_to_msg,
+            lambda m: convert.wrench6_from_msg(m, FRAME_FTS),
+            lambda: [rng.normal(size=6)],
+        ),
+        "setpoint": (
+            wire.SETPOINT,
+            wire.setpoint_to_raw,
+            lambda s, x, xd, xdd, i: convert.trajectory_to_msg(s, x, xd, xdd, i),
+            lambda m: convert.setpoint_from_msg(m, FRAME_WORLD),
+            lambda: [rng.normal(size=3) for _ in range(3)] + [imp()],
+        ),
+    }
+
+
+CASES = _cases()
+
+
+def _same(a, b) -> bool:
+    if isinstance(a, tuple):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b, strict=True))
+    if isinstance(a, np.ndarray):
+        return a.dtype == b.dtype and np.array_equal(a, b)
+    return type(a) is type(b) and a == b
+
+
+@pytest.mark.parametrize("name", CASES)
+def test_encode_equals_convert_then_rclpy(name):
+    layout, encode, to_msg, _, args = CASES[name]
+    for _ in range(200):
+        stamp = int(rng.integers(0, 2**40))
+        a = args()
+        data = encode(stamp, *a)
+        assert len(data) == layout.size
+        assert deserialize_message(data, layout.msg_type) == to_msg(stamp, *a)
+
+
+@pytest.mark.parametrize("name", CASES)
+def test_decode_equals_rclpy_then_convert(name):
+    layout, _, to_msg, from_msg, args = CASES[name]
+    fast = layout.fast
+    for _ in range(200):
+        msg = to_msg(int(rng.integers(0, 2**40)), *args())
+        data = serialize_message(msg)
+        assert _same(from_msg(layout.message(data)), from_msg(msg))
+    assert layout.fast == fast + 200
+
+
+@pytest.mark.parametrize("name", CASES)
+def test_non_finite_values_fail_with_the_same_error(name):
+    layout, _, to_msg, from_msg, args = CASES[name]
+    msg = to_msg(5, *args())
+    data = bytearray(serialize_message(msg))
+    # the first float64 slot: NaN through the fast path, as a real message would carry it
+    i = 4 + 8 * int(layout._index[0])
+    data[i : i + 8] = np.float64("nan").tobytes()
+    bad = deserialize_message(bytes(data), layout.msg_type)
+    with pytest.raises(convert.MessageError) as slow:
+        from_msg(bad)
+    with pytest.raises(convert.MessageError) as fast:
+        from_msg(layout.message(bytes(data)))
+    assert str(fast.value) == str(slow.value)
+
+
+def test_other_layouts_take_the_slow_path_with_convert_results():
+    js = convert.joint_state_to_msg(7, np.ones(6), np.zeros(6), np.arange(6.0))
+    js.name = list(reversed(js.name))  # a permutation is valid: reordered by name
+    slow = wire.JOINT_STATE.slow
+    got = convert.joint_state_from_msg(wire.JOINT_STATE.message(serialize_message(js)))
+    assert _same(got, convert.joint_state_from_msg(js))
+    assert wire.JOINT_STATE.slow == slow + 1
+    js.name[0] = "bogus"
+    with pytest.raises(convert.MessageError, match=r"^name"):
+        convert.joint_state_from_msg(wire.JOINT_STATE.message(serialize_message(js)))
+    one = convert.trajectory_to_msg(3, np.ones(3), np.zeros(3), np.zeros(3))  # no impedance
+    got = convert.setpoint_from_msg(wire.SETPOINT.message(serialize_message(one)))
+    assert got[4] is None and got[0] == 3
+    pose = convert.pose_to_msg(3, np.ones(3), frame_id="map")
+    with pytest.raises(convert.MessageError, match="frame_id"):
+        convert.pose_from_msg(wire.POSE.message(serialize_message(pose)), FRAME_WORLD)
+
+
+def test_undecodable_bytes_are_a_message_error():
+    for data in (b"", b"\x00\x01\x00\x00", bytes(range(256)) * 2):
+        with pytest.raises(convert.MessageError, match="serialized message"):
+            wire.JOINT_STATE.message(data)
+
+
+def test_stamp_and_yaw_round_trip():
+    data = wire.pose_to_raw(1_234_567_890_123, (0.1, -0.2, -math.pi + 1e-9))
+    stamp, x = convert.pose_from_msg(wire.POSE.message(data))
+    assert stamp == 1_234_567_890_123
+    np.testing.assert_allclose(x, (0.1, -0.2, -math.pi + 1e-9), rtol=0, atol=1e-15)
+    with pytest.raises(ValueError, match="int32"):
+        wire.pose_to_raw(2**31 * 10**9, (0.0, 0.0, 0.0))
+
+
+def test_bytes_through_dds_take_the_fast_path():
+    """Fast DDS delivers rclpy's layout: message objects and raw bytes both read fast."""
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    try:
+        node = rclpy.create_node("wire_test", context=ctx)
+        got: list[bytes] = []
+        node.create_subscription(
+            topics.TOPIC_TYPES[topics.JOINT_STATES],
+            topics.JOINT_STATES,
+            got.append,
+            qos.STATE_QOS,
+            raw=True,
+        )
+        pub = node.create_publisher(
+            topics.TOPIC_TYPES[topics.JOINT_STATES], topics.JOINT_STATES, qos.STATE_QOS
+        )
+        ex = rclpy.executors.SingleThreadedExecutor(context=ctx)
+        ex.add_node(node)
+        spin = lambda: ex.spin_once(timeout_sec=0.01)  # noqa: E731
+        ros.wait_for(lambda: pub.get_subscription_count() > 0, 20.0, spin, "matching")
+        q = rng.normal(size=6)
+        pub.publish(convert.joint_state_to_msg(1, q, q, q))
+        pub.publish(wire.joint_state_to_raw(2, q, q, q))
+        ros.wait_for(lambda: len(got) == 2, 20.0, spin, "two joint states")
+        for i, data in enumerate(got):
+            assert wire.JOINT_STATE.view(data) is not None
+            stamp, q1, _, _ = convert.joint_state_from_msg(wire.JOINT_STATE.message(data))
+            assert stamp == i + 1 and np.array_equal(q1, q)
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=ctx)
