@@ -2,12 +2,14 @@
 
     source install/setup.bash && python bench/graph_rate.py [--seconds 20] [--repeats 3]
 
-- whole graph: plant, observer, classifier, planner, controller, FTS evaluator and the bag
-  recorder (``prr_sim.demo.run_demo``) on the demo scenario for ``--seconds`` simulated
-  seconds: real-time factor = simulated s per wall s of stepping (the plant's own count);
-- its floor: ``bench/ring.py --full``, 7 processes with the same hops and no work;
-- the 4 control-loop nodes and the 4-process ring, and the 4-process ring on rclpy's stock
-  executor for reference.
+- whole graph as shipped: plant, ``prr_container`` (observer, classifier, planner,
+  controller, FTS evaluator) and the bag recorder (``prr_sim.demo.run_demo``) on the demo
+  scenario for ``--seconds`` simulated seconds: real-time factor = simulated s per wall s of
+  stepping (the plant's own count);
+- its floor: ``bench/ring.py --full`` in the same 3 processes with the same hops, no work;
+- the same whole graph with one process per node (7 processes) and its 7-process ring;
+- the 4 control-loop nodes as 4 processes, the 4-process ring, and that ring on rclpy's
+  stock executor, for reference.
 
 Alternates the runs so all see the same machine state; reports medians, the ratios, and
 writes ``results/bench_graph.json``.
@@ -46,6 +48,7 @@ def graph_file(four: bool) -> str:
         return str(src)
     g = yaml.safe_load(src.read_text())
     g["nodes"] = [n for n in g["nodes"] if n["executable"] in FOUR]
+    g.pop("container", None)  # 4 processes, as before the container
     path = Path(tempfile.mkdtemp()) / "graph4.yaml"
     path.write_text(yaml.safe_dump(g))
     return str(path)
@@ -74,14 +77,14 @@ def graph_rate(seconds: float, scenario: str, four: bool = True) -> float:
     return float(m.group(1))
 
 
-def full_graph_rate(seconds: float, scenario: str) -> float:
+def full_graph_rate(seconds: float, scenario: str, compose: bool = True) -> float:
     """Steps per wall s of the whole graph with recorder (from the plant's log file)."""
     from prr_sim.demo import run_demo
 
     log_dir = tempfile.mkdtemp(prefix="prr_bench_log_")
     os.environ["ROS_LOG_DIR"] = log_dir
     out = Path(tempfile.mkdtemp(prefix="prr_bench_bag_")) / "bag"
-    run_demo(scenario, seconds, out)
+    run_demo(scenario, seconds, out, compose=compose)
     for f in Path(log_dir).glob("*.log"):
         m = re.findall(r"([0-9.]+) steps per wall s", f.read_text())
         if m:
@@ -89,10 +92,15 @@ def full_graph_rate(seconds: float, scenario: str) -> float:
     raise RuntimeError(f"no rate in the plant's log under {log_dir}")
 
 
-def ring_rate(samples: int, full: bool = False, executor: str = "events") -> float:
-    roles = ["observer", "planner", "controller"]
-    if full:
-        roles += ["classifier", "fts", "recorder"]
+COMPOSED = ["observer,planner,controller,classifier,fts", "recorder"]
+SEPARATE = ["observer", "planner", "controller", "classifier", "fts", "recorder"]
+
+
+def ring_rate(
+    samples: int, full: bool = False, executor: str = "events", roles: list[str] | None = None
+) -> float:
+    """Rate of the bare ring; ``roles``: one entry per process besides the plant."""
+    roles = roles or ["observer", "planner", "controller"]
     extra = ["--executor", executor] + (["--full"] if full else [])
     procs = [
         subprocess.Popen([sys.executable, str(HERE / "ring.py"), "--role", r, *extra])
@@ -127,13 +135,14 @@ def main() -> None:
     ap.add_argument("--scenario", default="platform_collision")
     ap.add_argument("--out", type=Path, default=Path("results/bench_graph.json"))
     a = ap.parse_args()
-    runs: dict[str, list[float]] = {
-        k: [] for k in ("full_graph", "full_ring", "graph_4", "ring_4", "ring_4_stock")
-    }
+    keys = ("full_graph", "full_ring", "separate_graph", "separate_ring", "graph_4", "ring_4")
+    runs: dict[str, list[float]] = {k: [] for k in (*keys, "ring_4_stock")}
     n = int(a.seconds * 1000)
     for _ in range(a.repeats):
         runs["full_graph"].append(full_graph_rate(a.seconds, a.scenario))
-        runs["full_ring"].append(ring_rate(n, full=True))
+        runs["full_ring"].append(ring_rate(n, full=True, roles=COMPOSED))
+        runs["separate_graph"].append(full_graph_rate(a.seconds, a.scenario, compose=False))
+        runs["separate_ring"].append(ring_rate(n, full=True, roles=SEPARATE))
         runs["graph_4"].append(graph_rate(a.seconds, a.scenario))
         runs["ring_4"].append(ring_rate(n))
         runs["ring_4_stock"].append(ring_rate(n, executor="single"))
@@ -142,6 +151,7 @@ def main() -> None:
         "samples_per_wall_s": {k: {"median": med[k], "all": v} for k, v in runs.items()},
         "full_graph_real_time_factor": med["full_graph"] / 1000.0,
         "ratio_full_ring_over_full_graph": med["full_ring"] / med["full_graph"],
+        "ratio_separate_ring_over_separate_graph": med["separate_ring"] / med["separate_graph"],
         "ratio_ring_4_over_graph_4": med["ring_4"] / med["graph_4"],
         "simulated_s": a.seconds,
         "scenario": a.scenario,

@@ -7,7 +7,7 @@ import pytest
 
 from prr_model.dynamics import Dynamics
 from prr_model.kinematics import BodyPoint, Kinematics
-from prr_sim.contact import ClampObject, Obstacle
+from prr_sim.contact import ClampObject, Obstacle, obstacle_contacts, obstacle_near
 from prr_sim.mjcf import LOOP_SOLIMP, LOOP_SOLREF
 from prr_sim.plant import Plant, Realism
 
@@ -179,3 +179,26 @@ def test_realism_off_is_deterministic_and_cogging_disturbs(params):
     np.testing.assert_array_equal(final(Realism.off()), final(Realism.off()))
     cog = dataclasses.replace(Realism.off(), cogging=0.3)
     assert np.max(np.abs(final(cog) - final(Realism.off()))) > 1e-5
+
+
+def test_broad_phase_never_skips_a_contact(params):
+    """Obstacles all over the workspace: whenever the exact test finds a contact, the
+    broad phase said "near"; far from every body it says "far"."""
+    rng = np.random.default_rng(3)
+    plant = Plant(params, Realism.off(), None)
+    segs, _ = plant._segments()
+    fsegs = plant._float_segments()
+    for name, (a, b) in segs.items():
+        np.testing.assert_allclose(fsegs[name], [*a, *b], rtol=0, atol=1e-15)
+    centre = plant.data.qpos[plant._x[:2]]
+    near = touching = 0
+    for _ in range(3000):
+        obs = Obstacle(
+            center=tuple(rng.uniform(-0.6, 0.6, 2)), radius=float(rng.uniform(0.01, 0.1))
+        )
+        exact = obstacle_contacts(obs, segs, centre, plant.geom, lambda body, p: np.zeros(2))
+        broad = obstacle_near(obs, fsegs, centre, plant.geom)
+        assert broad or not exact
+        near += broad
+        touching += bool(exact)
+    assert 100 < touching <= near < 3000  # both kinds of case were drawn

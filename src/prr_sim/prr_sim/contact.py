@@ -10,6 +10,7 @@ that is the contact force itself. Force never pulls (clipped at 0). World frame,
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 
@@ -125,6 +126,38 @@ def _closest_on_segment(p, a, b):
 def spring_force(k: float, c: float, depth: float, depth_rate: float) -> float:
     """Normal force (N) of a spring-damper, never pulling."""
     return max(0.0, k * depth + c * depth_rate)
+
+
+BROAD_PHASE_MARGIN = 1e-6
+"""m: a body farther than contact distance plus this from a partner is certainly not touching
+it (rounding differs from the exact test by ~1e-15 m)."""
+
+
+def _segment_distance(px: float, py: float, ax: float, ay: float, bx: float, by: float) -> float:
+    abx, aby = bx - ax, by - ay
+    t = ((px - ax) * abx + (py - ay) * aby) / (abx * abx + aby * aby)
+    t = min(max(t, 0.0), 1.0)
+    return math.hypot(ax + t * abx - px, ay + t * aby - py)
+
+
+def obstacle_near(obs: Obstacle, segments: dict, platform_center, geom: RobotGeometry) -> bool:
+    """False only if no body of ``obs.bodies`` can touch ``obs`` (a cheap broad phase).
+
+    Python floats instead of numpy; conservative by :data:`BROAD_PHASE_MARGIN`, so that
+    :func:`obstacle_contacts` finds nothing whenever this is False. ``segments`` maps link
+    body names to ``(ax, ay, bx, by)`` world end points (m).
+    """
+    cx, cy = float(obs.center[0]), float(obs.center[1])
+    for body in obs.bodies:
+        if body == "platform":
+            dist = math.hypot(float(platform_center[0]) - cx, float(platform_center[1]) - cy)
+            reach = obs.radius + geom.platform_radius
+        else:
+            dist = _segment_distance(cx, cy, *segments[body])
+            reach = obs.radius + geom.link_radius
+        if dist < reach + BROAD_PHASE_MARGIN:
+            return True
+    return False
 
 
 def obstacle_contacts(obs: Obstacle, segments: dict, platform_center, geom: RobotGeometry, vel):

@@ -29,8 +29,13 @@ PAPER = {  # the paper's V-C collision result, 0.25 m/s, K~ = 2 N/mm
 }
 
 
-def run_demo(scenario: str, duration: float, out: Path, quiet: bool = True) -> dict:
-    """Run the graph with FTS evaluator and recorder; returns the first contact's metrics."""
+def run_demo(
+    scenario: str, duration: float, out: Path, quiet: bool = True, compose: bool = True
+) -> dict:
+    """Run the graph with FTS evaluator and recorder; returns the first contact's metrics.
+
+    ``compose``: the graph's container (as shipped), else one process per node.
+    """
     if out.exists():
         shutil.rmtree(out)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -44,6 +49,7 @@ def run_demo(scenario: str, duration: float, out: Path, quiet: bool = True) -> d
             },  # observer, controller, recorder
             "fts_evaluator": {"output_json": str(metrics_json)},
         },
+        compose=compose,
     )
     procs = {s.executable: start(s, quiet) for s in specs if s.executable != "mujoco_plant"}
     rec_cmd = [sys.executable, str(executable_path("prr_sim", "prr_bag")), "record", "-o", str(out)]

@@ -8,6 +8,7 @@ Joint order of measurements: ``(qa1, qa2, qa3, qp1, qp2, qp3)`` (rad, rad/s, N m
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import mujoco
 import numpy as np
@@ -24,6 +25,7 @@ from .contact import (
     clamp_center,
     clamp_contacts,
     obstacle_contacts,
+    obstacle_near,
     sensor_reading,
 )
 from .mjcf import PlantModelOptions, build_mjcf, tree_indices
@@ -302,9 +304,32 @@ class Plant:
         )
         return (self._jacp @ self.data.qvel)[:2]
 
+    def _float_segments(self) -> dict[str, tuple[float, float, float, float]]:
+        """Link end points as Python floats (m) for the broad phase (see ``_segments``)."""
+        q = self.data.qpos
+        segs = {}
+        for i in range(3):
+            ax, ay = float(self.kin.A[i, 0]), float(self.kin.A[i, 1])
+            phi1 = float(self.kin.psi[i]) + float(q[self._qa[i]])
+            phi2 = phi1 + float(q[self._qp[i]])
+            l1, l2 = float(self.kin.l1[i]), float(self.kin.l2[i])
+            bx, by = ax + l1 * math.cos(phi1), ay + l1 * math.sin(phi1)
+            segs[f"chain{i + 1}_link1"] = (ax, ay, bx, by)
+            segs[f"chain{i + 1}_link2"] = (
+                bx,
+                by,
+                bx + l2 * math.cos(phi2),
+                by + l2 * math.sin(phi2),
+            )
+        return segs
+
     def _compute_contacts(self) -> list[ContactForce]:
         if self.partner is None:
             return []
+        if isinstance(self.partner, Obstacle) and not obstacle_near(
+            self.partner, self._float_segments(), self.data.qpos[self._x[:2]], self.geom
+        ):
+            return []  # far from the partner: skip the exact (numpy) test
         segs, phis = self._segments()
         if isinstance(self.partner, Obstacle):
             return obstacle_contacts(
