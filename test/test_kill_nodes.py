@@ -111,11 +111,6 @@ def test_killing_the_controller_brings_zero_torque(listener, tmp_path):
     assert "within 1.0 s: zero torque" in logs["mujoco_plant"]
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="open: with the classifier killed the lockstep graph stalls near the contact "
-    "(sample ~777) and the planner's 0.2 s classifier timeout is not seen; under study",
-)
 def test_killing_the_classifier_degrades_to_retraction(listener, tmp_path):
     _, _, _cmds, logs = _run_and_kill(
         listener,
@@ -126,5 +121,8 @@ def test_killing_the_classifier_degrades_to_retraction(listener, tmp_path):
         {"reactive_planner": {"strategy": "retraction_opening"}},
     )
     planner = logs["reactive_planner"]
-    assert "classifier down, degrading to retraction only" in planner
-    assert "reaction_start" in planner
+    assert "lost the classifier's classifications" in planner  # said once, at once
+    assert "structure opening unavailable: retraction only" in planner
+    assert "degraded no classification: retraction only" in planner  # at the contact
+    assert "reaction_start retraction" in planner
+    assert "released" in planner  # the contact ended: the graph did not stall

@@ -88,3 +88,28 @@ def test_reaction_waits_for_the_classification_and_uses_it():
         assert n.node.waiting is None
         ev = [status.event_from_msg(m) for m in n.sent[topics.PLANNER_EVENTS]]
         assert ev[-1][1] == "reaction_start" and "opening of chain 1" in ev[-1][2]
+
+
+def test_silent_classifier_is_declared_lost_only_while_estimates_flow():
+    from prr_msgs_py import status
+
+    with InProcessNode(PlannerNode, scenario="clamp_chain1", strategy="structure_opening") as n:
+        node = n.node
+        feed_all(node, 0)
+        node.on_classification(status.classification_to_msg(0, False, 0.1, 0, (0.4, 0.3, 0.3)))
+        # the whole graph stops (plant done): silence everywhere is not a lost classifier
+        node.watch.last_wall -= 1.0
+        node.cls_watch.last_wall -= 1.0
+        node.check_classifier()
+        assert node.classifier_up and not node.cls_watch.lost
+        # estimates keep coming, classifications do not: lost, and a contact does not wait
+        feed_all(node, 1)
+        node.cls_watch.last_wall -= 1.0
+        node.check_classifier()
+        assert node.cls_watch.lost and node.classifier_up is False
+        feed_all(node, 2, F=(0.0, 25.0, 0.0))  # needs the class: plans at once, degraded
+        assert node.waiting is None
+        kinds = [status.event_from_msg(m)[1] for m in n.sent[topics.PLANNER_EVENTS]]
+        assert kinds == ["detection", "degraded", "reaction_start"]
+        node.on_classification(status.classification_to_msg(2 * MS, True, 0.9, 0, (1, 0, 0)))
+        assert node.classifier_up and not node.cls_watch.lost

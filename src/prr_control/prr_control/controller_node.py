@@ -8,7 +8,8 @@ acceleration, mode and stiffness) stamped k that the planner sent one sample ahe
 - ``lockstep``: wait for the set-point of sample k (deterministic; the plant waits too).
   No set-point within ``setpoint_timeout`` wall seconds: command the safe state.
 - ``latest``: use the newest set-point not after k (real time); older than
-  ``setpoint_timeout``: the safe state.
+  ``setpoint_timeout``: the safe state. Joint states are read from a depth-1 queue, so a
+  controller that fell behind answers the newest sample instead of working off a backlog.
 
 Safe state = zero-g (F_m = g_x, which is zero torque for the horizontal robot). It is
 commanded, counted and logged whenever an input is NaN, malformed, stale or missing, or a
@@ -111,7 +112,13 @@ class ControllerNode(Node):
         self._imp_key: tuple | None = None
         self._imp: Impedance | None = None
         self.pub = publisher(self, topics.JOINT_COMMAND)
-        subscription(self, topics.JOINT_STATES, self.on_joint_state, raw=True)
+        subscription(
+            self,
+            topics.JOINT_STATES,
+            self.on_joint_state,
+            raw=True,
+            depth=1 if self.sync == "latest" else None,
+        )
         subscription(self, topics.DESIRED_TRAJECTORY, self.on_setpoint, raw=True)
         self.create_timer(0.01, self.check_timeout, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._cmd: bytes | None = None  # the last command, serialized

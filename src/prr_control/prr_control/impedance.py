@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+import math
 
 import numba
 import numpy as np
@@ -158,7 +159,7 @@ class ImpedanceController:
     def command(self, q, qd, x_d, xd_d, xdd_d, impedance: Impedance) -> ControlOutput:
         """Joint torques for one sample. Raises ValueError on non-finite input."""
         arrays = [np.asarray(v, dtype=float) for v in (q, qd, x_d, xd_d, xdd_d)]
-        if not all(np.isfinite(a).all() for a in arrays):
+        if not all(map(math.isfinite, [v for a in arrays for v in a.ravel().tolist()])):
             raise ValueError("controller input is not finite")
         t = self.measured_state(arrays[0], arrays[1])
         F, tau = self._wrench_tau(t, t.x, arrays[2], arrays[3], arrays[4], impedance)

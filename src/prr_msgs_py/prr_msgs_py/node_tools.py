@@ -270,11 +270,19 @@ def publisher(node: Node, topic: str):
     return node.create_publisher(TOPIC_TYPES[topic], topic, TOPIC_QOS[topic])
 
 
-def subscription(node: Node, topic: str, callback, raw: bool = False):
+def subscription(node: Node, topic: str, callback, raw: bool = False, depth: int | None = None):
     """A subscription to one of the graph's topics, with its message type and QoS.
 
     ``raw``: the callback gets the serialized bytes (read them with ``wire.Layout.message``).
+    ``depth``: keep only this many unread samples (e.g. 1: always the newest) instead of the
+    topic's depth.
     """
+    import copy
+
     from .topics import TOPIC_QOS, TOPIC_TYPES
 
-    return node.create_subscription(TOPIC_TYPES[topic], topic, callback, TOPIC_QOS[topic], raw=raw)
+    q = TOPIC_QOS[topic]
+    if depth is not None:
+        q = copy.copy(q)
+        q.depth = depth
+    return node.create_subscription(TOPIC_TYPES[topic], topic, callback, q, raw=raw)

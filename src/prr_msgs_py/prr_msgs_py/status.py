@@ -44,6 +44,12 @@ def classification_to_msg(
     ns_to_stamp(stamp_ns, msg.header.stamp)
     text = f"clamping at chain {int(chain) + 1}" if clamping else "collision"
     vals = (int(bool(clamping)), p[0], int(chain) + 1, p[1], p[2], p[3])
+    old = msg.status[0] if len(msg.status) == 1 else None
+    if old is not None and old.name == CLASSIFICATION_NAME and len(old.values) == len(vals):
+        old.level, old.message = DiagnosticStatus.OK, text  # refill: the classifier's hot path
+        for kv, k, v in zip(old.values, _CLS_KEYS, vals, strict=True):
+            kv.key, kv.value = k, repr(v)
+        return msg
     st = DiagnosticStatus(level=DiagnosticStatus.OK, name=CLASSIFICATION_NAME, message=text)
     st.values = [KeyValue(key=k, value=repr(v)) for k, v in zip(_CLS_KEYS, vals, strict=True)]
     msg.status = [st]

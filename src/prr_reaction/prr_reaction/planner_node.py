@@ -9,7 +9,8 @@ sends the set-point of that sample so the controller can start.
 The classification it uses is the classifier's for sample k - 1. It waits for it only
 when the estimate starts a reaction that needs it (structure opening); if the classifier
 does not answer within ``classifier_timeout`` it plans a retraction only and says so
-once, until the classifier is back. Decisions go out on ``PLANNER_EVENTS``; the service
+once, until the classifier is back. A classifier silent for longer than that (a dead node)
+is declared lost at once, so a contact after that does not wait for it. Decisions go out on ``PLANNER_EVENTS``; the service
 ``RESUME_SERVICE`` (std_srvs/Trigger) continues the task after a reaction.
 
 The scenario's ``reaction`` block sets the strategy and its parameters; the node's own
@@ -32,6 +33,7 @@ from prr_msgs_py import convert, status, topics, wire
 from prr_msgs_py.names import FRAME_PLATFORM_ALIGNED, FRAME_WORLD
 from prr_msgs_py.node_tools import (
     FaultCounter,
+    InputWatch,
     ParameterError,
     StampSync,
     declare,
@@ -178,6 +180,12 @@ class PlannerNode(Node):
         self.create_timer(
             0.005, self.check_classifier, clock=Clock(clock_type=ClockType.STEADY_TIME)
         )
+        self.cls_watch = InputWatch(
+            self.get_logger(),
+            "the classifier's classifications",
+            self.cls_timeout,
+            "structure opening unavailable: retraction only until they are back",
+        )
         self.watch = input_watch(
             self, "the observer's estimates", "no set-points: the controller goes to its safe state"
         )
@@ -204,6 +212,7 @@ class PlannerNode(Node):
             self.faults("rejected classification", str(exc))
             return
         k = stamp // self.dt_ns
+        self.cls_watch.seen(stamp)
         self.classes[k] = Classification(k, clamping, p, chain, p_chain)
         for old in [s for s in self.classes if s < k - 10]:
             del self.classes[old]
@@ -219,6 +228,12 @@ class PlannerNode(Node):
         """A needed classification that does not come in time: plan without it (and say
         when the estimates stop)."""
         self.watch.check()
+        last_estimate = self.watch.last_wall
+        estimates_flow = (
+            last_estimate is not None and time.monotonic() - last_estimate < self.cls_timeout
+        )  # a stopped graph is not a lost classifier
+        if estimates_flow and self.waiting is None and self.cls_watch.check():
+            self.classifier_up = False
         if self.waiting is not None and time.monotonic() - self.waiting[2] > self.cls_timeout:
             k, est, _ = self.waiting
             self.waiting = None
