@@ -73,3 +73,22 @@ def test_composed_graph_gives_each_node_its_own_file_and_overrides():
     assert "momentum_observer:gain:=[30.0, 30.0, 30.0]" in args
     assert "reactive_planner:scenario:=platform_collision" in args
     assert "momentum_observer:use_sim_time:=true" in args
+
+
+def test_hardware_graph_puts_the_bridge_in_the_plants_place():
+    from prr_sim.bringup import hardware_graph
+
+    specs = hardware_graph(
+        load_graph(
+            "platform_collision", {"impedance_controller": {"sync": "latest"}}, use_sim_time=False
+        ),
+        {"peer_address": "127.0.0.1"},
+    )
+    names = [s.executable for s in specs]
+    assert names == ["hardware_bridge", "prr_container"]
+    bridge = specs[0]
+    assert bridge.package == "prr_control" and bridge.params == {"peer_address": "127.0.0.1"}
+    assert bridge.params_file.name == "hardware_bridge.yaml"
+    args = specs[1].ros_args()
+    assert "impedance_controller:sync:=latest" in args
+    assert "momentum_observer:use_sim_time:=false" in args

@@ -50,10 +50,6 @@ def check(reference, got, label):
     assert not bad, bad
 
 
-@pytest.mark.xfail(
-    strict=False,
-    reason="real-time graph too slow on 2 cores (issue 7): metrics not yet within 5 %",
-)
 def test_demo_through_the_bridge_slowed_down(reference, tmp_path):
     # a watchdog of 1 s: a loaded host that stalls the bridge for a few samples must not
     # trip (and latch) the slowed-down run; this test is about what reaches the graph

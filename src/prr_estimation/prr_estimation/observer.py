@@ -18,6 +18,7 @@ centre (frame ``platform_aligned``).
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 
 import numba
@@ -66,6 +67,12 @@ class MomentumObserver:
         self.kin = Kinematics(params)
         self.model = FastModel(params, coulomb_eps=coulomb_eps, friction=friction)
         self.reset()
+
+    def warm_up(self) -> None:
+        """Load the compiled code (numba's cache, about 0.5 s on first use) on a copy at the
+        workspace centre, so that the first real sample does not pay for it."""
+        q = self.kin.inverse(np.zeros(3))
+        copy.deepcopy(self).update(np.concatenate([q.qa, q.qp]), np.zeros(6), np.zeros(6))
 
     def reset(self) -> None:
         """Forget the past: the next update starts a new integration (F^ = 0)."""

@@ -47,6 +47,7 @@ class ObserverNode(Node):
         except (OSError, ValueError, KeyError, TypeError, yaml.YAMLError) as exc:
             raise ParameterError(f"parameter 'robot_params': {exc}") from exc
         self.observer = MomentumObserver(params, gain=gain, coulomb_eps=eps, friction=friction)
+        self.observer.warm_up()  # before the first sample, not during it
         self.faults = FaultCounter(self.get_logger())
         self.last_stamp = -1
         self.pub_pose = publisher(self, topics.EST_PLATFORM_POSE)

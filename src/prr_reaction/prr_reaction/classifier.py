@@ -113,6 +113,10 @@ class ContactClassifier:
         d = Path(directory)
         return cls(MLP.load(d / "clamp_fnn.npz"), MLP.load(d / "chain_fnn.npz"), kinematics)
 
+    def warm_up(self) -> None:
+        """Load the compiled features and networks once, at the workspace centre."""
+        self.classify(0, np.zeros(3), np.zeros(3))
+
     def classify(self, k: int, F, x, q=None) -> Classification:
         """Classify the estimate F^_ext (3,) at estimated pose x (3,) of sample k."""
         if self._fast is None:

@@ -42,6 +42,7 @@ class ClassifierNode(Node):
             self.classifier = ContactClassifier.load(Kinematics(load_params()), models or MODEL_DIR)
         except (OSError, KeyError, ValueError, zipfile.BadZipFile) as exc:
             raise ParameterError(f"parameter 'model_dir': cannot load the networks: {exc}") from exc
+        self.classifier.warm_up()  # before the first sample, not during it
         self.faults = FaultCounter(self.get_logger())
         self.sync = StampSync(("pose", "wrench"))
         self.last = -1

@@ -8,6 +8,11 @@ per node).
 
     ros2 run prr_sim bringup --scenario platform_collision \\
         --set mujoco_plant.duration=2.0 --set momentum_observer.gain=[30.0,30.0,30.0]
+
+With ``--hardware`` the plant is ``hardware_bridge`` (prr_control) talking to the real-time
+target over UDP: every node on wall time, the controller in ``sync: latest``; the graph runs
+until Ctrl-C (or ``--timeout``). ``--set hardware_bridge.peer_address=...`` and friends go
+to the bridge.
 """
 
 from __future__ import annotations
@@ -87,6 +92,16 @@ def run_graph(
     return code
 
 
+def hardware_graph(
+    specs: list[NodeSpec | ContainerSpec], bridge_params: dict
+) -> list[NodeSpec | ContainerSpec]:
+    """``specs`` (loaded on wall time) with ``hardware_bridge`` in the plant's place."""
+    from .bridge_demo import bridge_spec
+
+    bridge = bridge_spec(bridge_params)
+    return [bridge if s.executable == "mujoco_plant" else s for s in specs]
+
+
 def main(argv=None) -> int:
     """Entry point of ``ros2 run prr_sim bringup``."""
     ap = argparse.ArgumentParser(
@@ -110,9 +125,21 @@ def main(argv=None) -> int:
         action="store_true",
         help="every node in its own process (default: the graph's container composes some)",
     )
+    ap.add_argument(
+        "--hardware",
+        action="store_true",
+        help="hardware_bridge instead of mujoco_plant: wall time, controller sync latest",
+    )
     a = ap.parse_args(argv)
-    specs = load_graph(a.scenario, parse_overrides(a.set), a.graph, compose=not a.separate)
-    return run_graph(specs, timeout=a.timeout, quiet=a.quiet)
+    overrides = parse_overrides(a.set)
+    if not a.hardware:
+        specs = load_graph(a.scenario, overrides, a.graph, compose=not a.separate)
+        return run_graph(specs, timeout=a.timeout, quiet=a.quiet)
+    bridge = overrides.pop("hardware_bridge", {})
+    overrides.setdefault("impedance_controller", {}).setdefault("sync", "latest")
+    specs = load_graph(a.scenario, overrides, a.graph, use_sim_time=False, compose=not a.separate)
+    specs = hardware_graph(specs, bridge)
+    return run_graph(specs, plant="hardware_bridge", timeout=a.timeout, quiet=a.quiet)
 
 
 if __name__ == "__main__":
