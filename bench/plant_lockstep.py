@@ -26,11 +26,19 @@ os.environ.setdefault("ROS_DOMAIN_ID", str(random.randint(1, 101)))
 os.environ.setdefault("ROS_LOG_DIR", tempfile.mkdtemp(prefix="prr_bench_"))
 
 
-def plant_core(samples: int) -> dict:
+def plant_core(samples: int, scenario: str | None = None) -> dict:
+    """One plant sample in process; ``scenario``: with its contact partner (the contact test
+    runs every step) and realism."""
     from prr_model.params import load_params
     from prr_sim.plant import Plant
+    from prr_sim.scenario import load_scenario
 
-    plant = Plant(load_params())
+    if scenario is None:
+        plant = Plant(load_params())
+    else:
+        sc = load_scenario(scenario)
+        plant = Plant(load_params(), sc.realism, sc.partner)
+        plant.reset(sc.start_pose)
     times = []
     for _ in range(samples):
         t0 = time.perf_counter_ns()
@@ -90,9 +98,11 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=3)
     a = ap.parse_args()
     core = plant_core(5000)
+    with_partner = plant_core(5000, "platform_collision")
     rates = [lockstep(a.seconds) for _ in range(a.repeats)]
     out = {
         "plant_core_us": core,
+        "plant_core_with_obstacle_us": with_partner,
         "lockstep_steps_per_wall_s": {"median": statistics.median(rates), "all": rates},
     }
     print(json.dumps(out, indent=2))

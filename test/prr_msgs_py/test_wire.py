@@ -90,6 +90,7 @@ def test_encode_equals_convert_then_rclpy(name):
         data = encode(stamp, *a)
         assert len(data) == layout.size
         assert deserialize_message(data, layout.msg_type) == to_msg(stamp, *a)
+        assert layout.view(data) is not None
 
 
 @pytest.mark.parametrize("name", CASES)
@@ -153,34 +154,60 @@ def test_stamp_and_yaw_round_trip():
 
 
 def test_bytes_through_dds_take_the_fast_path():
-    """Fast DDS delivers rclpy's layout: message objects and raw bytes both read fast."""
+    """Fast DDS delivers exactly the layout's bytes: message objects published by any node
+    and our serialized ones both read fast, and rosbags (the recorder's reader) reads both."""
+    from rosbags.typesys import Stores, get_typestore
+
+    store = get_typestore(Stores.ROS2_JAZZY)
     ctx = rclpy.Context()
     rclpy.init(context=ctx)
     try:
         node = rclpy.create_node("wire_test", context=ctx)
-        got: list[bytes] = []
-        node.create_subscription(
-            topics.TOPIC_TYPES[topics.JOINT_STATES],
-            topics.JOINT_STATES,
-            got.append,
-            qos.STATE_QOS,
-            raw=True,
-        )
-        pub = node.create_publisher(
-            topics.TOPIC_TYPES[topics.JOINT_STATES], topics.JOINT_STATES, qos.STATE_QOS
-        )
         ex = rclpy.executors.SingleThreadedExecutor(context=ctx)
         ex.add_node(node)
         spin = lambda: ex.spin_once(timeout_sec=0.01)  # noqa: E731
-        ros.wait_for(lambda: pub.get_subscription_count() > 0, 20.0, spin, "matching")
-        q = rng.normal(size=6)
-        pub.publish(convert.joint_state_to_msg(1, q, q, q))
-        pub.publish(wire.joint_state_to_raw(2, q, q, q))
-        ros.wait_for(lambda: len(got) == 2, 20.0, spin, "two joint states")
-        for i, data in enumerate(got):
-            assert wire.JOINT_STATE.view(data) is not None
-            stamp, q1, _, _ = convert.joint_state_from_msg(wire.JOINT_STATE.message(data))
-            assert stamp == i + 1 and np.array_equal(q1, q)
+        for name, (layout, encode, to_msg, from_msg, args) in CASES.items():
+            got: list[bytes] = []
+            topic = f"/wire_test/{name}"
+            node.create_subscription(layout.msg_type, topic, got.append, qos.STATE_QOS, raw=True)
+            pub = node.create_publisher(layout.msg_type, topic, qos.STATE_QOS)
+            ros.wait_for(lambda p=pub: p.get_subscription_count() > 0, 20.0, spin, "matching")
+            a = args()
+            pub.publish(to_msg(1, *a))
+            pub.publish(encode(2, *a))
+            ros.wait_for(lambda g=got: len(g) == 2, 20.0, spin, f"two {name} messages")
+            typename = layout.msg_type.__module__.split(".")[0] + "/msg/"
+            typename += layout.msg_type.__name__
+            for i, data in enumerate(got):
+                assert len(data) == layout.size, name
+                assert layout.view(data) is not None, name
+                assert from_msg(layout.message(data))[0] == i + 1
+                store.deserialize_cdr(data, typename)  # a bag of these bytes is readable
         node.destroy_node()
     finally:
         rclpy.try_shutdown(context=ctx)
+
+
+def test_cdr_walk_ends_where_the_data_ends():
+    """The alignment model (padding and end of the data) matches rosbags' CDR serializer,
+    which writes no reserved tail, for the layouts and for other shapes."""
+    from rosbags.typesys import Stores, get_typestore
+
+    from prr_msgs_py.wire import _cdr_padding
+
+    store = get_typestore(Stores.ROS2_JAZZY)
+    msgs = [to_msg(5, *args()) for _, _, to_msg, _, args in CASES.values()]
+    for names, n in ((["a"], 1), (["ab", "abc"], 0), ([], 0), (["x" * 7] * 3, 3)):
+        js = topics.TOPIC_TYPES[topics.JOINT_STATES]()
+        js.name = names
+        js.position = [1.0] * n
+        js.effort = [2.0] * len(names)
+        js.header.frame_id = "f" * len(names)
+        msgs.append(js)
+    for m in msgs:
+        name = type(m).__module__.split(".")[0] + "/msg/" + type(m).__name__
+        data = serialize_message(m)
+        end, gaps = _cdr_padding(m)
+        exact = store.serialize_cdr(store.deserialize_cdr(data[:end], name), name)
+        assert end == len(exact), name
+        assert all(exact[a:b] == bytes(b - a) for a, b in gaps), name  # padding is padding

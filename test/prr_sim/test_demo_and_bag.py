@@ -28,10 +28,9 @@ def test_contact_detected_terminated_and_evaluated(demo):
 
 
 def test_bag_holds_every_sample_the_plant_published(demo):
-    msgs = bag.read_bag(
-        demo["bag"],
-        [topics.JOINT_STATES, topics.GT_CONTACT_WRENCH, topics.EST_EXTERNAL_WRENCH, topics.CLOCK],
-    )
+    msgs = bag.read_bag(demo["bag"])  # every message of every topic deserializes
+    for topic in (topics.JOINT_COMMAND, topics.DESIRED_TRAJECTORY, topics.GT_PLATFORM_POSE):
+        assert len(msgs[topic]) > 1000, topic  # serialized publishers (prr_msgs_py.wire) too
     n = round(DURATION / 1e-3) + 1  # samples 0..N
     for topic in (topics.JOINT_STATES, topics.GT_CONTACT_WRENCH, topics.CLOCK):
         stamp = (lambda m: m.clock) if topic == topics.CLOCK else (lambda m: m.header.stamp)

@@ -26,6 +26,14 @@ def stamp_to_ns(stamp: Time) -> int:
     return sec * NS_PER_S + nanosec
 
 
+def split_ns(ns: int) -> tuple[int, int]:
+    """``(sec, nanosec)`` of ``ns`` integer nanoseconds, checked as in :func:`ns_to_stamp`."""
+    sec, nanosec = divmod(operator.index(ns), NS_PER_S)
+    if not _SEC_MIN <= sec <= _SEC_MAX:
+        raise ValueError(f"{ns} ns does not fit a Time stamp (sec {sec} is outside int32)")
+    return sec, nanosec
+
+
 def ns_to_stamp(ns: int, msg: Time | None = None) -> Time:
     """Return a ``Time`` holding ``ns`` integer nanoseconds, filling ``msg`` in place if given.
 
@@ -33,9 +41,7 @@ def ns_to_stamp(ns: int, msg: Time | None = None) -> Time:
     ``ValueError`` if the seconds do not fit the message's int32 ``sec``; ``msg`` is left
     unchanged on error.
     """
-    sec, nanosec = divmod(operator.index(ns), NS_PER_S)
-    if not _SEC_MIN <= sec <= _SEC_MAX:
-        raise ValueError(f"{ns} ns does not fit a Time stamp (sec {sec} is outside int32)")
+    sec, nanosec = split_ns(ns)
     if msg is None:
         msg = Time()
     msg.sec = sec

@@ -31,7 +31,7 @@ from numpy.typing import ArrayLike
 from rclpy.serialization import deserialize_message, serialize_message
 
 from prr_msgs_py import convert
-from prr_msgs_py.stamps import ns_to_stamp
+from prr_msgs_py.stamps import split_ns
 
 _STAMP = struct.Struct("<iI")
 _SENTINEL_SEC, _SENTINEL_NSEC = 0x5A17C0DE, 0x3B9AC9FF - 0x1234
@@ -79,11 +79,12 @@ def _cdr_padding(msg) -> tuple[int, list[tuple[int, int]]]:
             message(value)
 
     def message(m) -> None:
+        nonlocal pos
         for field, kind in m.get_fields_and_field_types().items():
             value = getattr(m, field)
             if kind.startswith("sequence<"):
                 align(4)
-                pos_count()
+                pos += 4  # the element count
                 inner = kind[len("sequence<") :].rstrip(">").split(",")[0]
                 for item in value:
                     element(inner, item)
@@ -93,10 +94,6 @@ def _cdr_padding(msg) -> tuple[int, list[tuple[int, int]]]:
                     element(inner, item)
             else:
                 element(kind, value)
-
-    def pos_count() -> None:
-        nonlocal pos
-        pos += 4
 
     message(msg)
     return pos, gaps
@@ -125,17 +122,17 @@ class Layout:
             raise ValueError(f"cannot locate the fields of {self.msg_type.__name__}")
         if any((o - 4) % 8 for o in offsets) or offsets != sorted(offsets):
             raise ValueError(f"unexpected float64 alignment in {self.msg_type.__name__}")
-        self.size = len(data)
-        self.template = serialize_message(msg)
-        if len(self.template) != self.size:
-            raise ValueError(f"{self.msg_type.__name__}: the layout depends on the values")
-        self._index = np.array([(o - 4) // 8 for o in offsets], dtype=np.intp)
+        # serialize_message() may reserve bytes beyond the data; DDS sends (and rosbags
+        # reads) the data alone, so the template is cut to the CDR end of the message
         end, padding = _cdr_padding(msg)
-        if end > self.size:
-            raise ValueError(f"{self.msg_type.__name__}: CDR size {end} > rclpy's {self.size}")
+        template = serialize_message(msg)
+        if len(template) != len(data) or end > len(data) or max(offsets) + 8 > end:
+            raise ValueError(f"{self.msg_type.__name__}: the layout depends on the values")
+        self.size = end
+        self.template = template[:end]
+        self._index = np.array([(o - 4) // 8 for o in offsets], dtype=np.intp)
         variable = np.zeros(self.size, dtype=bool)
-        # alignment bytes, and the tail rclpy reserves beyond the data, are not initialised
-        for a, b in [*padding, (end, self.size)]:
+        for a, b in padding:  # alignment bytes are not initialised by the serializer
             variable[a:b] = True
         variable[self.stamp_offset : self.stamp_offset + 8] = True
         for o in offsets:
@@ -193,8 +190,7 @@ class Layout:
         """The template with ``stamp_ns`` [ns] and the slot ``values`` (already validated)."""
         buf = bytearray(self.template)
         np.frombuffer(buf, dtype="<f8", count=(self.size - 4) // 8, offset=4)[self._index] = values
-        stamp = ns_to_stamp(stamp_ns, _SCRATCH_STAMP)
-        _STAMP.pack_into(buf, self.stamp_offset, stamp.sec, stamp.nanosec)
+        _STAMP.pack_into(buf, self.stamp_offset, *split_ns(stamp_ns))
         return bytes(buf)
 
     def message(self, data):
@@ -221,9 +217,10 @@ class Layout:
     def view(self, data: bytes) -> SimpleNamespace | None:
         """The message of ``data`` as attributes, or None if its layout is not this one.
 
-        The view is reused by the next call; read it before decoding again.
+        The view is reused by the next call; read it before decoding again (one thread per
+        layout: each node decodes in its executor's thread). ``encode`` is thread-safe.
         """
-        if len(data) != self.size:
+        if not self.size <= len(data) <= self.size + 8:  # + what serialize_message reserves
             return None
         for a, b, fixed in self._fixed:
             if data[a:b] != fixed:
@@ -240,9 +237,6 @@ class Layout:
                 i += n
         self._stamp.sec, self._stamp.nanosec = _STAMP.unpack_from(data, self.stamp_offset)
         return self.view_root
-
-
-_SCRATCH_STAMP = SimpleNamespace(sec=0, nanosec=0)
 
 
 _Z3 = np.zeros(3)
