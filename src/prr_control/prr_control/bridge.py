@@ -40,7 +40,10 @@ from __future__ import annotations
 import collections
 import dataclasses
 import enum
+import math
 from collections.abc import Callable, Iterable
+
+import numpy as np
 
 from . import udp_protocol as proto
 
@@ -52,6 +55,49 @@ OLD = "old"
 
 REFERENCE_CREEP = 1e-3
 """Fraction of a datagram's lateness by which the arrival reference moves toward it."""
+
+
+class LatencyHistogram:
+    """Streaming p50 / p99 / max of durations [s]: O(1) to add, O(bins) to report.
+
+    Log-spaced bins 1 % wide from 1 us to 100 s (a percentile is the upper edge of its bin,
+    so within 1 % above the exact value); the maximum is exact. Reporting costs the same
+    after 10 samples or 10^7, so the 1 kHz loop never waits for its statistics.
+    """
+
+    LO = 1e-6
+    HI = 100.0
+    WIDTH = math.log1p(0.01)
+
+    def __init__(self) -> None:
+        self.n_bins = math.ceil(math.log(self.HI / self.LO) / self.WIDTH) + 1
+        self.counts = np.zeros(self.n_bins, dtype=np.int64)
+        self.total = 0
+        self.max = 0.0
+
+    def add(self, seconds: float) -> None:
+        """Count one duration (negative and non-finite ones are clamped to the ends)."""
+        v = float(seconds)
+        if not v > self.LO:  # also NaN
+            i = 0
+        else:
+            i = min(self.n_bins - 1, int(math.log(v / self.LO) / self.WIDTH) + 1)
+        self.counts[i] += 1
+        self.total += 1
+        if v > self.max:
+            self.max = v
+
+    def percentile(self, q: float) -> float:
+        """The ``q`` (0-100) percentile [s]; 0 if empty."""
+        if self.total == 0:
+            return 0.0
+        rank = max(1, math.ceil(q / 100.0 * self.total))
+        i = int(np.searchsorted(np.cumsum(self.counts), rank))
+        return min(self.max, self.LO * math.exp(i * self.WIDTH))
+
+    def summary_us(self) -> tuple[float, float, float]:
+        """``(p50, p99, max)`` in microseconds; zeros if empty."""
+        return self.percentile(50) * 1e6, self.percentile(99) * 1e6, self.max * 1e6
 
 
 class SequenceTracker:

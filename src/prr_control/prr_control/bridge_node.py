@@ -28,7 +28,6 @@ sends a safe stop.
 
 from __future__ import annotations
 
-import collections
 import select
 import socket
 import threading
@@ -52,20 +51,12 @@ from prr_msgs_py.node_tools import (
 )
 
 from . import udp_protocol as proto
-from .bridge import BridgeConfig, BridgeCore, Event, Sample
+from .bridge import BridgeConfig, BridgeCore, Event, LatencyHistogram, Sample
 
 REARM_SERVICE = "/prr/hardware_bridge/rearm"
 """std_srvs/Trigger: release the safe stop latched by a watchdog trip."""
 DIAGNOSTICS_NAME = "prr_control/hardware_bridge"
 _RING = 4096  # samples whose receive time is kept, for the round-trip statistics
-
-
-def _percentiles(values) -> tuple[float, float, float]:
-    """(p50, p99, max) in microseconds of seconds values; zeros if empty."""
-    if not values:
-        return 0.0, 0.0, 0.0
-    a = np.asarray(values) * 1e6
-    return float(np.percentile(a, 50)), float(np.percentile(a, 99)), float(a.max())
 
 
 class BridgeNode(Node):
@@ -170,9 +161,10 @@ class BridgeNode(Node):
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(self.diag_period, self.publish_diagnostics, clock=steady)
         self._rx_time = np.full(_RING, np.nan)  # monotonic receive time per sample % _RING
-        self.publish_latency: collections.deque[float] = collections.deque(maxlen=20000)
-        self.command_latency: collections.deque[float] = collections.deque(maxlen=20000)
-        self.round_trip: collections.deque[float] = collections.deque(maxlen=20000)
+        # streaming statistics: a report over 20000 kept samples took 7-27 ms of the GIL
+        self.publish_latency = LatencyHistogram()
+        self.command_latency = LatencyHistogram()
+        self.round_trip = LatencyHistogram()
         self.wake_delay_max = 0.0  # s the reader woke after its select timeout, worst
         self._subscribed = self.min_subscribers == 0
         self.held_back = 0  # samples not published while waiting for subscribers
@@ -245,7 +237,7 @@ class BridgeNode(Node):
         if s.wrench is not None:
             self.pub_wrench.publish(wire.wrench6_to_raw(s.stamp_ns, s.wrench))
         self._rx_time[s.sample % _RING] = t_rx
-        self.publish_latency.append(time.monotonic() - t_rx)
+        self.publish_latency.add(time.monotonic() - t_rx)
 
     def _log(self, ev: Event) -> None:
         log = self.get_logger()  # rclpy: one severity per call site
@@ -280,11 +272,11 @@ class BridgeNode(Node):
             return
         self._send(data)
         t1 = time.monotonic()
-        self.command_latency.append(t1 - t0)
+        self.command_latency.add(t1 - t0)
         if epoch is not None:
             t_rx = self._rx_time[((stamp - epoch) // self.core.dt_ns) % _RING]
             if np.isfinite(t_rx) and t1 - t_rx < 1.0:
-                self.round_trip.append(t1 - t_rx)
+                self.round_trip.add(t1 - t_rx)
 
     def on_rearm(self, request, response):
         """std_srvs/Trigger: release a latched safe stop."""
@@ -302,12 +294,12 @@ class BridgeNode(Node):
         """p50/p99/max (us) of: receive -> published, command callback -> sent, and
         receive of a sample -> its command sent (the graph's round trip seen here)."""
         out = {}
-        for name, values in (
-            ("publish_latency", list(self.publish_latency)),
-            ("command_latency", list(self.command_latency)),
-            ("round_trip", list(self.round_trip)),
+        for name, hist in (
+            ("publish_latency", self.publish_latency),
+            ("command_latency", self.command_latency),
+            ("round_trip", self.round_trip),
         ):
-            p50, p99, mx = _percentiles(values)
+            p50, p99, mx = hist.summary_us()
             out |= {f"{name}_p50_us": p50, f"{name}_p99_us": p99, f"{name}_max_us": mx}
         return out
 
