@@ -109,6 +109,18 @@ def start(name: str, cmd: list[str], log_dir: Path) -> subprocess.Popen:
     return proc
 
 
+def wait_for_line(path: Path, text: str, proc: subprocess.Popen, timeout: float) -> None:
+    """Wait until the log file ``path`` of ``proc`` holds ``text``."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if path.exists() and text in path.read_text(errors="replace"):
+            return
+        if proc.poll() is not None:
+            raise RuntimeError(f"{path.stem} exited with {proc.returncode} before {text!r}")
+        time.sleep(0.05)
+    raise RuntimeError(f"{path.stem} did not log {text!r} within {timeout} s")
+
+
 def slope(points: list[tuple[float, float]]) -> float | None:
     """Least-squares slope dy/dx of (x, y) points; None for fewer than 3 or no spread."""
     if len(points) < 3:
@@ -213,6 +225,8 @@ def plant_summary(log: Path) -> dict:
 
 def soak(a: argparse.Namespace) -> dict:
     """Run the soak; returns the report."""
+    from prr_msgs_py.node_tools import UP_LINE
+    from prr_sim.bag import READY_LINE
     from prr_sim.graph import executable_path, load_graph
 
     duration = round(a.minutes * 60.0, 3)
@@ -242,8 +256,14 @@ def soak(a: argparse.Namespace) -> dict:
     t0 = time.monotonic()
     ended_early: dict[str, int] = {}
     try:
-        for name in [n for n in cmds if n != "mujoco_plant"]:  # the plant last (it waits)
+        # the graph, then the recorder once the graph is up (see prr_sim.demo.start_recorder),
+        # then the plant (it waits for the recorder's joint-state reader)
+        for name in [n for n in cmds if n not in ("mujoco_plant", RECORDER)]:
             procs[name] = start(name, cmds[name], log_dir)
+        for name in list(procs):
+            wait_for_line(log_dir / f"{name}.log", UP_LINE, procs[name], 120.0)
+        procs[RECORDER] = start(RECORDER, cmds[RECORDER], log_dir)
+        wait_for_line(log_dir / f"{RECORDER}.log", READY_LINE, procs[RECORDER], 60.0)
         procs["mujoco_plant"] = start("mujoco_plant", cmds["mujoco_plant"], log_dir)
         next_sample = time.monotonic()
         last_print = 0.0

@@ -19,6 +19,12 @@ EXECUTOR_ENV = "PRR_EXECUTOR"
 ``single`` (rclpy's stock SingleThreadedExecutor, for comparison)."""
 
 
+UP_LINE = "prr: nodes up:"
+"""Printed (stdout) by every prr process once all its nodes are built, before it spins:
+starters wait for it to order processes (e.g. the recorder after the graph, see
+``prr_sim.demo.run_demo``)."""
+
+
 class ParameterError(ValueError):
     """A parameter value the node refuses to start with."""
 
@@ -208,6 +214,7 @@ def run_nodes(
     try:
         for factory in factories:
             nodes.append(factory())
+        print(f"{UP_LINE} {', '.join(n.get_name() for n in nodes)}", flush=True)
         (spin or spin_nodes)(nodes)
     except (ParameterError, ParameterException) as exc:
         print(f"error: {exc}".replace("\n", " "), file=sys.stderr)

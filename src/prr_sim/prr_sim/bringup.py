@@ -42,16 +42,25 @@ def parse_overrides(items: list[str]) -> dict[str, dict]:
 
 
 def _pump(proc: subprocess.Popen, name: str, quiet: bool) -> None:
+    from prr_msgs_py.node_tools import UP_LINE
+
     for line in proc.stdout:
+        if UP_LINE in line:
+            proc.up.set()
         if not quiet:
             sys.stdout.write(f"[{name}] {line}")
             sys.stdout.flush()
+    proc.up.set()  # ended: nobody should wait for it any longer
 
 
 def start(spec: NodeSpec | ContainerSpec, quiet: bool = False) -> subprocess.Popen:
-    """Start one node process with its ROS arguments; its output is prefixed with its name."""
+    """Start one node process with its ROS arguments; its output is prefixed with its name.
+
+    ``proc.up`` (threading.Event) is set once the process has built its nodes (or ended).
+    """
     cmd = [sys.executable, str(executable_path(spec.package, spec.executable)), *spec.ros_args()]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    proc.up = threading.Event()  # type: ignore[attr-defined]
     threading.Thread(target=_pump, args=(proc, spec.executable, quiet), daemon=True).start()
     return proc
 

@@ -29,6 +29,43 @@ PAPER = {  # the paper's V-C collision result, 0.25 m/s, K~ = 2 N/mm
 }
 
 
+def start_recorder(out: Path, timeout: float = 60.0, sink=sys.stdout) -> subprocess.Popen:
+    """``prr_bag record -o out`` of every graph topic, returned once its readers exist.
+
+    Its output goes to ``sink``. Start it once the graph's other processes are up and the
+    plant last (it waits for the recorder's joint-state reader). A DDS participant learns of
+    an *older* one only at that one's next announcement (every 3 s); started before the
+    container, the recorder missed its first 14-21 samples of every container topic.
+    """
+    import threading
+
+    from .bag import READY_LINE
+
+    cmd = [sys.executable, str(executable_path("prr_sim", "prr_bag")), "record", "-o", str(out)]
+    proc = subprocess.Popen(
+        [*cmd, "--ros-args", "-p", "use_sim_time:=true"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    ready = threading.Event()
+
+    def pump() -> None:
+        for line in proc.stdout:
+            if READY_LINE in line:
+                ready.set()
+                continue
+            sink.write(line)
+            sink.flush()
+        ready.set()  # ended: do not wait any longer
+
+    threading.Thread(target=pump, daemon=True).start()
+    if not ready.wait(timeout) or proc.poll() is not None:
+        proc.kill()
+        raise RuntimeError(f"the recorder did not get ready within {timeout} s")
+    return proc
+
+
 def run_demo(
     scenario: str, duration: float, out: Path, quiet: bool = True, compose: bool = True
 ) -> dict:
@@ -52,8 +89,11 @@ def run_demo(
         compose=compose,
     )
     procs = {s.executable: start(s, quiet) for s in specs if s.executable != "mujoco_plant"}
-    rec_cmd = [sys.executable, str(executable_path("prr_sim", "prr_bag")), "record", "-o", str(out)]
-    rec = subprocess.Popen([*rec_cmd, "--ros-args", "-p", "use_sim_time:=true"])
+    for p in procs.values():
+        p.up.wait(120)
+    # the recorder after the graph's participants exist: its start-up announcements reach
+    # them at once, so their writers match its readers before the first sample
+    rec = start_recorder(out)
     plant: NodeSpec = next(s for s in specs if s.executable == "mujoco_plant")
     procs["mujoco_plant"] = start(plant, quiet)
     t0 = time.monotonic()
