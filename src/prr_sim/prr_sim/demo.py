@@ -33,9 +33,9 @@ def start_recorder(out: Path, timeout: float = 60.0, sink=sys.stdout) -> subproc
     """``prr_bag record -o out`` of every graph topic, returned once its readers exist.
 
     Its output goes to ``sink``. Start it once the graph's other processes are up and the
-    plant last (it waits for the recorder's joint-state reader). A DDS participant learns of
-    an *older* one only at that one's next announcement (every 3 s); started before the
-    container, the recorder missed its first 14-21 samples of every container topic.
+    plant last (it waits for the recorder's joint-state reader). Started before the
+    container, the recorder missed the first 14-21 samples of every container topic: the
+    container's writers matched it only later (Fast DDS announces participants every 3 s).
     """
     import threading
 
