@@ -44,15 +44,20 @@ def _spin(ex) -> None:
 ROLES = ("plant", "observer", "planner", "controller", "classifier", "fts", "recorder")
 
 
-def _observer(node) -> None:
-    pub = node.create_publisher(WrenchStamped, "/ring/est", Q)
+def _relay(node, in_type, src: str, dst: str) -> None:
+    """Answer each message on ``src`` with a WrenchStamped of its stamp on ``dst``."""
+    pub = node.create_publisher(WrenchStamped, dst, Q)
     out = WrenchStamped()
 
-    def on_js(m):
+    def on_msg(m):
         out.header.stamp = m.header.stamp
         pub.publish(out)
 
-    node.create_subscription(JointState, "/ring/js", on_js, Q)
+    node.create_subscription(in_type, src, on_msg, Q)
+
+
+def _observer(node) -> None:
+    _relay(node, JointState, "/ring/js", "/ring/est")
 
 
 def _planner(node) -> None:
@@ -71,14 +76,7 @@ def _planner(node) -> None:
 
 
 def _classifier(node) -> None:
-    pub = node.create_publisher(WrenchStamped, "/ring/cls", Q)
-    out = WrenchStamped()
-
-    def on_est_c(m):
-        out.header.stamp = m.header.stamp
-        pub.publish(out)
-
-    node.create_subscription(WrenchStamped, "/ring/est", on_est_c, Q)
+    _relay(node, WrenchStamped, "/ring/est", "/ring/cls")
 
 
 def _fts(node) -> None:

@@ -226,7 +226,6 @@ def plant_summary(log: Path) -> dict:
 def soak(a: argparse.Namespace) -> dict:
     """Run the soak; returns the report."""
     from prr_msgs_py.node_tools import UP_LINE
-    from prr_sim.bag import READY_LINE
     from prr_sim.graph import executable_path, load_graph
 
     duration = round(a.minutes * 60.0, 3)
@@ -263,7 +262,7 @@ def soak(a: argparse.Namespace) -> dict:
         for name in list(procs):
             wait_for_line(log_dir / f"{name}.log", UP_LINE, procs[name], 120.0)
         procs[RECORDER] = start(RECORDER, cmds[RECORDER], log_dir)
-        wait_for_line(log_dir / f"{RECORDER}.log", READY_LINE, procs[RECORDER], 60.0)
+        wait_for_line(log_dir / f"{RECORDER}.log", UP_LINE, procs[RECORDER], 60.0)
         procs["mujoco_plant"] = start("mujoco_plant", cmds["mujoco_plant"], log_dir)
         next_sample = time.monotonic()
         last_print = 0.0

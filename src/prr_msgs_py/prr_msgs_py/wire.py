@@ -30,7 +30,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 from rclpy.serialization import deserialize_message, serialize_message
 
-from prr_msgs_py import convert
+from prr_msgs_py import convert, topics
+from prr_msgs_py.names import FRAME_PLATFORM_ALIGNED, FRAME_WORLD
 from prr_msgs_py.stamps import split_ns
 
 _STAMP = struct.Struct("<iI")
@@ -302,3 +303,17 @@ def reader(layout: Layout, from_msg, **kwargs):
         return from_msg(layout.message(data), **kwargs)
 
     return read
+
+
+ESTIMATES = {
+    "pose": (topics.EST_PLATFORM_POSE, reader(POSE, convert.pose_from_msg, frame_id=FRAME_WORLD)),
+    "twist": (
+        topics.EST_PLATFORM_TWIST,
+        reader(TWIST, convert.twist_from_msg, frame_id=FRAME_WORLD),
+    ),
+    "wrench": (
+        topics.EST_EXTERNAL_WRENCH,
+        reader(WRENCH, convert.wrench_from_msg, frame_id=FRAME_PLATFORM_ALIGNED),
+    ),
+}
+"""The observer's outputs by kind: (topic, bytes -> (stamp_ns, value)) with their frames."""

@@ -14,8 +14,7 @@ from rclpy.node import Node
 
 from prr_model.kinematics import Kinematics
 from prr_model.params import load_params
-from prr_msgs_py import convert, status, topics, wire
-from prr_msgs_py.names import FRAME_PLATFORM_ALIGNED, FRAME_WORLD
+from prr_msgs_py import status, topics, wire
 from prr_msgs_py.node_tools import (
     FaultCounter,
     ParameterError,
@@ -47,18 +46,8 @@ class ClassifierNode(Node):
         self.sync = StampSync(("pose", "wrench"))
         self.last = -1
         self.pub = publisher(self, topics.CLASSIFICATION)
-        for topic, kind, conv in (
-            (
-                topics.EST_PLATFORM_POSE,
-                "pose",
-                wire.reader(wire.POSE, convert.pose_from_msg, frame_id=FRAME_WORLD),
-            ),
-            (
-                topics.EST_EXTERNAL_WRENCH,
-                "wrench",
-                wire.reader(wire.WRENCH, convert.wrench_from_msg, frame_id=FRAME_PLATFORM_ALIGNED),
-            ),
-        ):
+        for kind in self.sync.names:
+            topic, conv = wire.ESTIMATES[kind]
             subscription(
                 self,
                 topic,

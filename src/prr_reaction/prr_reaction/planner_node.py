@@ -30,7 +30,6 @@ from prr_control.impedance import NOMINAL_STIFFNESS
 from prr_model.kinematics import Kinematics
 from prr_model.params import load_params
 from prr_msgs_py import convert, status, topics, wire
-from prr_msgs_py.names import FRAME_PLATFORM_ALIGNED, FRAME_WORLD
 from prr_msgs_py.node_tools import (
     FaultCounter,
     InputWatch,
@@ -152,23 +151,8 @@ class PlannerNode(Node):
         self.n_events = 0
         self.pub = publisher(self, topics.DESIRED_TRAJECTORY)
         self.pub_events = publisher(self, topics.PLANNER_EVENTS)
-        for topic, kind, conv in (
-            (
-                topics.EST_PLATFORM_POSE,
-                "pose",
-                wire.reader(wire.POSE, convert.pose_from_msg, frame_id=FRAME_WORLD),
-            ),
-            (
-                topics.EST_PLATFORM_TWIST,
-                "twist",
-                wire.reader(wire.TWIST, convert.twist_from_msg, frame_id=FRAME_WORLD),
-            ),
-            (
-                topics.EST_EXTERNAL_WRENCH,
-                "wrench",
-                wire.reader(wire.WRENCH, convert.wrench_from_msg, frame_id=FRAME_PLATFORM_ALIGNED),
-            ),
-        ):
+        for kind in self.sync.names:
+            topic, conv = wire.ESTIMATES[kind]
             subscription(
                 self,
                 topic,

@@ -43,14 +43,6 @@ UNCLOSED = "unclosed"
 """``custom_data.prr_bag`` of the provisional metadata written at open."""
 
 
-READY_LINE = "prr_bag: subscribed"
-"""Printed once the recorder's subscriptions exist (all but the plant's joint states, which
-it takes last so that a plant waiting for its subscribers knows the recorder is ready).
-Start the recorder first and wait for this line (``prr_sim.demo.start_recorder``):
-publishers created after it match the recorder's readers before their first message, so
-it misses nothing."""
-
-
 def msgtype_name(cls) -> str:
     """``pkg/msg/Name`` of a generated rclpy message class."""
     return f"{cls.__module__.split('.')[0]}/msg/{cls.__name__}"
@@ -224,7 +216,6 @@ def make_recorder(
                 f"recording {len(names)} topics to {output}; flush every "
                 f"{self.flush_interval * 1e3:g} ms or {self.flush_messages} messages"
             )
-            print(READY_LINE, flush=True)  # for starters: every reader but the last exists
 
         def _subscribe_ready(self) -> None:
             late = time.monotonic() - self.t0 > self.wait

@@ -53,12 +53,16 @@ def _pump(proc: subprocess.Popen, name: str, quiet: bool) -> None:
     proc.up.set()  # ended: nobody should wait for it any longer
 
 
-def start(spec: NodeSpec | ContainerSpec, quiet: bool = False) -> subprocess.Popen:
+def start(
+    spec: NodeSpec | ContainerSpec, quiet: bool = False, args: list[str] | None = None
+) -> subprocess.Popen:
     """Start one node process with its ROS arguments; its output is prefixed with its name.
 
-    ``proc.up`` (threading.Event) is set once the process has built its nodes (or ended).
+    ``args`` go before the ROS arguments. ``proc.up`` (threading.Event) is set once the
+    process has built its nodes (``node_tools.UP_LINE``) or ended.
     """
-    cmd = [sys.executable, str(executable_path(spec.package, spec.executable)), *spec.ros_args()]
+    exe = str(executable_path(spec.package, spec.executable))
+    cmd = [sys.executable, exe, *(args or []), *spec.ros_args()]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     proc.up = threading.Event()  # type: ignore[attr-defined]
     threading.Thread(target=_pump, args=(proc, spec.executable, quiet), daemon=True).start()

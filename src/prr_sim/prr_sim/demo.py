@@ -16,12 +16,11 @@ import json
 import shutil
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
 from .bringup import start
-from .graph import NodeSpec, executable_path, load_graph
+from .graph import NodeSpec, load_graph
 
 PAPER = {  # the paper's V-C collision result, 0.25 m/s, K~ = 2 N/mm
     "retraction": {"reaction_to_end_ms": 74.0},
@@ -29,38 +28,20 @@ PAPER = {  # the paper's V-C collision result, 0.25 m/s, K~ = 2 N/mm
 }
 
 
-def start_recorder(out: Path, timeout: float = 60.0, sink=sys.stdout) -> subprocess.Popen:
-    """``prr_bag record -o out`` of every graph topic, returned once its readers exist.
+RECORDER = NodeSpec("prr_sim", "prr_bag", None, {"use_sim_time": True})
 
-    Its output goes to ``sink``. Start it once the graph's other processes are up and the
-    plant last (it waits for the recorder's joint-state reader). Started before the
-    container, the recorder missed the first 14-21 samples of every container topic: the
-    container's writers matched it only later (Fast DDS announces participants every 3 s).
+
+def start_recorder(out: Path, timeout: float = 60.0) -> subprocess.Popen:
+    """``prr_bag record -o out`` of every graph topic, returned once its readers exist
+    (its nodes-up line comes after it subscribed; its output is echoed).
+
+    Start it once the graph's other processes are up and the plant last (it waits for the
+    recorder's joint-state reader). Started before the container, the recorder missed the
+    first 14-21 samples of every container topic: the container's writers matched it only
+    later (Fast DDS announces participants every 3 s).
     """
-    import threading
-
-    from .bag import READY_LINE
-
-    cmd = [sys.executable, str(executable_path("prr_sim", "prr_bag")), "record", "-o", str(out)]
-    proc = subprocess.Popen(
-        [*cmd, "--ros-args", "-p", "use_sim_time:=true"],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-    )
-    ready = threading.Event()
-
-    def pump() -> None:
-        for line in proc.stdout:
-            if READY_LINE in line:
-                ready.set()
-                continue
-            sink.write(line)
-            sink.flush()
-        ready.set()  # ended: do not wait any longer
-
-    threading.Thread(target=pump, daemon=True).start()
-    if not ready.wait(timeout) or proc.poll() is not None:
+    proc = start(RECORDER, quiet=False, args=["record", "-o", str(out)])
+    if not proc.up.wait(timeout) or proc.poll() is not None:
         proc.kill()
         raise RuntimeError(f"the recorder did not get ready within {timeout} s")
     return proc

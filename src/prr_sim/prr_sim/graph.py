@@ -9,6 +9,17 @@ from pathlib import Path
 import yaml
 
 
+def _param_args(params: dict, node: str | None = None) -> list[str]:
+    """``-p [node:]key:=value`` for each parameter (booleans as ROS spells them)."""
+    prefix = f"{node}:" if node else ""
+    out = []
+    for k, v in params.items():
+        if isinstance(v, bool):
+            v = "true" if v else "false"
+        out += ["-p", f"{prefix}{k}:={v}"]
+    return out
+
+
 @dataclasses.dataclass
 class NodeSpec:
     """One node of the graph: what to start and with which parameters."""
@@ -23,11 +34,7 @@ class NodeSpec:
         args = ["--ros-args"]
         if self.params_file is not None:
             args += ["--params-file", str(self.params_file)]
-        for k, v in self.params.items():
-            if isinstance(v, bool):
-                v = "true" if v else "false"
-            args += ["-p", f"{k}:={v}"]
-        return args
+        return args + _param_args(self.params)
 
 
 @dataclasses.dataclass
@@ -47,10 +54,7 @@ class ContainerSpec:
             if m.params_file is not None:
                 args += ["--params-file", str(m.params_file)]
         for m in self.members:
-            for k, v in m.params.items():
-                if isinstance(v, bool):
-                    v = "true" if v else "false"
-                args += ["-p", f"{m.executable}:{k}:={v}"]
+            args += _param_args(m.params, m.executable)
         return args
 
 

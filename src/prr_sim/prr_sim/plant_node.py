@@ -130,13 +130,9 @@ class PlantNode(Node):
         self.pub_wrench = publisher(self, topics.GT_CONTACT_WRENCH)
         self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self.sub_cmd = subscription(self, topics.JOINT_COMMAND, self._on_command, raw=True)
-        self._msgs = {
-            "clock": topics.TOPIC_TYPES[topics.CLOCK](),
-            "js": topics.TOPIC_TYPES[topics.JOINT_STATES](),
-            "pose": topics.TOPIC_TYPES[topics.GT_PLATFORM_POSE](),
-            "twist": topics.TOPIC_TYPES[topics.GT_PLATFORM_TWIST](),
-            "wrench": topics.TOPIC_TYPES[topics.GT_CONTACT_WRENCH](),
-        }
+        # the current sample: the /clock message, and the serialized joint states and
+        # ground truth that publish_sample(fill=False) re-sends (the first call fills)
+        self._msgs: dict = {"clock": topics.TOPIC_TYPES[topics.CLOCK]()}
         self.cmd: np.ndarray | None = None  # command for the current sample (lockstep)
         self.latest_cmd = np.zeros(3)  # latest valid command (realtime)
         self.latest_cmd_wall = -np.inf
