@@ -2,11 +2,13 @@
 
     source install/setup.bash && python bench/graph_rate.py [--seconds 20] [--repeats 3]
 
-- whole graph as shipped: plant, ``prr_container`` (observer, classifier, planner,
-  controller, FTS evaluator) and the bag recorder (``prr_sim.demo.run_demo``) on the demo
+- whole graph as shipped: its two ``prr_container`` processes (plant, controller, FTS
+  evaluator; observer, classifier, planner and the bag recorder; ``prr_sim.demo.run_demo``) on the demo
   scenario for ``--seconds`` simulated seconds: real-time factor = simulated s per wall s of
   stepping (the plant's own count);
-- its floor: ``bench/ring.py --full`` in the same 3 processes with the same hops, no work;
+- its floor: ``bench/ring.py --full --intra`` in the same 2 processes (plant, controller and
+  FTS evaluator; observer, classifier, planner and recorder) with the same hops and the
+  same intra-process delivery, no work;
 - the same whole graph with one process per node (7 processes) and its 7-process ring;
 - the 4 control-loop nodes as 4 processes, the 4-process ring, and that ring on rclpy's
   stock executor, for reference.
@@ -92,16 +94,25 @@ def full_graph_rate(seconds: float, scenario: str, compose: bool = True) -> floa
     raise RuntimeError(f"no rate in the plant's log under {log_dir}")
 
 
-COMPOSED = ["observer,planner,controller,classifier,fts", "recorder"]
+COMPOSED = ["observer,classifier,planner,recorder"]
+"""The shipped graph's processes besides the plant's (config/graph.yaml ``containers``)."""
+COMPOSED_PLANT = "plant,controller,fts"
 SEPARATE = ["observer", "planner", "controller", "classifier", "fts", "recorder"]
 
 
 def ring_rate(
-    samples: int, full: bool = False, executor: str = "events", roles: list[str] | None = None
+    samples: int,
+    full: bool = False,
+    executor: str = "events",
+    roles: list[str] | None = None,
+    plant: str = "plant",
 ) -> float:
-    """Rate of the bare ring; ``roles``: one entry per process besides the plant."""
+    """Rate of the bare ring; ``roles``: one entry per process besides the plant's
+    (``plant``: the roles of that one). Composed roles get intra-process delivery."""
     roles = roles or ["observer", "planner", "controller"]
     extra = ["--executor", executor] + (["--full"] if full else [])
+    if plant != "plant" or any("," in r for r in roles):
+        extra.append("--intra")
     procs = [
         subprocess.Popen([sys.executable, str(HERE / "ring.py"), "--role", r, *extra])
         for r in roles
@@ -112,7 +123,7 @@ def ring_rate(
                 sys.executable,
                 str(HERE / "ring.py"),
                 "--role",
-                "plant",
+                plant,
                 "--samples",
                 str(samples),
                 *extra,
@@ -140,7 +151,7 @@ def main() -> None:
     n = int(a.seconds * 1000)
     for _ in range(a.repeats):
         runs["full_graph"].append(full_graph_rate(a.seconds, a.scenario))
-        runs["full_ring"].append(ring_rate(n, full=True, roles=COMPOSED))
+        runs["full_ring"].append(ring_rate(n, full=True, roles=COMPOSED, plant=COMPOSED_PLANT))
         runs["separate_graph"].append(full_graph_rate(a.seconds, a.scenario, compose=False))
         runs["separate_ring"].append(ring_rate(n, full=True, roles=SEPARATE))
         runs["graph_4"].append(graph_rate(a.seconds, a.scenario))

@@ -8,7 +8,8 @@ With ``--full`` the plant also publishes a ground-truth wrench, and the roles cl
 raw) make the 7 processes of the whole graph. ``--executor`` picks rclpy's stock
 SingleThreadedExecutor or the EventsExecutor the prr nodes use. ``--role`` takes a
 comma-separated list: those roles are nodes of one process on one executor, as the graph's
-``prr_container`` composes its nodes.
+``prr_container`` composes its nodes (the plant, if among them, drives the process), and
+``--intra`` gives them the graph's intra-process delivery (``prr_msgs_py.intra``).
 
     python bench/ring.py --role plant --samples 5000    (and the other roles)
     python bench/ring.py --role observer,planner,controller
@@ -28,6 +29,25 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 Q = 100
+BUS = None  # prr_msgs_py.intra.Bus with --intra: roles of one process talk by direct calls
+
+
+def _pub(node, kind, topic):
+    if BUS is not None:
+        return BUS.publisher(node, kind, topic, _qos())
+    return node.create_publisher(kind, topic, Q)
+
+
+def _sub(node, kind, topic, cb, raw=False):
+    if BUS is not None:
+        return BUS.subscription(node, kind, topic, cb, _qos(), raw)
+    return node.create_subscription(kind, topic, cb, Q, raw=raw)
+
+
+def _qos():
+    from rclpy.qos import QoSProfile
+
+    return QoSProfile(depth=Q)
 
 
 def _spin(ex) -> None:
@@ -46,14 +66,14 @@ ROLES = ("plant", "observer", "planner", "controller", "classifier", "fts", "rec
 
 def _relay(node, in_type, src: str, dst: str) -> None:
     """Answer each message on ``src`` with a WrenchStamped of its stamp on ``dst``."""
-    pub = node.create_publisher(WrenchStamped, dst, Q)
+    pub = _pub(node, WrenchStamped, dst)
     out = WrenchStamped()
 
     def on_msg(m):
         out.header.stamp = m.header.stamp
         pub.publish(out)
 
-    node.create_subscription(in_type, src, on_msg, Q)
+    _sub(node, in_type, src, on_msg)
 
 
 def _observer(node) -> None:
@@ -61,7 +81,7 @@ def _observer(node) -> None:
 
 
 def _planner(node) -> None:
-    pub = node.create_publisher(MultiDOFJointTrajectory, "/ring/sp", Q)
+    pub = _pub(node, MultiDOFJointTrajectory, "/ring/sp")
     out = MultiDOFJointTrajectory()
 
     def on_est(m):
@@ -71,8 +91,8 @@ def _planner(node) -> None:
             out.header.stamp.nanosec = 0
             pub.publish(out)
 
-    node.create_subscription(WrenchStamped, "/ring/est", on_est, Q)
-    node.create_subscription(WrenchStamped, "/ring/cls", lambda m: None, Q)
+    _sub(node, WrenchStamped, "/ring/est", on_est)
+    _sub(node, WrenchStamped, "/ring/cls", lambda m: None)
 
 
 def _classifier(node) -> None:
@@ -80,8 +100,8 @@ def _classifier(node) -> None:
 
 
 def _fts(node) -> None:
-    node.create_subscription(WrenchStamped, "/ring/gt", lambda m: None, Q)
-    node.create_subscription(WrenchStamped, "/ring/est", lambda m: None, Q)
+    _sub(node, WrenchStamped, "/ring/gt", lambda m: None)
+    _sub(node, WrenchStamped, "/ring/est", lambda m: None)
 
 
 def _recorder(node) -> None:
@@ -93,11 +113,11 @@ def _recorder(node) -> None:
         ("/ring/sp", MultiDOFJointTrajectory),
         ("/ring/cmd", JointState),
     ):
-        node.create_subscription(kind, topic, lambda m: None, Q, raw=True)
+        _sub(node, kind, topic, lambda m: None, raw=True)
 
 
 def _controller(node) -> None:
-    pub = node.create_publisher(JointState, "/ring/cmd", Q)
+    pub = _pub(node, JointState, "/ring/cmd")
     out = JointState()
     have = {"js": set(), "sp": set()}
 
@@ -116,13 +136,13 @@ def _controller(node) -> None:
         have["sp"].add(m.header.stamp.nanosec)
         maybe(m.header.stamp.nanosec)
 
-    node.create_subscription(JointState, "/ring/js", on_js, Q)
-    node.create_subscription(MultiDOFJointTrajectory, "/ring/sp", on_sp, Q)
+    _sub(node, JointState, "/ring/js", on_js)
+    _sub(node, MultiDOFJointTrajectory, "/ring/sp", on_sp)
 
 
 def _plant(node, ex, a) -> None:
-    pub = node.create_publisher(JointState, "/ring/js", Q)
-    pub_gt = node.create_publisher(WrenchStamped, "/ring/gt", Q)
+    pub = _pub(node, JointState, "/ring/js")
+    pub_gt = _pub(node, WrenchStamped, "/ring/gt")
     gt = WrenchStamped()
     msg = JointState()
     state = {"k": 0, "t0": None}
@@ -139,7 +159,10 @@ def _plant(node, ex, a) -> None:
             gt.header.stamp.nanosec = state["k"]
             pub_gt.publish(gt)
 
-    node.create_subscription(JointState, "/ring/cmd", on_cmd, Q)
+    _sub(node, JointState, "/ring/cmd", on_cmd)
+    if BUS is not None:
+        BUS.link()
+        BUS.attach(ex)
     while pub.get_subscription_count() < 2 or node.count_publishers("/ring/cmd") < 1:
         ex.spin_once(timeout_sec=0.01)
     time.sleep(1.0)
@@ -165,20 +188,32 @@ def main() -> None:
     ap.add_argument("--samples", type=int, default=5000)
     ap.add_argument("--executor", choices=("single", "events"), default="events")
     ap.add_argument("--full", action="store_true", help="plant also publishes /ring/gt")
+    ap.add_argument(
+        "--intra", action="store_true", help="roles of one process: intra-process delivery"
+    )
     a = ap.parse_args()
     roles = a.role.split(",")
-    if not set(roles) <= set(ROLES) or ("plant" in roles and len(roles) > 1):
-        ap.error(f"roles are {ROLES}; the plant runs alone")
+    if not set(roles) <= set(ROLES):
+        ap.error(f"roles are {ROLES}")
     rclpy.init()
+    if a.intra:
+        from prr_msgs_py import intra
+
+        global BUS
+        BUS = intra.enable(rclpy.get_default_context())
     ex = SingleThreadedExecutor() if a.executor == "single" else EventsExecutor()
     nodes = [rclpy.create_node(f"ring_{r}") for r in roles]
     for n in nodes:
         ex.add_node(n)
-    if roles == ["plant"]:
-        _plant(nodes[0], ex, a)
-    else:
-        for r, n in zip(roles, nodes, strict=True):
+    for r, n in zip(roles, nodes, strict=True):
+        if r != "plant":
             globals()[f"_{r}"](n)
+    if "plant" in roles:  # the plant drives its process, as in the graph
+        _plant(nodes[roles.index("plant")], ex, a)
+    else:
+        if BUS is not None:
+            BUS.link()
+            BUS.attach(ex)
         _spin(ex)
     for n in nodes:
         ex.remove_node(n)

@@ -2,8 +2,9 @@
 
     source install/setup.bash && python bench/soak.py [--minutes 10] [--scenario platform_collision]
 
-Starts every node of config/graph.yaml (plant, observer, controller, classifier, planner,
-FTS evaluator) and ``prr_bag record`` of all graph topics, lets the plant simulate
+Starts the graph of config/graph.yaml as shipped (plant, observer, controller, classifier,
+planner, FTS evaluator in their containers) with the recorder of all graph topics in its
+container (``load_graph(record=...)``), lets the plant simulate
 ``--minutes`` of time at 1 kHz in lockstep, samples each process's resident memory
 (``VmRSS`` of /proc/<pid>/status) every ``--every`` wall seconds against the simulated time
 (from /clock), then stops the graph with SIGINT and checks the bag: every sample of the
@@ -46,7 +47,6 @@ PER_SAMPLE = (
     "/prr/estimation/external_wrench",
 )
 """Topics with one message per sample, all checked for gaps in the bag."""
-RECORDER = "prr_bag"
 SAMPLE_NS = 1_000_000
 
 
@@ -226,7 +226,7 @@ def plant_summary(log: Path) -> dict:
 def soak(a: argparse.Namespace) -> dict:
     """Run the soak; returns the report."""
     from prr_msgs_py.node_tools import UP_LINE
-    from prr_sim.graph import executable_path, load_graph
+    from prr_sim.graph import RECORDER, executable_path, load_graph, process_of
 
     duration = round(a.minutes * 60.0, 3)
     n_samples = round(duration / 1e-3)
@@ -242,31 +242,29 @@ def soak(a: argparse.Namespace) -> dict:
             "mujoco_plant": {"duration": duration, "min_subscribers": 3},
             "fts_evaluator": {"output_json": str(log_dir / "contacts.json")},
         },
+        record=bag,  # the recorder joins its container (see config/graph.yaml)
     )
     cmds = {
-        s.executable: [sys.executable, str(executable_path(s.package, s.executable)), *s.ros_args()]
+        s.label: [sys.executable, str(executable_path(s.package, s.executable)), *s.ros_args()]
         for s in specs
     }
-    rec = [sys.executable, str(executable_path("prr_sim", "prr_bag")), "record", "-o", str(bag)]
-    cmds[RECORDER] = [*rec, "--ros-args", "-p", "use_sim_time:=true"]
+    plant = process_of(specs, "mujoco_plant").label
+    recorder = process_of(specs, RECORDER).label
     clock = SimClock()
     procs: dict[str, subprocess.Popen] = {}
     samples: list[dict] = []
     t0 = time.monotonic()
     ended_early: dict[str, int] = {}
     try:
-        # the graph, then the recorder once the graph is up (see prr_sim.demo.start_recorder),
-        # then the plant (it waits for the recorder's joint-state reader)
-        for name in [n for n in cmds if n not in ("mujoco_plant", RECORDER)]:
+        # the plant's process last: it waits for the recorder's joint-state reader
+        for name in [n for n in cmds if n != plant]:
             procs[name] = start(name, cmds[name], log_dir)
         for name in list(procs):
             wait_for_line(log_dir / f"{name}.log", UP_LINE, procs[name], 120.0)
-        procs[RECORDER] = start(RECORDER, cmds[RECORDER], log_dir)
-        wait_for_line(log_dir / f"{RECORDER}.log", UP_LINE, procs[RECORDER], 60.0)
-        procs["mujoco_plant"] = start("mujoco_plant", cmds["mujoco_plant"], log_dir)
+        procs[plant] = start(plant, cmds[plant], log_dir)
         next_sample = time.monotonic()
         last_print = 0.0
-        while procs["mujoco_plant"].poll() is None:
+        while procs[plant].poll() is None:
             now = time.monotonic()
             if now - t0 > a.timeout:
                 print(f"soak: timeout after {a.timeout:.0f} s wall", flush=True)
@@ -290,7 +288,7 @@ def soak(a: argparse.Namespace) -> dict:
                     )
                     last_print = now
             for n, p in procs.items():
-                if n != "mujoco_plant" and p.poll() is not None and n not in ended_early:
+                if n != plant and p.poll() is not None and n not in ended_early:
                     ended_early[n] = p.returncode
                     print(f"soak: {n} exited early with code {p.returncode}", flush=True)
             time.sleep(0.05)
@@ -309,7 +307,7 @@ def soak(a: argparse.Namespace) -> dict:
         codes = {}
         for n, p in procs.items():
             try:
-                codes[n] = p.wait(120 if n == RECORDER else 20)
+                codes[n] = p.wait(120 if n == recorder else 20)
             except subprocess.TimeoutExpired:
                 p.kill()
                 codes[n] = p.wait()
@@ -323,7 +321,7 @@ def soak(a: argparse.Namespace) -> dict:
         "wall_s": round(wall, 1),
         "exit_codes": codes,
         "ended_early": ended_early,
-        "plant": plant_summary(log_dir / "mujoco_plant.log"),
+        "plant": plant_summary(log_dir / f"{plant}.log"),
         "logs": str(log_dir),
     }
     report["bag"] = check_bag(bag, n_samples) if (bag / "metadata.yaml").is_file() else None

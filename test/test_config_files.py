@@ -11,7 +11,7 @@ from prr_estimation.observer_node import ObserverNode
 from prr_reaction.classifier_node import ClassifierNode
 from prr_reaction.planner_node import PlannerNode
 from prr_sim.fts_node import FtsNode
-from prr_sim.graph import ContainerSpec, load_graph, share_dir
+from prr_sim.graph import RECORDER, ContainerSpec, load_graph, process_of, share_dir
 from prr_sim.plant_node import PlantNode
 
 NODES = {
@@ -56,23 +56,44 @@ def test_composed_graph_gives_each_node_its_own_file_and_overrides():
         "platform_collision",
         {"momentum_observer": {"gain": [30.0, 30.0, 30.0]}, "mujoco_plant": {"duration": 1.0}},
     )
-    box = next(s for s in specs if isinstance(s, ContainerSpec))
-    assert [s.executable for s in specs] == ["mujoco_plant", "prr_container"]
-    assert {m.executable for m in box.members} == {e for _, e in NODES} - {"mujoco_plant"}
-    args = box.ros_args()
-    cut = args.index("--ros-args")
-    assert [p.split(":")[1] for p in args[:cut]] == [
-        "ObserverNode",
-        "ControllerNode",
-        "ClassifierNode",
-        "PlannerNode",
-        "FtsNode",
-    ]
-    files = [args[i + 1] for i, a in enumerate(args) if a == "--params-file"]
-    assert [Path(f).stem for f in files] == [m.executable for m in box.members]
+    assert all(isinstance(s, ContainerSpec) for s in specs)
+    assert [s.label for s in specs] == ["prr_loop", "prr_estimation"]
+    assert {m.executable for s in specs for m in s.members} == {e for _, e in NODES}
+    loop, est = specs
+    assert process_of(specs, "mujoco_plant") is loop
+    assert process_of(specs, "reactive_planner") is est
+    classes = {
+        s.label: [p.split(":")[1] for p in s.ros_args()[: s.ros_args().index("--ros-args")]]
+        for s in specs
+    }
+    assert classes == {  # delivery order: the controller hears each joint state first
+        "prr_loop": ["PlantNode", "ControllerNode", "FtsNode"],
+        "prr_estimation": ["ObserverNode", "ClassifierNode", "PlannerNode"],
+    }
+    for box in specs:
+        args = box.ros_args()
+        files = [args[i + 1] for i, a in enumerate(args) if a == "--params-file"]
+        assert [Path(f).stem for f in files] == [m.executable for m in box.members]
+    args = est.ros_args()
     assert "momentum_observer:gain:=[30.0, 30.0, 30.0]" in args
     assert "reactive_planner:scenario:=platform_collision" in args
     assert "momentum_observer:use_sim_time:=true" in args
+    assert "mujoco_plant:duration:=1.0" in loop.ros_args()
+
+
+def test_recording_puts_the_recorder_into_the_estimation_container(tmp_path):
+    specs = load_graph("platform_collision", record=tmp_path / "bag")
+    est = process_of(specs, RECORDER)
+    assert est.label == "prr_estimation" and est.names[-1] == RECORDER
+    assert f"{RECORDER}:output:={tmp_path / 'bag'}" in est.ros_args()
+    assert "prr_sim.bag:RecorderNode" in est.ros_args()
+    with pytest.raises(ValueError, match="composed"):
+        load_graph("platform_collision", record=tmp_path / "bag", compose=False)
+
+
+def test_separate_graph_is_one_process_per_node():
+    specs = load_graph("platform_collision", compose=False)
+    assert sorted(s.label for s in specs) == sorted(e for _, e in NODES)
 
 
 def test_hardware_graph_puts_the_bridge_in_the_plants_place():
@@ -80,15 +101,20 @@ def test_hardware_graph_puts_the_bridge_in_the_plants_place():
 
     specs = hardware_graph(
         load_graph(
-            "platform_collision", {"impedance_controller": {"sync": "latest"}}, use_sim_time=False
+            "platform_collision",
+            {"impedance_controller": {"sync": "latest"}},
+            use_sim_time=False,
+            plant=False,
         ),
         {"peer_address": "127.0.0.1"},
     )
-    names = [s.executable for s in specs]
-    assert names == ["hardware_bridge", "prr_container"]
+    names = [s.label for s in specs]
+    assert names[0] == "hardware_bridge" and sorted(names[1:]) == ["prr_estimation", "prr_loop"]
+    loop = process_of(specs, "impedance_controller")
+    assert loop.names == ["impedance_controller", "fts_evaluator"]  # no plant
     bridge = specs[0]
     assert bridge.package == "prr_control" and bridge.params == {"peer_address": "127.0.0.1"}
     assert bridge.params_file.name == "hardware_bridge.yaml"
-    args = specs[1].ros_args()
+    args = specs[1].ros_args() + specs[2].ros_args()
     assert "impedance_controller:sync:=latest" in args
     assert "momentum_observer:use_sim_time:=false" in args

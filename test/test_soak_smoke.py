@@ -20,6 +20,6 @@ def test_soak_script_runs_the_graph_and_checks_the_bag(tmp_path):
     for topic, t in report["bag"]["topics"].items():
         assert t["missing"] == 0 and t["duplicated_samples"] in ([], [0]), topic
     memory = report["memory"]
-    assert set(memory) == {"mujoco_plant", "prr_container", "prr_bag"}  # the shipped graph
+    assert set(memory) == {"prr_loop", "prr_estimation"}  # the shipped graph
     assert all(m["start_kb"] > 10_000 for m in memory.values())
     assert not (tmp_path / "bag").exists()  # removed after the check unless --keep-bag

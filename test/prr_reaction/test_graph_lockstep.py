@@ -9,7 +9,7 @@ from rclpy.executors import SingleThreadedExecutor
 from prr_msgs_py import convert, qos, topics
 from prr_reaction.loop import InProcessLoop
 from prr_sim.bringup import start
-from prr_sim.graph import load_graph
+from prr_sim.graph import load_graph, process_of
 from prr_sim.scenario import load_scenario
 
 DURATION = 1.0
@@ -48,7 +48,8 @@ def graph_run(request):
     specs = load_graph(
         "platform_collision", {"mujoco_plant": {"duration": DURATION}}, compose=request.param
     )
-    procs = {s.executable: start(s, quiet=True) for s in specs if s.executable != "mujoco_plant"}
+    plant = process_of(specs, "mujoco_plant")  # composed: the plant's container
+    procs = {s.label: start(s, quiet=True) for s in specs if s is not plant}
     try:
         ros.wait_for(  # our recorder must be matched before the first sample is sent
             lambda: (
@@ -59,9 +60,7 @@ def graph_run(request):
             lambda: ex.spin_once(timeout_sec=0.01),
             "the observer's publishers",
         )
-        procs["mujoco_plant"] = start(
-            next(s for s in specs if s.executable == "mujoco_plant"), quiet=True
-        )
+        procs["mujoco_plant"] = start(plant, quiet=True)
         ros.wait_for(
             lambda: procs["mujoco_plant"].poll() is not None,
             240.0,

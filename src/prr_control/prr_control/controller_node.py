@@ -101,6 +101,7 @@ class ControllerNode(Node):
             torque_limit=lim or None,
             max_stiffness=max_k,
         )
+        self.ctl.warm_up()  # before the first sample, not during it
         self.faults = FaultCounter(self.get_logger())
         self.setpoints: dict[int, tuple | None] = {}  # stamp -> (x, xd, xdd, Impedance) or None
         self.pending: tuple | None = None  # (stamp, q, qd, wall time) waiting for its set-point

@@ -12,6 +12,7 @@ compensation term can be switched off. Units: N/m and N m/rad for stiffness, pos
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import enum
 import math
@@ -166,6 +167,12 @@ class ImpedanceController:
         lim = self.torque_limit
         sat = bool(np.any(np.abs(tau) > lim))
         return ControlOutput(np.clip(tau, -lim, lim), F, t.x, t.xd, impedance.mode, sat, t)
+
+    def warm_up(self) -> None:
+        """Load the compiled code on a copy at the workspace centre (see the observer's)."""
+        q = self.kin.inverse(np.zeros(3))
+        z = np.zeros(3)
+        copy.deepcopy(self).command(np.concatenate([q.qa, q.qp]), np.zeros(6), z, z, z, Impedance())
 
     def safe_command(self) -> np.ndarray:
         """The torque of the safe state (zero-g without a valid state: g_x at the last pose)."""

@@ -10,6 +10,7 @@ from collections.abc import Callable
 
 import rclpy
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterException
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
@@ -168,9 +169,14 @@ def spin_nodes(nodes: list[Node], executor: Executor | None = None) -> None:
     """
     from rclpy.task import Future
 
+    from . import intra
+
     ex = executor or make_executor(nodes[0].context)
     for node in nodes:
         ex.add_node(node)
+    bus = intra.bus_of(nodes[0].context)
+    if bus is not None:
+        bus.attach(ex)
     never = Future()
     try:
         while nodes[0].context.ok():
@@ -181,6 +187,25 @@ def spin_nodes(nodes: list[Node], executor: Executor | None = None) -> None:
         for node in nodes:
             ex.remove_node(node)
         ex.shutdown()
+
+
+def drive(driver: Node, nodes: list[Node]) -> None:
+    """Run ``driver.spin()`` (a node with its own loop on its own ``executor_``, the plant)
+    with every other node of ``nodes`` on that executor, until it returns."""
+    from . import intra
+
+    ex = driver.executor_
+    others = [n for n in nodes if n is not driver]
+    for node in others:
+        ex.add_node(node)
+    bus = intra.bus_of(driver.context)
+    if bus is not None:
+        bus.attach(ex)
+    try:
+        driver.spin()
+    finally:
+        for node in others:
+            ex.remove_node(node)
 
 
 def spin_node(node: Node, executor: Executor | None = None) -> None:
@@ -203,18 +228,34 @@ def run_nodes(
     factories: list[Callable[[], Node]],
     spin: Callable[[list[Node]], None] | None = None,
     args=None,
+    intra_process: bool = False,
 ) -> int:
     """Init rclpy, build every node, spin them on one executor, and shut down.
 
+    ``intra_process``: messages between these nodes are delivered by a direct call
+    (:mod:`prr_msgs_py.intra`) instead of through DDS. A node with a ``spin()`` method of its
+    own (the plant) drives the others (:func:`drive`); the process ends when it returns.
     Returns 1 (with one clear line on stderr) when a node refuses its parameters.
     """
+    from . import intra
+
     rclpy.init(args=args if args is not None else sys.argv)
+    context = rclpy.get_default_context()
+    bus = intra.enable(context) if intra_process else None
     nodes: list[Node] = []
     code = 0
     try:
         for factory in factories:
             nodes.append(factory())
+        if bus is not None:
+            bus.link()
+            nodes[0].create_timer(
+                1.0, bus.check_publishers, clock=Clock(clock_type=ClockType.STEADY_TIME)
+            )
         print(f"{UP_LINE} {', '.join(n.get_name() for n in nodes)}", flush=True)
+        drivers = [n for n in nodes if callable(getattr(n, "spin", None))]
+        if spin is None and len(nodes) > 1 and drivers:
+            spin = lambda nodes: drive(drivers[0], nodes)  # noqa: E731
         (spin or spin_nodes)(nodes)
     except (ParameterError, ParameterException) as exc:
         print(f"error: {exc}".replace("\n", " "), file=sys.stderr)
@@ -227,6 +268,7 @@ def run_nodes(
             if close is not None:
                 close()
             node.destroy_node()
+        intra.disable(context)
         rclpy.try_shutdown()
     return code
 
@@ -272,8 +314,12 @@ class StampSync:
 
 def publisher(node: Node, topic: str):
     """A publisher on one of the graph's topics, with its message type and QoS."""
+    from . import intra
     from .topics import TOPIC_QOS, TOPIC_TYPES
 
+    bus = intra.bus_of(node.context)
+    if bus is not None:
+        return bus.publisher(node, TOPIC_TYPES[topic], topic, TOPIC_QOS[topic])
     return node.create_publisher(TOPIC_TYPES[topic], topic, TOPIC_QOS[topic])
 
 
@@ -282,14 +328,19 @@ def subscription(node: Node, topic: str, callback, raw: bool = False, depth: int
 
     ``raw``: the callback gets the serialized bytes (read them with ``wire.Layout.message``).
     ``depth``: keep only this many unread samples (e.g. 1: always the newest) instead of the
-    topic's depth.
+    topic's depth. In a process with intra-process delivery (:mod:`prr_msgs_py.intra`) a
+    topic published in the process reaches ``callback`` by a direct call instead.
     """
     import copy
 
+    from . import intra
     from .topics import TOPIC_QOS, TOPIC_TYPES
 
     q = TOPIC_QOS[topic]
     if depth is not None:
         q = copy.copy(q)
         q.depth = depth
+    bus = intra.bus_of(node.context)
+    if bus is not None:
+        return bus.subscription(node, TOPIC_TYPES[topic], topic, callback, q, raw)
     return node.create_subscription(TOPIC_TYPES[topic], topic, callback, q, raw=raw)

@@ -100,6 +100,56 @@ def _cdr_padding(msg) -> tuple[int, list[tuple[int, int]]]:
     return pos, gaps
 
 
+_PLANS: dict[type, list[tuple]] = {}
+
+
+def _plan(cls: type) -> list[tuple]:
+    """Per field of a message class: (name, sequence?, primitive size or 0, kind)."""
+    plan = _PLANS.get(cls)
+    if plan is None:
+        plan = []
+        for field, kind in cls.get_fields_and_field_types().items():
+            seq = kind.startswith("sequence<")
+            if seq:
+                inner = kind[len("sequence<") :].rstrip(">").split(",")[0]
+            elif kind.endswith("]"):
+                inner = kind[: kind.index("[")]
+            else:
+                inner = kind
+            many = seq or kind.endswith("]")
+            size = _PRIMITIVE_SIZES.get(inner, 0)
+            text = inner == "string" or inner.startswith("string<")
+            plan.append((field, seq, many, size, text))
+        _PLANS[cls] = plan
+    return plan
+
+
+def cdr_end(msg, pos: int = 4) -> int:
+    """End offset of ``msg`` in little-endian CDR (XCDR1) after a 4-byte header: the same
+    as ``_cdr_padding(msg)[0]``, with the field walk cached per message class."""
+    for field, seq, many, size, text in _plan(type(msg)):
+        value = getattr(msg, field)
+        if seq:
+            pos += -(pos - 4) % 4 + 4
+        items = value if many else (value,)
+        if size:
+            if len(items):
+                pos += -(pos - 4) % size + size * len(items)
+        elif text:
+            for item in items:
+                pos += -(pos - 4) % 4 + 5 + len(item.encode())
+        else:
+            for item in items:
+                pos = cdr_end(item, pos)
+    return pos
+
+
+def serialize(msg) -> bytes:
+    """``msg`` in CDR exactly as DDS sends it (rclpy's ``serialize_message`` can leave spare
+    bytes at the end, which rosbags refuses)."""
+    return serialize_message(msg)[: cdr_end(msg)]
+
+
 class Layout:
     """The serialized form of one message shape, with its stamp and float64 slots located.
 

@@ -5,6 +5,7 @@
 nodes:
   - package: prr_sim
     executable: mujoco_plant
+    plugin: prr_sim.plant_node:PlantNode
     scenario: true
   - package: prr_estimation
     executable: momentum_observer
@@ -24,9 +25,21 @@ nodes:
     plugin: prr_sim.fts_node:FtsNode
     scenario: true
 
-# The nodes composed into one process (`ros2 run prr_sim prr_container`), one executor: on
-# two cores a message between them costs no process wake-up. `bringup --separate` (and
-# load_graph(compose=False)) starts every node in its own process instead.
-container:
-  name: prr_container
-  nodes: [momentum_observer, impedance_controller, clamping_classifier, reactive_planner, fts_evaluator]
+# Processes that compose several nodes (`ros2 run prr_sim prr_container`), each with one
+# executor and intra-process delivery (prr_msgs_py.intra): a message between two nodes of
+# one process costs no DDS round trip, and every topic still goes out on DDS to other
+# processes. Two processes for two cores, cut where the fewest messages cross:
+# - prr_loop: the plant, the controller and the FTS evaluator. The plant drives it (its
+#   lockstep loop spins the others), the controller answers each joint state inside it.
+# - prr_estimation: observer, classifier and planner, with the recorder when recording
+#   (`bringup --record BAG`, the demo): its joint state comes in, its set-point goes out,
+#   and the estimation of sample k runs while the plant steps to k + 1.
+# Order is delivery order within a process. `bringup --separate` (and
+# load_graph(compose=False)) starts every node in its own process; `--hardware` puts the
+# bridge, its own process, in the plant's place.
+containers:
+  - name: prr_loop
+    nodes: [mujoco_plant, impedance_controller, fts_evaluator]
+  - name: prr_estimation
+    nodes: [momentum_observer, clamping_classifier, reactive_planner]
+    record: true

@@ -23,6 +23,7 @@ def _nodes(context):
                     executable=spec.executable,
                     arguments=spec.ros_args(),
                     output="screen",
+                    on_exit=Shutdown() if "mujoco_plant" in spec.names else None,
                 )
             )
             continue

@@ -138,7 +138,7 @@ def provisional_metadata(writer, path: Path) -> None:
 
 
 def make_recorder(
-    output: Path,
+    output: Path | None,
     topic_names: list[str] | None,
     wait: float,
     flush_interval: float = FLUSH_INTERVAL,
@@ -147,17 +147,18 @@ def make_recorder(
     """The recorder node class, bound to its output, topics and flush policy.
 
     ``flush_interval`` (wall s, 0: never by time) and ``flush_messages`` (0: never by count)
-    bound what a SIGKILL loses: the messages received since the last flush.
+    bound what a SIGKILL loses: the messages received since the last flush. ``output`` None:
+    the node reads all of them from its parameters (``RecorderNode``, for composing).
     """
+    from rcl_interfaces.msg import ParameterDescriptor
     from rclpy.clock import Clock, ClockType
     from rclpy.exceptions import ParameterException
     from rclpy.node import Node
-    from rclpy.qos import HistoryPolicy, QoSProfile
     from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
     from rosbags.typesys import Stores, get_typestore
 
     from prr_msgs_py import topics
-    from prr_msgs_py.node_tools import FaultCounter, ParameterError
+    from prr_msgs_py.node_tools import FaultCounter, ParameterError, declare, subscription
 
     class Recorder(Node):
         """Writes every message of the chosen topics, as received, into one bag."""
@@ -167,12 +168,22 @@ def make_recorder(
                 super().__init__("prr_bag_recorder", **kwargs)
             except ParameterException as exc:  # e.g. -p use_sim_time:=maybe
                 raise ParameterError(f"ROS argument: {exc}") from exc
-            names = topic_names or list(topics.TOPIC_TYPES)
-            self.writer = Writer(output, version=WRITER_VERSION, storage_plugin=StoragePlugin.MCAP)
+            cfg = (output, topic_names, wait, flush_interval, flush_messages)
+            if output is None:
+                cfg = self._read_parameters()
+            out, names, self.wait, flush_interval_, flush_messages_ = cfg
+            self.output = out
+            names = names or list(topics.TOPIC_TYPES)
+            unknown = [t for t in names if t not in topics.TOPIC_TYPES]
+            if unknown:
+                raise ParameterError(
+                    f"unknown topics {unknown}; known: {sorted(topics.TOPIC_TYPES)}"
+                )
+            self.writer = Writer(out, version=WRITER_VERSION, storage_plugin=StoragePlugin.MCAP)
             try:
                 self.writer.open()
             except (WriterError, OSError) as exc:
-                raise ParameterError(f"output '{output}': cannot create the bag: {exc}") from exc
+                raise ParameterError(f"output '{out}': cannot create the bag: {exc}") from exc
             self.faults = FaultCounter(self.get_logger())
             store = get_typestore(Stores.ROS2_JAZZY)
             self.counts: dict[str, int] = {}
@@ -183,7 +194,7 @@ def make_recorder(
                     name, msgtype_name(cls), typestore=store, offered_qos_profiles=[rosbags_qos(q)]
                 )
                 self.counts[name] = 0
-            provisional_metadata(self.writer, output)
+            provisional_metadata(self.writer, out)
             storage = self.writer.storage
             if hasattr(storage, "bio"):
                 storage.bio.flush()  # the MCAP magic and header are on disk from the start
@@ -193,7 +204,7 @@ def make_recorder(
                 )
                 flush = (0.0, 0)
             else:
-                flush = (flush_interval, flush_messages)
+                flush = (flush_interval_, flush_messages_)
             self.flush_interval, self.flush_messages = flush
             self.unflushed = 0  # messages in the open chunk
             self.flushes = 0
@@ -208,12 +219,12 @@ def make_recorder(
             )
             self.pending = list(order)
             self.t0 = time.monotonic()
-            self.wait = wait
+            self._now = self.get_clock().handle.get_now  # 1.5 us; Clock.now() costs 6
             self._subscribe_ready()
             if self.pending:  # steady clock: /clock only starts once we are subscribed
                 self.create_timer(0.02, self._subscribe_ready, clock=steady)
             self.get_logger().info(
-                f"recording {len(names)} topics to {output}; flush every "
+                f"recording {len(names)} topics to {out}; flush every "
                 f"{self.flush_interval * 1e3:g} ms or {self.flush_messages} messages"
             )
 
@@ -228,24 +239,52 @@ def make_recorder(
                 )
                 if not others_ready:
                     return
-                q = topics.TOPIC_QOS[name]
-                deep = QoSProfile(
-                    history=HistoryPolicy.KEEP_LAST,
-                    depth=max(q.depth, 1000),
-                    reliability=q.reliability,
-                    durability=q.durability,
-                )
-                self.create_subscription(
-                    topics.TOPIC_TYPES[name],
+                subscription(
+                    self,
                     name,
                     lambda data, name=name: self._write(name, data),
-                    deep,
                     raw=True,
+                    depth=max(topics.TOPIC_QOS[name].depth, 1000),
                 )
                 self.pending.pop(0)
 
+        def _read_parameters(self) -> tuple:
+            """(output, topics, wait, flush interval, flush messages) from the parameters."""
+            out = declare(self, "output", "", "bag directory to create (required)")
+            names = self.declare_parameter(
+                "topics",
+                [""],
+                ParameterDescriptor(description="topics to record ([''] or []: every graph topic)"),
+            ).value
+            wait_ = declare(
+                self, "wait", 10.0, "s to wait for publishers before joint states", 0.0, 3600.0
+            )
+            interval = declare(
+                self,
+                "flush_interval",
+                FLUSH_INTERVAL,
+                "wall s between flushes (0: off)",
+                0.0,
+                3600.0,
+            )
+            count = declare(
+                self,
+                "flush_messages",
+                FLUSH_MESSAGES,
+                "messages between flushes (0: off)",
+                0,
+                10**9,
+            )
+            if not out:
+                raise ParameterError("parameter 'output' (the bag directory) is required")
+            if Path(out).exists():
+                raise ParameterError(
+                    f"parameter 'output': '{out}' exists already; the recorder only creates new bags"
+                )
+            return Path(out), [t for t in names if t], wait_, interval, count
+
         def _write(self, name: str, data: bytes) -> None:
-            self.writer.write(self.conns[name], self.get_clock().now().nanoseconds, data)
+            self.writer.write(self.conns[name], self._now().nanoseconds, data)
             self.counts[name] += 1
             self.unflushed += 1
             if 0 < self.flush_messages <= self.unflushed:
@@ -276,9 +315,19 @@ def make_recorder(
             """Finish the bag (metadata and MCAP summary)."""
             self.writer.close()
             total = sum(self.counts.values())
-            print(f"prr_bag: {total} messages in {output}", flush=True)
+            print(f"prr_bag: {total} messages in {self.output}", flush=True)
 
     return Recorder
+
+
+def RecorderNode(**kwargs):
+    """The recorder as a composable node, ``prr_sim.bag:RecorderNode``.
+
+    Parameters ``output`` (required), ``topics``, ``wait``, ``flush_interval`` and
+    ``flush_messages`` as the options of ``prr_bag record``. In ``prr_container`` it gets
+    the container's topics by intra-process delivery, from the first sample on.
+    """
+    return make_recorder(None, None, 10.0)(**kwargs)
 
 
 def record(args) -> int:

@@ -34,7 +34,7 @@ import sys
 import time
 from pathlib import Path
 
-from .graph import NodeSpec, executable_path, load_graph, share_dir
+from .graph import NodeSpec, executable_path, load_graph, process_of, share_dir
 
 METRICS = (
     ("start", "contact start", lambda c: c["start"]),
@@ -123,8 +123,11 @@ def device_cmd(scenario: str, port: int, peer_port: int, **opts) -> list[str]:
     return cmd
 
 
-def wait_graph_ready(timeout: float, needs: dict[str, int], procs=()) -> None:
-    """Wait until every topic in ``needs`` has that many subscribers (wall s)."""
+def wait_graph_ready(
+    timeout: float, needs: dict[str, int], procs=(), publishers: dict[str, int] | None = None
+) -> None:
+    """Wait until every topic in ``needs`` has that many subscribers and every topic in
+    ``publishers`` that many publishers (wall s)."""
     import rclpy
 
     ctx = rclpy.Context()
@@ -134,6 +137,13 @@ def wait_graph_ready(timeout: float, needs: dict[str, int], procs=()) -> None:
         end = time.monotonic() + timeout
         while True:
             missing = {t: n for t, n in needs.items() if node.count_subscribers(t) < n}
+            missing.update(
+                {
+                    f"publishers of {t}": n
+                    for t, n in (publishers or {}).items()
+                    if node.count_publishers(t) < n
+                }
+            )
             if not missing:
                 return
             dead = [p for p in procs if p.poll() is not None]
@@ -162,11 +172,11 @@ def run_reference(scenario: str, duration: float, out: Path) -> dict:
             "fts_evaluator": {"output_json": str(metrics)},
         },
     )
-    others = [s for s in specs if s.executable != "mujoco_plant"]
-    procs = [start_logged(node_cmd(s), out / "logs" / f"ref_{s.executable}.log") for s in others]
-    plant = next(s for s in specs if s.executable == "mujoco_plant")
+    plant = process_of(specs, "mujoco_plant")
+    others = [s for s in specs if s is not plant]
+    procs = [start_logged(node_cmd(s), out / "logs" / f"ref_{s.label}.log") for s in others]
     t0 = time.monotonic()
-    p_plant = start_logged(node_cmd(plant), out / "logs" / "ref_mujoco_plant.log")
+    p_plant = start_logged(node_cmd(plant), out / "logs" / f"ref_{plant.label}.log")
     try:
         p_plant.wait(timeout=600)
     finally:
@@ -206,6 +216,7 @@ def run_bridge(
             "fts_evaluator": {"output_json": str(metrics)},
         },
         use_sim_time=False,
+        plant=False,
     )
     bridge = bridge_spec(
         {
@@ -219,10 +230,8 @@ def run_bridge(
             "min_subscribers": 2,  # observer, controller
         }
     )
-    nodes = [bridge if n.executable == "mujoco_plant" else n for n in specs]
-    procs = {
-        n.executable: start_logged(node_cmd(n), out / "logs" / f"{n.executable}.log") for n in nodes
-    }
+    nodes = [bridge, *specs]
+    procs = {n.label: start_logged(node_cmd(n), out / "logs" / f"{n.label}.log") for n in nodes}
     from prr_msgs_py import topics
 
     wait_graph_ready(
@@ -230,12 +239,14 @@ def run_bridge(
         {
             topics.JOINT_STATES: 2,  # observer, controller
             topics.JOINT_COMMAND: 1,  # bridge
-            topics.EST_EXTERNAL_WRENCH: 2,  # planner, classifier
             topics.DESIRED_TRAJECTORY: 1,  # controller
             topics.GT_CONTACT_WRENCH: 1,  # FTS evaluator
             topics.PLANNER_EVENTS: 1,  # FTS evaluator
         },
         procs.values(),
+        # planner and classifier get the estimates inside their container (no DDS readers):
+        # the planner's set-point publisher says that container is up
+        publishers={topics.DESIRED_TRAJECTORY: 1, topics.CLASSIFICATION: 1},
     )
     summary = out / "device_summary.json"
     dev = start_logged(

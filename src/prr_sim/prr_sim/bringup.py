@@ -3,8 +3,9 @@
 This machine has no ``ros2 launch``; this starts the same nodes with the same parameter
 files as ``launch/prr_graph.launch.py``, waits until the plant has simulated its duration,
 then stops the other nodes with SIGINT. Exit code: the plant's. The nodes listed under
-``container`` in graph.yaml run in one ``prr_container`` process (``--separate``: one process
-per node).
+``container`` in graph.yaml (the plant among them) run in one ``prr_container`` process
+(``--separate``: one process per node). ``--record BAG`` adds the bag recorder to the
+container: it gets every message from the first sample on.
 
     ros2 run prr_sim bringup --scenario platform_collision \\
         --set mujoco_plant.duration=2.0 --set momentum_observer.gain=[30.0,30.0,30.0]
@@ -26,7 +27,7 @@ import time
 
 import yaml
 
-from .graph import ContainerSpec, NodeSpec, executable_path, load_graph
+from .graph import ContainerSpec, NodeSpec, executable_path, load_graph, process_of
 
 
 def parse_overrides(items: list[str]) -> dict[str, dict]:
@@ -65,7 +66,7 @@ def start(
     cmd = [sys.executable, exe, *(args or []), *spec.ros_args()]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     proc.up = threading.Event()  # type: ignore[attr-defined]
-    threading.Thread(target=_pump, args=(proc, spec.executable, quiet), daemon=True).start()
+    threading.Thread(target=_pump, args=(proc, spec.label, quiet), daemon=True).start()
     return proc
 
 
@@ -76,7 +77,8 @@ def run_graph(
     quiet=False,
 ) -> int:
     """Start every node, wait for the plant to finish, stop the rest. Returns its code."""
-    procs = {s.executable: start(s, quiet) for s in specs}
+    procs = {s.label: start(s, quiet) for s in specs}
+    plant = process_of(specs, plant).label
     code = 1
     try:
         deadline = None if timeout is None else time.monotonic() + timeout
@@ -108,11 +110,11 @@ def run_graph(
 def hardware_graph(
     specs: list[NodeSpec | ContainerSpec], bridge_params: dict
 ) -> list[NodeSpec | ContainerSpec]:
-    """``specs`` (loaded on wall time) with ``hardware_bridge`` in the plant's place."""
+    """``specs`` (loaded on wall time, without the plant) and ``hardware_bridge``, its own
+    process, in the plant's place."""
     from .bridge_demo import bridge_spec
 
-    bridge = bridge_spec(bridge_params)
-    return [bridge if s.executable == "mujoco_plant" else s for s in specs]
+    return [bridge_spec(bridge_params), *specs]
 
 
 def main(argv=None) -> int:
@@ -138,6 +140,7 @@ def main(argv=None) -> int:
         action="store_true",
         help="every node in its own process (default: the graph's container composes some)",
     )
+    ap.add_argument("--record", default=None, metavar="BAG", help="record every topic to BAG")
     ap.add_argument(
         "--hardware",
         action="store_true",
@@ -145,12 +148,22 @@ def main(argv=None) -> int:
     )
     a = ap.parse_args(argv)
     overrides = parse_overrides(a.set)
+    if a.record and a.separate:
+        ap.error("--record records inside the container; with --separate run prr_bag record")
     if not a.hardware:
-        specs = load_graph(a.scenario, overrides, a.graph, compose=not a.separate)
+        specs = load_graph(a.scenario, overrides, a.graph, compose=not a.separate, record=a.record)
         return run_graph(specs, timeout=a.timeout, quiet=a.quiet)
     bridge = overrides.pop("hardware_bridge", {})
     overrides.setdefault("impedance_controller", {}).setdefault("sync", "latest")
-    specs = load_graph(a.scenario, overrides, a.graph, use_sim_time=False, compose=not a.separate)
+    specs = load_graph(
+        a.scenario,
+        overrides,
+        a.graph,
+        use_sim_time=False,
+        compose=not a.separate,
+        plant=False,
+        record=a.record,
+    )
     specs = hardware_graph(specs, bridge)
     return run_graph(specs, plant="hardware_bridge", timeout=a.timeout, quiet=a.quiet)
 

@@ -44,7 +44,9 @@ def main(argv: list[str] | None = None) -> int:
     if not plugins or any(p in ("-h", "--help") for p in plugins):
         print(__doc__)
         return 0 if plugins else 2
-    return run_nodes([node_class(p) for p in plugins], args=[argv[0], *argv[cut:]])
+    return run_nodes(
+        [node_class(p) for p in plugins], args=[argv[0], *argv[cut:]], intra_process=True
+    )
 
 
 if __name__ == "__main__":

@@ -1,7 +1,7 @@
 """``make demo``: the whole graph on the MuJoCo plant: collide, react, let go.
 
 Starts plant, observer, classifier, planner, controller (config/graph.yaml), the FTS
-evaluator and the bag recorder; the platform moves toward a person's lower arm at
+evaluator and the bag recorder (as shipped: one container process); the platform moves toward a person's lower arm at
 0.25 m/s, collides, retracts along the estimated line of action and holds. Then it prints
 the contact metrics beside the paper's, and leaves the bag and a PNG plot under bags/.
 Exit code 0 only if the contact was detected and terminated.
@@ -20,7 +20,7 @@ import time
 from pathlib import Path
 
 from .bringup import start
-from .graph import NodeSpec, load_graph
+from .graph import NodeSpec, load_graph, process_of
 
 PAPER = {  # the paper's V-C collision result, 0.25 m/s, K~ = 2 N/mm
     "retraction": {"reaction_to_end_ms": 74.0},
@@ -58,33 +58,37 @@ def run_demo(
         shutil.rmtree(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     metrics_json = out.parent / f"{out.name}_contacts.json"
-    specs = load_graph(
-        scenario,
-        {
-            "mujoco_plant": {
-                "duration": duration,
-                "min_subscribers": 3,
-            },  # observer, controller, recorder
-            "fts_evaluator": {"output_json": str(metrics_json)},
-        },
-        compose=compose,
-    )
-    procs = {s.executable: start(s, quiet) for s in specs if s.executable != "mujoco_plant"}
-    for p in procs.values():
-        p.up.wait(120)
-    # the recorder after the graph's participants exist: its start-up announcements reach
-    # them at once, so their writers match its readers before the first sample
-    rec = start_recorder(out)
-    plant: NodeSpec = next(s for s in specs if s.executable == "mujoco_plant")
-    procs["mujoco_plant"] = start(plant, quiet)
+    overrides = {
+        "mujoco_plant": {
+            "duration": duration,
+            "min_subscribers": 3,
+        },  # observer, controller, recorder
+        "fts_evaluator": {"output_json": str(metrics_json)},
+    }
+    if compose:  # one process; the recorder in it gets every message from the first sample
+        specs = load_graph(scenario, overrides, record=out)
+        procs = {s.label: start(s, quiet) for s in specs}
+        procs["mujoco_plant"] = procs.pop(process_of(specs, "mujoco_plant").label)
+        rec = None
+    else:
+        specs = load_graph(scenario, overrides, compose=False)
+        procs = {s.executable: start(s, quiet) for s in specs if s.executable != "mujoco_plant"}
+        for p in procs.values():
+            p.up.wait(120)
+        # the recorder after the graph's participants exist: its start-up announcements
+        # reach them at once, so their writers match its readers before the first sample
+        rec = start_recorder(out)
+        plant: NodeSpec = next(s for s in specs if s.executable == "mujoco_plant")
+        procs["mujoco_plant"] = start(plant, quiet)
     t0 = time.monotonic()
+    others = [*procs.values(), *([rec] if rec else [])]
     try:
         procs["mujoco_plant"].wait(timeout=300)
     finally:
-        for p in [*procs.values(), rec]:
+        for p in others:
             if p.poll() is None:
                 p.send_signal(signal.SIGINT)
-        for p in [*procs.values(), rec]:
+        for p in others:
             try:
                 p.wait(20)
             except subprocess.TimeoutExpired:

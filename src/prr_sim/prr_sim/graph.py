@@ -29,6 +29,11 @@ class NodeSpec:
     params_file: Path | None
     params: dict
 
+    @property
+    def label(self) -> str:
+        """The process's name in logs and process tables."""
+        return self.executable
+
     def ros_args(self) -> list[str]:
         """``--ros-args`` for this node (parameter file, then single overrides)."""
         args = ["--ros-args"]
@@ -46,6 +51,16 @@ class ContainerSpec:
     plugins: list[str]
     package: str = "prr_sim"
     executable: str = "prr_container"
+
+    @property
+    def label(self) -> str:
+        """The process's name in logs and process tables."""
+        return self.name
+
+    @property
+    def names(self) -> list[str]:
+        """The executables (node names) composed here."""
+        return [m.executable for m in self.members]
 
     def ros_args(self) -> list[str]:
         """Node classes, then ``--ros-args``: every member's file and its own overrides."""
@@ -84,22 +99,49 @@ def executable_path(package: str, executable: str) -> Path:
     raise FileNotFoundError(f"executable {package}/{executable} not installed (colcon build first)")
 
 
+RECORDER = "prr_bag_recorder"
+"""Node name of the composed bag recorder (``prr_sim.bag:RecorderNode``)."""
+
+
+def process_of(specs: list[NodeSpec | ContainerSpec], executable: str) -> NodeSpec | ContainerSpec:
+    """The process (node or container) that runs ``executable``."""
+    for s in specs:
+        if s.label == executable or (isinstance(s, ContainerSpec) and executable in s.names):
+            return s
+    raise KeyError(f"{executable} is not in the graph")
+
+
 def load_graph(
     scenario: str | None = None,
     overrides: dict[str, dict] | None = None,
     path: str | os.PathLike | None = None,
     use_sim_time: bool = True,
     compose: bool = True,
+    plant: bool = True,
+    record: str | os.PathLike | None = None,
 ) -> list[NodeSpec | ContainerSpec]:
     """The graph's nodes with their parameter files, scenario and per-node overrides.
 
-    With ``compose`` the nodes of the file's ``container`` entry are one
+    With ``compose`` the nodes of each of the file's ``containers`` are one
     :class:`ContainerSpec`, in the place of the first of them; without, every node is its own
-    process.
+    process. ``plant`` False leaves ``mujoco_plant`` out (a hardware bridge takes its place).
+    ``record``: a bag directory; the recorder joins the container (``compose`` only).
     """
     path = Path(path) if path else share_dir("prr_sim") / "config" / "graph.yaml"
     raw = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
-    overrides = overrides or {}
+    if not plant:
+        raw["nodes"] = [n for n in raw["nodes"] if n["executable"] != "mujoco_plant"]
+    if record is not None:
+        box = next((b for b in raw.get("containers") or [] if b.get("record")), None)
+        if not compose or box is None:
+            raise ValueError("record= needs the composed graph (start prr_bag record otherwise)")
+        raw["nodes"].append(
+            {"package": "prr_sim", "executable": RECORDER, "plugin": "prr_sim.bag:RecorderNode"}
+        )
+        box["nodes"] = [*box["nodes"], RECORDER]
+    overrides = dict(overrides or {})
+    if record is not None:
+        overrides[RECORDER] = {"output": str(record), **overrides.get(RECORDER, {})}
     out = []
     for n in raw["nodes"]:
         pkg, exe = n["package"], n["executable"]
@@ -114,15 +156,22 @@ def load_graph(
     unknown = set(overrides) - {s.executable for s in out}
     if unknown:
         raise ValueError(f"overrides for nodes not in the graph: {sorted(unknown)}")
-    box = raw.get("container")
-    if not compose or not box:
+    boxes = raw.get("containers") or []
+    if not compose or not boxes:
         return out
     plugins = {n["executable"]: n.get("plugin") for n in raw["nodes"]}
-    members = [s for s in out if s.executable in box["nodes"]]
-    missing = sorted(set(box["nodes"]) - {s.executable for s in members})
-    if missing or any(not plugins[s.executable] for s in members):
-        raise ValueError(f"container nodes not in the graph or without a plugin: {box['nodes']}")
-    first = out.index(members[0])
-    rest = [s for s in out if s not in members]
-    spec = ContainerSpec(box["name"], members, [plugins[s.executable] for s in members])
-    return rest[:first] + [spec] + rest[first:]
+    for box in boxes:
+        members = [s for s in out if s.executable in box["nodes"]]
+        if not members:
+            continue  # e.g. the plant's container on hardware
+        members.sort(key=lambda s: box["nodes"].index(s.executable))  # the container's order
+        missing = sorted(set(box["nodes"]) - {s.executable for s in members} - {"mujoco_plant"})
+        if missing or any(not plugins[s.executable] for s in members):
+            raise ValueError(
+                f"container nodes not in the graph or without a plugin: {box['nodes']}"
+            )
+        first = out.index(members[0])
+        rest = [s for s in out if s not in members]
+        spec = ContainerSpec(box["name"], members, [plugins[s.executable] for s in members])
+        out = rest[:first] + [spec] + rest[first:]
+    return out
