@@ -6,9 +6,10 @@
   evaluator; observer, classifier, planner and the bag recorder; ``prr_sim.demo.run_demo``) on the demo
   scenario for ``--seconds`` simulated seconds: real-time factor = simulated s per wall s of
   stepping (the plant's own count);
-- its floor: ``bench/ring.py --full --intra`` in the same 2 processes (plant, controller and
-  FTS evaluator; observer, classifier, planner and recorder) with the same hops and the
-  same intra-process delivery, no work;
+- its floor: ``bench/ring.py --full`` in the same 2 processes (plant, controller and FTS
+  evaluator; observer, classifier, planner and recorder) with the same hops, no work, the
+  roles of one process talking through DDS as rclpy does (the faster floor: its messages
+  are objects, which our intra-process delivery serializes), and with ``--intra``;
 - the same whole graph with one process per node (7 processes) and its 7-process ring;
 - the 4 control-loop nodes as 4 processes, the 4-process ring, and that ring on rclpy's
   stock executor, for reference.
@@ -106,12 +107,14 @@ def ring_rate(
     executor: str = "events",
     roles: list[str] | None = None,
     plant: str = "plant",
+    intra: bool = False,
 ) -> float:
     """Rate of the bare ring; ``roles``: one entry per process besides the plant's
-    (``plant``: the roles of that one). Composed roles get intra-process delivery."""
+    (``plant``: the roles of that one); ``intra``: composed roles get the graph's
+    intra-process delivery, else rclpy's (DDS inside the process)."""
     roles = roles or ["observer", "planner", "controller"]
     extra = ["--executor", executor] + (["--full"] if full else [])
-    if plant != "plant" or any("," in r for r in roles):
+    if intra:
         extra.append("--intra")
     procs = [
         subprocess.Popen([sys.executable, str(HERE / "ring.py"), "--role", r, *extra])
@@ -146,12 +149,23 @@ def main() -> None:
     ap.add_argument("--scenario", default="platform_collision")
     ap.add_argument("--out", type=Path, default=Path("results/bench_graph.json"))
     a = ap.parse_args()
-    keys = ("full_graph", "full_ring", "separate_graph", "separate_ring", "graph_4", "ring_4")
+    keys = (
+        "full_graph",
+        "full_ring",
+        "full_ring_intra",
+        "separate_graph",
+        "separate_ring",
+        "graph_4",
+        "ring_4",
+    )
     runs: dict[str, list[float]] = {k: [] for k in (*keys, "ring_4_stock")}
     n = int(a.seconds * 1000)
     for _ in range(a.repeats):
         runs["full_graph"].append(full_graph_rate(a.seconds, a.scenario))
         runs["full_ring"].append(ring_rate(n, full=True, roles=COMPOSED, plant=COMPOSED_PLANT))
+        runs["full_ring_intra"].append(
+            ring_rate(n, full=True, roles=COMPOSED, plant=COMPOSED_PLANT, intra=True)
+        )
         runs["separate_graph"].append(full_graph_rate(a.seconds, a.scenario, compose=False))
         runs["separate_ring"].append(ring_rate(n, full=True, roles=SEPARATE))
         runs["graph_4"].append(graph_rate(a.seconds, a.scenario))
@@ -162,6 +176,7 @@ def main() -> None:
         "samples_per_wall_s": {k: {"median": med[k], "all": v} for k, v in runs.items()},
         "full_graph_real_time_factor": med["full_graph"] / 1000.0,
         "ratio_full_ring_over_full_graph": med["full_ring"] / med["full_graph"],
+        "ratio_full_ring_intra_over_full_graph": med["full_ring_intra"] / med["full_graph"],
         "ratio_separate_ring_over_separate_graph": med["separate_ring"] / med["separate_graph"],
         "ratio_ring_4_over_graph_4": med["ring_4"] / med["graph_4"],
         "simulated_s": a.seconds,

@@ -143,3 +143,20 @@ def test_deliveries_run_after_what_the_executor_already_queued(two_processes):
     ex_in.create_task(first)
     ros.wait_for(lambda: len(order) == 3, 5.0, spin, "both")
     assert order == ["publisher", "queued before", "local"]
+
+
+def test_a_message_object_changed_after_publishing_is_delivered_as_published(two_processes):
+    bus, node, inside, _outside, ex_in, spin = two_processes
+    a, b = node("a", inside), node("b", inside)
+    pub = publisher(a, topics.PLANNER_EVENTS)
+    got = []
+    subscription(b, topics.PLANNER_EVENTS, got.append)
+    bus.link()
+    bus.attach(ex_in)
+    msg = status.event_to_msg(1_000_000, "detection", "first")
+    pub.publish(msg)
+    msg.header.stamp.nanosec = 2_000_000  # the same object, refilled before delivery
+    pub.publish(msg)
+    ros.wait_for(lambda: len(got) == 2, 5.0, spin, "two events")
+    assert [m.header.stamp.nanosec for m in got] == [1_000_000, 2_000_000]
+    assert got[0] is not msg and got[1] is not msg

@@ -13,15 +13,13 @@ task of the executor drains the queue, first in first out, until it is empty
   observer is working on) runs first, as it would have with DDS: the command leaves
   before the estimation chain of the same sample runs;
 - nothing else runs between a publish and its delivery except the deliveries queued
-  before it. A node may refill a published message object on its next input (the
-  classifier does), never twice in one callback.
+  before it.
 
 Topics published elsewhere (the plant's joint states) stay DDS subscriptions.
 
 What a subscriber gets is what its DDS subscription would have given it: the serialized
-bytes for ``raw`` subscribers, a message object otherwise (the publisher's own object when
-it published one: subscribers read it during the call and keep none of it, as every prr
-node does; rclpy's (de)serializer converts when the forms differ).
+bytes (exactly as DDS sends them) for ``raw`` subscribers, else its own message object
+deserialized from them; a publisher may change its message object right after publishing.
 
 Differences from separate processes, the same as rclcpp's:
 - a subscriber in the process does not hear another process publishing on a topic that
@@ -56,12 +54,9 @@ class _Sub:
     raw: bool
     dds: object | None = None  # the rclpy Subscription while the topic comes from DDS
 
-    def deliver(self, msg, data: bytes | None) -> None:
-        """``msg``: what was published; ``data``: its bytes, if it was a message object."""
-        if isinstance(msg, bytes):
-            self.callback(msg if self.raw else deserialize_message(msg, self.msg_type))
-        else:
-            self.callback((data or wire.serialize(msg)) if self.raw else msg)
+    def deliver(self, data: bytes) -> None:
+        """The serialized message, as bytes or as a message object of its own."""
+        self.callback(data if self.raw else deserialize_message(data, self.msg_type))
 
 
 class LocalPublisher:
@@ -72,22 +67,21 @@ class LocalPublisher:
         self._bus = bus
         self._volatile = volatile  # nobody to keep it for when no reader is matched
         self._subs: list[_Sub] = []  # the topic's local subscribers, once linked
-        self._raw = False  # some local subscriber wants bytes
 
     def publish(self, msg) -> None:
         """Publish to DDS (other processes), then queue for the process's subscribers.
 
-        A message object is serialized once, for DDS and raw local subscribers alike;
-        nothing goes to DDS when no other process subscribes (volatile topics).
+        A message object is serialized once, for DDS and the local subscribers alike (they
+        get the bytes, or their own message deserialized from them, as from DDS); nothing
+        goes to DDS when no other process subscribes (volatile topics).
         """
-        remote = not self._volatile or self._pub.get_subscription_count() > 0
-        data = None
-        if not isinstance(msg, bytes) and (remote or self._raw):
+        data = msg if isinstance(msg, bytes) else None
+        if data is None and self._subs:  # a snapshot: the publisher may refill msg at once
             data = wire.serialize(msg)
-        if remote:
+        if not self._volatile or self._pub.get_subscription_count() > 0:
             self._pub.publish(msg if data is None else data)
         if self._subs:
-            self._bus.post(self._subs, msg, data)
+            self._bus.post(self._subs, data)
 
     def get_subscription_count(self) -> int:
         """Subscribers in other processes (DDS) and in this one."""
@@ -141,19 +135,28 @@ class Bus:
         """Drain the queue in tasks of ``executor`` (the one spinning the nodes).
 
         A task, not a guard condition: rclpy 7.1's EventsExecutor refuses guard
-        conditions; a task runs after the events already queued (14 us per wake).
+        conditions; a task runs after the events already queued (14 us per wake). The
+        executor is woken too: a task made inside a callback would wait for its next event
+        (or the spin's timeout) otherwise.
         """
-        self._wake = lambda: executor.create_task(self.drain)
+        wake = getattr(executor, "wake", None)
+
+        def wake_up() -> None:
+            executor.create_task(self.drain)
+            if wake is not None:  # a task made in a callback waits for the next event else
+                wake()
+
+        self._wake = wake_up
         if self._queue:
             self._wake()
 
-    def post(self, subs: list[_Sub], msg, data: bytes | None = None) -> None:
-        """Queue ``msg`` (with its bytes ``data``, if any) for ``subs`` (wakes the executor
-        unless a drain is due or running)."""
+    def post(self, subs: list[_Sub], data: bytes) -> None:
+        """Queue a serialized message for ``subs`` (wakes the executor unless a drain is due
+        or running)."""
         if not self._queue and not self._draining and self._wake is not None:
             self._wake()
         for s in subs:
-            self._queue.append((s, msg, data))
+            self._queue.append((s, data))
 
     def drain(self) -> None:
         """Deliver everything queued, in order, including what the deliveries publish."""
@@ -161,8 +164,8 @@ class Bus:
         self._draining = True
         try:
             while q:
-                s, msg, data = q.popleft()
-                s.deliver(msg, data)
+                s, data = q.popleft()
+                s.deliver(data)
                 self.delivered += 1
         finally:
             self._draining = False
@@ -179,7 +182,6 @@ class Bus:
                 s.dds = None
         for p in pubs:
             p._subs[:] = subs
-            p._raw = any(s.raw for s in subs)
 
     def local_topics(self) -> list[str]:
         """Topics delivered inside the process."""
