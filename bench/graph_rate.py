@@ -51,7 +51,7 @@ def graph_file(four: bool) -> str:
         return str(src)
     g = yaml.safe_load(src.read_text())
     g["nodes"] = [n for n in g["nodes"] if n["executable"] in FOUR]
-    g.pop("container", None)  # 4 processes, as before the container
+    g.pop("containers", None)  # 4 processes, as before the containers
     path = Path(tempfile.mkdtemp()) / "graph4.yaml"
     path.write_text(yaml.safe_dump(g))
     return str(path)

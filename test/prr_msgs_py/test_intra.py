@@ -40,6 +40,11 @@ def two_processes():
     rclpy.try_shutdown(context=outside)
 
 
+def dds_reader(node, topic: str, into: list) -> None:
+    """A plain rclpy subscription (raw bytes) of another process."""
+    node.create_subscription(topics.TOPIC_TYPES[topic], topic, into.append, qos.STATE_QOS, raw=True)
+
+
 def test_local_and_remote_subscribers_get_the_same_message(two_processes):
     bus, node, inside, outside, ex_in, spin = two_processes
     a, b, c = node("a", inside), node("b", inside), node("c", inside)
@@ -48,13 +53,7 @@ def test_local_and_remote_subscribers_get_the_same_message(two_processes):
     got_raw, got_msg, got_remote = [], [], []
     subscription(b, topics.EST_EXTERNAL_WRENCH, got_raw.append, raw=True)
     subscription(c, topics.EST_EXTERNAL_WRENCH, got_msg.append)
-    remote.create_subscription(
-        topics.TOPIC_TYPES[topics.EST_EXTERNAL_WRENCH],
-        topics.EST_EXTERNAL_WRENCH,
-        got_remote.append,
-        qos.STATE_QOS,
-        raw=True,
-    )
+    dds_reader(remote, topics.EST_EXTERNAL_WRENCH, got_remote)
     bus.link()
     bus.attach(ex_in)
     assert bus.local_topics() == [topics.EST_EXTERNAL_WRENCH]
@@ -79,13 +78,7 @@ def test_a_message_object_reaches_raw_readers_as_dds_bytes(two_processes):
     pub = publisher(a, topics.CLASSIFICATION)
     local, far = [], []
     subscription(rec, topics.CLASSIFICATION, local.append, raw=True)
-    remote.create_subscription(
-        topics.TOPIC_TYPES[topics.CLASSIFICATION],
-        topics.CLASSIFICATION,
-        far.append,
-        qos.STATE_QOS,
-        raw=True,
-    )
+    dds_reader(remote, topics.CLASSIFICATION, far)
     bus.link()
     bus.attach(ex_in)
     ros.wait_for(lambda: pub.get_subscription_count() == 2, 10.0, spin, "the remote reader")
