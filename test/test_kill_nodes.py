@@ -1,6 +1,7 @@
 """Fault injection: kill a node of the running graph (SIGKILL) and check the safe state.
 
-The whole graph of config/graph.yaml runs in lockstep; after 300 commanded samples one
+The whole graph of config/graph.yaml runs in lockstep; after 300 commanded samples (the
+classifier: 100) one
 node is killed. Expected, and asserted:
 
 - observer or planner killed: the controller commands the safe state (zero-g: zero torque
@@ -117,7 +118,7 @@ def test_killing_the_classifier_degrades_to_retraction(listener, tmp_path):
         tmp_path,
         "clamping_classifier",
         "platform_collision",
-        300,
+        100,  # early: the listener lags the graph, and the kill must come 0.2 s before the contact
         {"reactive_planner": {"strategy": "retraction_opening"}},
     )
     planner = logs["reactive_planner"]
