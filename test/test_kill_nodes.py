@@ -1,8 +1,7 @@
 """Fault injection: kill a node of the running graph (SIGKILL) and check the safe state.
 
 The whole graph of config/graph.yaml runs in lockstep; after 300 commanded samples (the
-classifier: 100) one
-node is killed. Expected, and asserted:
+classifier: 100) one node is killed. Expected, and asserted:
 
 - observer or planner killed: the controller commands the safe state (zero-g: zero torque
   for this horizontal robot) within its set-point timeout, says it lost the planner's
