@@ -12,7 +12,6 @@ compensation term can be switched off. Units: N/m and N m/rad for stiffness, pos
 
 from __future__ import annotations
 
-import copy
 import dataclasses
 import enum
 import math
@@ -169,10 +168,16 @@ class ImpedanceController:
         return ControlOutput(np.clip(tau, -lim, lim), F, t.x, t.xd, impedance.mode, sat, t)
 
     def warm_up(self) -> None:
-        """Load the compiled code on a copy at the workspace centre (see the observer's)."""
+        """Load the model's compiled code (numba's cache, about 0.45 s) with a model of its
+        own at the workspace centre, so that the first real sample does not pay for it.
+
+        Only the model: warming the whole command path too (about 20 ms more) left the
+        1 kHz bridge loop tracking at 2.2 instead of 0.7 mm rms (``test_bridge_loop``),
+        unexplained; the first command still pays those 20 ms.
+        """
+        model = FastModel(self.params, coulomb_eps=self.model.eps, friction=True)
         q = self.kin.inverse(np.zeros(3))
-        z = np.zeros(3)
-        copy.deepcopy(self).command(np.concatenate([q.qa, q.qp]), np.zeros(6), z, z, z, Impedance())
+        model.evaluate(q.qa, np.zeros(3), np.zeros(3), qp_measured=q.qp)
 
     def safe_command(self) -> np.ndarray:
         """The torque of the safe state (zero-g without a valid state: g_x at the last pose)."""
