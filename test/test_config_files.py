@@ -62,10 +62,9 @@ def test_composed_graph_gives_each_node_its_own_file_and_overrides():
     loop, est = specs
     assert process_of(specs, "mujoco_plant") is loop
     assert process_of(specs, "reactive_planner") is est
-    classes = {
-        s.label: [p.split(":")[1] for p in s.ros_args()[: s.ros_args().index("--ros-args")]]
-        for s in specs
-    }
+    classes = {s.label: [p.split(":")[1] for p in s.plugins] for s in specs}
+    assert est.ros_args()[:3] == ["--nice", "5", est.plugins[0]]  # yields to the loop
+    assert loop.ros_args()[0] == loop.plugins[0]
     assert classes == {  # delivery order: the controller hears each joint state first
         "prr_loop": ["PlantNode", "ControllerNode", "FtsNode"],
         "prr_estimation": ["ObserverNode", "ClassifierNode", "PlannerNode"],

@@ -43,3 +43,4 @@ containers:
   - name: prr_estimation
     nodes: [momentum_observer, clamping_classifier, reactive_planner]
     record: true
+    nice: 5  # yields a core to prr_loop when both want one (real time: the loop's deadline)

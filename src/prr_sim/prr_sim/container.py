@@ -11,12 +11,15 @@ context switch. Each node is named by its class as ``module:Class``::
         -p momentum_observer:gain:=[30.0,30.0,30.0]
 
 Parameter files are keyed by node name; ``-p node:param:=value`` sets one node's parameter.
-Exit code 1 (one line on stderr) if any node refuses its parameters.
+Exit code 1 (one line on stderr) if any node refuses its parameters. ``--nice N`` (first)
+lowers the process's CPU priority: on two cores the estimation yields to the plant-controller
+loop when both want a core.
 """
 
 from __future__ import annotations
 
 import importlib
+import os
 import sys
 from collections.abc import Callable
 
@@ -37,10 +40,19 @@ def node_class(plugin: str) -> Callable[[], Node]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point: node classes before ``--ros-args``, ROS arguments after."""
+    """Entry point: ``[--nice N]``, node classes before ``--ros-args``, ROS arguments after."""
     argv = sys.argv if argv is None else argv
     cut = argv.index("--ros-args") if "--ros-args" in argv else len(argv)
     plugins = argv[1:cut]
+    if plugins[:1] == ["--nice"]:
+        try:
+            nice = int(plugins[1])
+        except (IndexError, ValueError):
+            raise SystemExit("error: --nice needs an integer (0-19)") from None
+        if not 0 <= nice <= 19:
+            raise SystemExit(f"error: --nice {nice} is outside [0, 19]")
+        os.nice(nice)
+        plugins = plugins[2:]
     if not plugins or any(p in ("-h", "--help") for p in plugins):
         print(__doc__)
         return 0 if plugins else 2

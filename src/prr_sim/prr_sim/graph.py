@@ -51,6 +51,7 @@ class ContainerSpec:
     plugins: list[str]
     package: str = "prr_sim"
     executable: str = "prr_container"
+    nice: int = 0
 
     @property
     def label(self) -> str:
@@ -64,7 +65,7 @@ class ContainerSpec:
 
     def ros_args(self) -> list[str]:
         """Node classes, then ``--ros-args``: every member's file and its own overrides."""
-        args = [*self.plugins, "--ros-args"]
+        args = [*(["--nice", str(self.nice)] if self.nice else []), *self.plugins, "--ros-args"]
         for m in self.members:
             if m.params_file is not None:
                 args += ["--params-file", str(m.params_file)]
@@ -172,6 +173,8 @@ def load_graph(
             )
         first = out.index(members[0])
         rest = [s for s in out if s not in members]
-        spec = ContainerSpec(box["name"], members, [plugins[s.executable] for s in members])
+        spec = ContainerSpec(
+            box["name"], members, [plugins[s.executable] for s in members], nice=box.get("nice", 0)
+        )
         out = rest[:first] + [spec] + rest[first:]
     return out
