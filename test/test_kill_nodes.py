@@ -61,7 +61,12 @@ def listener():
     rclpy.try_shutdown(context=ctx)
 
 
-def _run_and_kill(listener, tmp_path, victim: str, scenario: str, kill_after: int, over=None):
+def _run_and_kill(
+    listener, tmp_path, victim: str, scenario: str, kill_after: int, over=None, until_s=0.0
+):
+    """Kill ``victim`` after ``kill_after`` commands heard here; listen 3 wall s more, and
+    until a command stamped at or after ``until_s`` simulated s is heard (a loaded host can
+    run the 7 processes at a few hundred samples per s)."""
     _node, ex, cmds = listener
     overrides = {"mujoco_plant": {"duration": 0.0, "min_subscribers": 2}, **(over or {})}
     specs = load_graph(scenario, overrides, compose=False)  # each node its own process
@@ -72,9 +77,12 @@ def _run_and_kill(listener, tmp_path, victim: str, scenario: str, kill_after: in
         procs[victim].send_signal(signal.SIGKILL)
         t_kill = time.monotonic()
         n_kill = len(cmds)
-        end = t_kill + 3.0
-        while time.monotonic() < end:
-            spin()
+        ros.wait_for(
+            lambda: time.monotonic() > t_kill + 3.0 and cmds[-1][1] >= until_s * 1e9,
+            120.0,
+            spin,
+            f"a command stamped {until_s} s",
+        )
     finally:
         for p in procs.values():
             ros.stop(p)
@@ -119,6 +127,7 @@ def test_killing_the_classifier_degrades_to_retraction(listener, tmp_path):
         "platform_collision",
         100,  # early: the listener lags the graph, and the kill must come 0.2 s before the contact
         {"reactive_planner": {"strategy": "retraction_opening"}},
+        until_s=1.5,  # the contact (0.79 s) is over and released
     )
     planner = logs["reactive_planner"]
     assert "lost the classifier's classifications" in planner  # said once, at once

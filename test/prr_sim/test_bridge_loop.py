@@ -78,7 +78,7 @@ def device(tmp: Path, dev_port: int, br_port: int, duration: float, **opts):
 
 def run_loop(tmp: Path, duration: float = 3.0, record: bool = False, **device_opts) -> dict:
     """Run the loop once; returns the device summary and log, the bridge output, set-points
-    and (``record``) the joint states received here as (monotonic s, stamp ns)."""
+    and (``record``) the joint states received here as (monotonic s, stamp ns, wall ns)."""
     tmp.mkdir(parents=True, exist_ok=True)
     os.environ["ROS_LOG_DIR"] = str(tmp)
     dev_port, br_port = free_ports(2)
@@ -99,14 +99,18 @@ def run_loop(tmp: Path, duration: float = 3.0, record: bool = False, **device_op
     ex.add_node(node)
     pub = publisher(node, topics.DESIRED_TRAJECTORY)
     sent: list[tuple[int, np.ndarray]] = []
-    received: list[tuple[float, int]] = []
+    received: list[tuple[float, int, int]] = []
     t_start = [time.time_ns() + 10**12]  # the motion starts when the device does
     if record:
         node.create_subscription(
             topics.TOPIC_TYPES[topics.JOINT_STATES],
             topics.JOINT_STATES,
             lambda m: received.append(
-                (time.monotonic(), m.header.stamp.sec * 10**9 + m.header.stamp.nanosec)
+                (
+                    time.monotonic(),
+                    m.header.stamp.sec * 10**9 + m.header.stamp.nanosec,
+                    time.time_ns(),
+                )
             ),
             topics.TOPIC_QOS[topics.JOINT_STATES],
         )
@@ -255,15 +259,19 @@ def test_silence_trips_the_watchdog_and_the_target_gets_the_safe_stop(tmp_path):
     assert np.all(log["flags"][log["sample"] >= hi + 5] & 2)
     # nothing stale: after the last sample before the silence, the next one published is
     # from after it, and nothing came in between
-    rx = np.array(res["received"])
-    k = ((rx[:, 1] - res["epoch"]) // DT_NS).astype(int)
+    rx = np.array(res["received"], dtype=object)
+    k = np.array([(stamp - res["epoch"]) // DT_NS for stamp in rx[:, 1]])
     before = np.flatnonzero(k < lo)
     # the last one or two samples before the silence can still be in flight on a loaded host
-    assert lo - 3 <= k[before[-1]] <= lo - 1 and np.all(np.diff(k) >= 0)
+    assert lo - 3 <= k[before[-1]] <= lo - 1
+    assert np.all(np.diff(k) > 0)  # each sample published once: nothing stale repeated
     # the target's own clock decides where its silence ends: its first datagram after it
     # may carry the last sample of the window (899 of [800, 900) seen in CI)
     assert np.all(k[before[-1] + 1 :] >= hi - 1)
     gap = rx[before[-1] + 1, 0] - rx[before[-1], 0]
-    # the 100 ms of silence: nothing published (receive times of the last samples before
-    # it can lag by tens of ms on a loaded 2-core host: 55 ms seen in CI)
-    assert gap > 0.03
+    # the 100 ms of silence: nothing published, as this listener heard it; when it heard the
+    # last sample before the silence late (by tens of ms on a loaded 2-core host, 80 ms
+    # seen), that gap shrinks by as much, and only the stamps above say it
+    late = (rx[before[-1], 2] - rx[before[-1], 1]) * 1e-9
+    if late < 0.02:
+        assert gap > 0.03
