@@ -1,5 +1,6 @@
 """prr_container: several nodes in one process, each with its own parameters."""
 
+import os
 import subprocess
 import sys
 
@@ -18,6 +19,35 @@ def test_usage_and_bad_node_names():
         container.main(["prr_container", "ObserverNode"])
     with pytest.raises(SystemExit, match="cannot load node"):
         container.main(["prr_container", "prr_estimation.observer_node:Nope"])
+
+
+def test_priority_options_are_checked_before_anything_starts():
+    for bad, msg in (
+        (["--nice", "x"], "needs an integer"),
+        (["--nice", "20"], "outside \\[0, 19\\]"),
+        (["--fifo", "0"], "outside \\[1, 99\\]"),
+        (["--fifo"], "needs an integer"),
+    ):
+        with pytest.raises(SystemExit, match=msg):
+            container.main(["prr_container", *bad, OBSERVER])
+
+
+def test_priority_options_reach_the_process():
+    # in a child, so this process keeps its own priority
+    code = (
+        "import os, sys; from prr_sim import container; "
+        "container.set_priority('--nice', 3); container.set_priority('--fifo', 7); "
+        "print(os.nice(0), os.sched_getscheduler(0) == os.SCHED_FIFO, "
+        "os.sched_getparam(0).sched_priority)"
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=30)
+    assert r.returncode == 0, r.stderr
+    nice, fifo, prio = r.stdout.split()
+    assert int(nice) == os.nice(0) + 3
+    if "not applied" in r.stderr:  # no CAP_SYS_NICE: one warning, ordinary scheduler
+        assert (fifo, prio) == ("False", "0")
+    else:
+        assert (fifo, prio) == ("True", "7")
 
 
 def _run(*args, timeout=60.0):

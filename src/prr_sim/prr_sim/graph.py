@@ -52,6 +52,7 @@ class ContainerSpec:
     package: str = "prr_sim"
     executable: str = "prr_container"
     nice: int = 0
+    fifo: int = 0  # SCHED_FIFO priority, 0 for the ordinary scheduler
 
     @property
     def label(self) -> str:
@@ -65,7 +66,8 @@ class ContainerSpec:
 
     def ros_args(self) -> list[str]:
         """Node classes, then ``--ros-args``: every member's file and its own overrides."""
-        args = [*(["--nice", str(self.nice)] if self.nice else []), *self.plugins, "--ros-args"]
+        args = [*(["--nice", str(self.nice)] if self.nice else [])]
+        args += [*(["--fifo", str(self.fifo)] if self.fifo else []), *self.plugins, "--ros-args"]
         for m in self.members:
             if m.params_file is not None:
                 args += ["--params-file", str(m.params_file)]
@@ -174,7 +176,11 @@ def load_graph(
         first = out.index(members[0])
         rest = [s for s in out if s not in members]
         spec = ContainerSpec(
-            box["name"], members, [plugins[s.executable] for s in members], nice=box.get("nice", 0)
+            box["name"],
+            members,
+            [plugins[s.executable] for s in members],
+            nice=box.get("nice", 0),
+            fifo=box.get("fifo", 0),
         )
         out = rest[:first] + [spec] + rest[first:]
     return out
