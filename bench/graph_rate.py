@@ -14,8 +14,9 @@
 - the 4 control-loop nodes as 4 processes, the 4-process ring, and that ring on rclpy's
   stock executor, for reference.
 
-Alternates the runs so all see the same machine state; reports medians, the ratios, and
-writes ``results/bench_graph.json``.
+Alternates the runs so all see the same machine state; reports medians, the ratios, the
+machine's state before and after (``bench/machine.py``), and writes
+``results/bench_graph.json``.
 """
 
 from __future__ import annotations
@@ -30,6 +31,8 @@ import subprocess
 import sys
 import tempfile
 from pathlib import Path
+
+from machine import calibrate
 
 HERE = Path(__file__).resolve().parent
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
@@ -160,6 +163,7 @@ def main() -> None:
     )
     runs: dict[str, list[float]] = {k: [] for k in (*keys, "ring_4_stock")}
     n = int(a.seconds * 1000)
+    before = calibrate()
     for _ in range(a.repeats):
         runs["full_graph"].append(full_graph_rate(a.seconds, a.scenario))
         runs["full_ring"].append(ring_rate(n, full=True, roles=COMPOSED, plant=COMPOSED_PLANT))
@@ -181,6 +185,7 @@ def main() -> None:
         "ratio_ring_4_over_graph_4": med["ring_4"] / med["graph_4"],
         "simulated_s": a.seconds,
         "scenario": a.scenario,
+        "machine": {"before": before, "after": calibrate()},  # bench/machine.py
     }
     a.out.parent.mkdir(parents=True, exist_ok=True)
     a.out.write_text(json.dumps(res, indent=2))

@@ -1,13 +1,15 @@
 """Benchmark: the graph in real time, plant on the wall clock at 1 kHz.
 
-    source install/setup.bash && python bench/realtime_latency.py [--seconds 60] [--repeats 1]
+    source install/setup.bash && python bench/realtime_latency.py [--seconds 60] [--repeats 3]
 
 Runs the graph of config/graph.yaml (plant, observer, controller, classifier, planner, FTS
 evaluator) with ``mujoco_plant.mode=realtime`` and ``impedance_controller.sync=latest`` on
 the demo scenario. The plant measures, per sample, the wall time from publishing the joint
 state to receiving the torque command stamped with that sample, and counts a deadline
-miss for each step taken without its own sample's command. Writes
-``results/bench_realtime.json``.
+miss for each step taken without its own sample's command. ``--fifo P`` runs the
+``prr_loop`` container under SCHED_FIFO at priority P (graph.yaml ``fifo:``). Writes
+``results/bench_realtime.json`` with the machine's state before and after
+(``bench/machine.py``).
 """
 
 from __future__ import annotations
@@ -17,10 +19,13 @@ import json
 import os
 import random
 import re
+import statistics
 import subprocess
 import sys
 import tempfile
 from pathlib import Path
+
+from machine import calibrate
 
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 os.environ.setdefault("ROS_DOMAIN_ID", str(random.randint(1, 101)))
@@ -30,14 +35,29 @@ PATTERN = re.compile(
 )
 
 
-def run(seconds: float, scenario: str) -> dict:
+def graph_with_fifo(priority: int) -> str:
+    """The shipped graph.yaml with ``prr_loop`` under SCHED_FIFO at ``priority``."""
+    import yaml
+
+    from prr_sim.graph import share_dir
+
+    g = yaml.safe_load((share_dir("prr_sim") / "config" / "graph.yaml").read_text())
+    next(c for c in g["containers"] if c["name"] == "prr_loop")["fifo"] = priority
+    path = Path(tempfile.mkdtemp(prefix="prr_rt_graph_")) / "graph.yaml"
+    path.write_text(yaml.safe_dump(g))
+    return str(path)
+
+
+def run(seconds: float, scenario: str, fifo: int = 0) -> dict:
     """One real-time run; the plant's latency figures."""
     env = dict(os.environ, ROS_LOG_DIR=tempfile.mkdtemp(prefix="prr_rt_"))
+    graph = ["--graph", graph_with_fifo(fifo)] if fifo else []
     out = subprocess.run(
         [
             sys.executable,
             "-m",
             "prr_sim.bringup",
+            *graph,
             "--scenario",
             scenario,
             "--set",
@@ -70,11 +90,21 @@ def run(seconds: float, scenario: str) -> dict:
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--seconds", type=float, default=60.0)
-    ap.add_argument("--repeats", type=int, default=1)
+    ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--scenario", default="platform_collision")
+    ap.add_argument("--fifo", type=int, default=0, help="SCHED_FIFO priority of prr_loop")
     ap.add_argument("--out", type=Path, default=Path("results/bench_realtime.json"))
     a = ap.parse_args()
-    res = {"runs": [run(a.seconds, a.scenario) for _ in range(a.repeats)], "scenario": a.scenario}
+    before = calibrate()
+    runs = [run(a.seconds, a.scenario, a.fifo) for _ in range(a.repeats)]
+    keys = ("latency_p50_ms", "latency_p99_ms", "deadline_miss_percent")
+    res = {
+        "runs": runs,
+        "median": {k: statistics.median(r[k] for r in runs) for k in keys},
+        "scenario": a.scenario,
+        "fifo": a.fifo,
+        "machine": {"before": before, "after": calibrate()},
+    }
     a.out.parent.mkdir(parents=True, exist_ok=True)
     a.out.write_text(json.dumps(res, indent=2))
     print(json.dumps(res, indent=2))
