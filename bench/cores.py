@@ -3,7 +3,9 @@
     source install/setup.bash && python bench/cores.py [--samples 5000]
 
 Each core runs on the states of a real closed-loop run (the platform_collision scenario
-through the in-process loop), so branches and iteration counts are representative.
+through the in-process loop), so branches and iteration counts are representative. The
+machine's reading (``bench/machine.py``) is printed with them: on a shared host one core's
+speed moves them too.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ import time
 
 import numpy as np
 import torch
+from machine import calibrate
 
 from prr_control.impedance import ImpedanceController
 from prr_estimation.observer import MomentumObserver
@@ -108,6 +111,7 @@ def main() -> None:
         ),
         2,
     )
+    res["machine"] = calibrate()  # one core's speed moves these figures (bench/machine.py)
     print(json.dumps(res, indent=2))
 
 
