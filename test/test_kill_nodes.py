@@ -26,6 +26,7 @@ from helpers import ros
 from rclpy.executors import SingleThreadedExecutor
 
 from prr_msgs_py import convert, topics
+from prr_msgs_py.node_tools import UP_LINE
 from prr_sim.graph import executable_path, load_graph
 
 
@@ -45,6 +46,17 @@ def listener():
     ex = SingleThreadedExecutor(context=ctx)
     ex.add_node(node)
     cmds: list[tuple[float, int, np.ndarray]] = []
+    heard = {"classifications": 0}
+
+    def on_classification(_msg):
+        heard["classifications"] += 1
+
+    node.create_subscription(
+        topics.TOPIC_TYPES[topics.CLASSIFICATION],
+        topics.CLASSIFICATION,
+        on_classification,
+        topics.TOPIC_QOS[topics.CLASSIFICATION],
+    )
 
     def on_cmd(msg):
         stamp, tau = convert.torque_command_from_msg(msg)
@@ -56,6 +68,7 @@ def listener():
         on_cmd,
         topics.TOPIC_QOS[topics.JOINT_COMMAND],
     )
+    node.heard = heard
     yield node, ex, cmds
     node.destroy_node()
     rclpy.try_shutdown(context=ctx)
@@ -66,14 +79,29 @@ def _run_and_kill(
 ):
     """Kill ``victim`` after ``kill_after`` commands heard here; listen 3 wall s more, and
     until a command stamped at or after ``until_s`` simulated s is heard (a loaded host can
-    run the 7 processes at a few hundred samples per s)."""
-    _node, ex, cmds = listener
+    run the 7 processes at a few hundred samples per s). The plant starts when the other
+    nodes are up, so the classifier is heard from the first samples (it is not one of the
+    plant's ``min_subscribers``), and the kill waits until this listener has heard it too."""
+    node, ex, cmds = listener
     overrides = {"mujoco_plant": {"duration": 0.0, "min_subscribers": 2}, **(over or {})}
     specs = load_graph(scenario, overrides, compose=False)  # each node its own process
-    procs = {s.executable: _start(s, tmp_path) for s in specs}
     spin = lambda: ex.spin_once(timeout_sec=0.01)  # noqa: E731
+    procs = {s.executable: _start(s, tmp_path) for s in specs if s.executable != "mujoco_plant"}
     try:
-        ros.wait_for(lambda: len(cmds) > kill_after, 120.0, spin, f"{kill_after} commands")
+        ros.wait_for(
+            lambda: all(UP_LINE in p.log_path.read_text() for p in procs.values()),
+            120.0,
+            spin,
+            "the nodes to come up",
+        )
+        plant = next(s for s in specs if s.executable == "mujoco_plant")
+        procs["mujoco_plant"] = _start(plant, tmp_path)
+        ros.wait_for(
+            lambda: len(cmds) > kill_after and node.heard["classifications"] > 0,
+            120.0,
+            spin,
+            f"{kill_after} commands and a classification",
+        )
         procs[victim].send_signal(signal.SIGKILL)
         t_kill = time.monotonic()
         n_kill = len(cmds)
