@@ -213,3 +213,37 @@ def test_stalled_recorder_loses_nothing_with_the_graphs_qos(publisher, tmp_path)
     sent, _ = record(publisher, out, 2500, signal.SIGTERM, settle=0.5, stall=STALL)
     got = samples(out)
     assert got == list(range(len(sent))), f"{len(sent) - len(got)} samples lost"
+
+
+def test_a_stopping_recorder_takes_what_dds_had_delivered(tmp_path):
+    # What a starved recorder had not taken when SIGTERM came (CI: 590 of 600 samples)
+    # is in its reader's queue: after the signal it is taken, then the bag is closed.
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    out = tmp_path / "bag"
+    rec = bag.make_recorder(out, [topics.JOINT_STATES], 0.0)(context=ctx)
+    node = rclpy.create_node("drain_publisher", context=ctx)
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(node)
+    pub = node.create_publisher(
+        topics.TOPIC_TYPES[topics.JOINT_STATES],
+        topics.JOINT_STATES,
+        topics.TOPIC_QOS[topics.JOINT_STATES],
+    )
+    try:
+        ros.wait_for(lambda: pub.get_subscription_count() > 0, 30.0, what="the recorder")
+        n = 200  # within the depth the writer keeps (STATE_QOS), so DDS holds every one
+        zero = np.zeros(6)
+        for k in range(n):
+            pub.publish(convert.joint_state_to_msg(k * 1_000_000, zero, zero, zero))
+        assert pub.wait_for_all_acked(rclpy.duration.Duration(seconds=10.0))
+        assert sum(rec.counts.values()) == 0  # delivered to its reader, nothing taken yet
+        bag.spin_then_drain(rec, stop=[signal.SIGTERM])  # the signal came before any spin
+        assert rec.counts == {topics.JOINT_STATES: n}
+        rec.close()
+    finally:
+        ex.shutdown()
+        node.destroy_node()
+        rec.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+    assert samples(out) == list(range(n))

@@ -348,7 +348,45 @@ def record(args) -> int:
     cls = make_recorder(
         out, args.topics or None, args.wait, args.flush_interval, args.flush_messages
     )
-    return run_node(cls, args=[sys.argv[0], *args.ros_args])
+    return run_node(cls, spin=spin_then_drain, args=[sys.argv[0], *args.ros_args])
+
+
+DRAIN_S = 2.0
+"""Wall s at most that a stopping recorder keeps taking what DDS had delivered."""
+
+
+def spin_then_drain(node, stop: list[int] | None = None) -> None:
+    """Spin the recorder until SIGINT or SIGTERM, then take what is still queued.
+
+    rclpy's own handlers would shut the context down at the signal, and with it the
+    subscriptions: whatever DDS had delivered but the recorder had not yet taken (a second
+    of samples when the host starves it) would be lost. So the signals only stop the spin
+    here; the recorder keeps taking until a turn of 50 ms brings nothing (at most
+    ``DRAIN_S``), and the bag is closed after that. A second signal while it drains or
+    closes is ignored: the bag is finished either way (SIGKILL still stops it). ``stop``
+    collects the signals (a test passes one in to stop at once).
+    """
+    import signal
+
+    from prr_msgs_py.node_tools import make_executor
+
+    stop = [] if stop is None else stop
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda signum, _frame: stop.append(signum))
+    ex = make_executor(node.context)
+    ex.add_node(node)
+    try:
+        while not stop and node.context.ok():
+            ex.spin_once(timeout_sec=0.1)
+        end = time.monotonic() + DRAIN_S
+        while node.context.ok() and time.monotonic() < end:
+            before, t = sum(node.counts.values()), time.monotonic()
+            ex.spin_once(timeout_sec=0.05)  # returns after one callback, or the timeout
+            if sum(node.counts.values()) == before and time.monotonic() - t >= 0.04:
+                break  # a whole turn without a message (not a timer's early return)
+    finally:
+        ex.remove_node(node)
+        ex.shutdown()
 
 
 # ---------------------------------------------------------------------------- repair
