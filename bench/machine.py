@@ -16,6 +16,7 @@ import statistics
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 LOOP = 2_000_000
 
@@ -30,7 +31,7 @@ def spin(n: int = LOOP) -> float:
 
 
 def _spin_in_processes(count: int) -> list[float]:
-    code = f"import sys; sys.path.insert(0, {str(__file__.rsplit('/', 1)[0])!r}); "
+    code = f"import sys; sys.path.insert(0, {str(Path(__file__).parent)!r}); "
     code += "import machine; print(machine.spin())"
     procs = [
         subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)

@@ -65,6 +65,8 @@ def test_composed_graph_gives_each_node_its_own_file_and_overrides():
     classes = {s.label: [p.split(":")[1] for p in s.plugins] for s in specs}
     assert est.ros_args()[:3] == ["--nice", "5", est.plugins[0]]  # yields to the loop
     assert loop.ros_args()[0] == loop.plugins[0]
+    fifo = ContainerSpec(loop.name, loop.members, loop.plugins, nice=2, fifo=40)
+    assert fifo.ros_args()[:5] == ["--nice", "2", "--fifo", "40", loop.plugins[0]]
     assert classes == {  # delivery order: the controller hears each joint state first
         "prr_loop": ["PlantNode", "ControllerNode", "FtsNode"],
         "prr_estimation": ["ObserverNode", "ClassifierNode", "PlannerNode"],

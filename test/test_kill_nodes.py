@@ -68,8 +68,7 @@ def listener():
         on_cmd,
         topics.TOPIC_QOS[topics.JOINT_COMMAND],
     )
-    node.heard = heard
-    yield node, ex, cmds
+    yield ex, cmds, heard
     node.destroy_node()
     rclpy.try_shutdown(context=ctx)
 
@@ -82,7 +81,7 @@ def _run_and_kill(
     run the 7 processes at a few hundred samples per s). The plant starts when the other
     nodes are up, so the classifier is heard from the first samples (it is not one of the
     plant's ``min_subscribers``), and the kill waits until this listener has heard it too."""
-    node, ex, cmds = listener
+    ex, cmds, heard = listener
     overrides = {"mujoco_plant": {"duration": 0.0, "min_subscribers": 2}, **(over or {})}
     specs = load_graph(scenario, overrides, compose=False)  # each node its own process
     spin = lambda: ex.spin_once(timeout_sec=0.01)  # noqa: E731
@@ -97,7 +96,7 @@ def _run_and_kill(
         plant = next(s for s in specs if s.executable == "mujoco_plant")
         procs["mujoco_plant"] = _start(plant, tmp_path)
         ros.wait_for(
-            lambda: len(cmds) > kill_after and node.heard["classifications"] > 0,
+            lambda: len(cmds) > kill_after and heard["classifications"] > 0,
             120.0,
             spin,
             f"{kill_after} commands and a classification",

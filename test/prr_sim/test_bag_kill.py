@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 import rclpy
 from helpers import ros
+from rclpy.duration import Duration
 from rclpy.executors import SingleThreadedExecutor
 from rosbags.rosbag2 import Reader
 
@@ -223,8 +224,6 @@ def test_a_stopping_recorder_takes_what_dds_had_delivered(tmp_path):
     out = tmp_path / "bag"
     rec = bag.make_recorder(out, [topics.JOINT_STATES], 0.0)(context=ctx)
     node = rclpy.create_node("drain_publisher", context=ctx)
-    ex = SingleThreadedExecutor(context=ctx)
-    ex.add_node(node)
     pub = node.create_publisher(
         topics.TOPIC_TYPES[topics.JOINT_STATES],
         topics.JOINT_STATES,
@@ -236,13 +235,12 @@ def test_a_stopping_recorder_takes_what_dds_had_delivered(tmp_path):
         zero = np.zeros(6)
         for k in range(n):
             pub.publish(convert.joint_state_to_msg(k * 1_000_000, zero, zero, zero))
-        assert pub.wait_for_all_acked(rclpy.duration.Duration(seconds=10.0))
+        assert pub.wait_for_all_acked(Duration(seconds=10.0))
         assert sum(rec.counts.values()) == 0  # delivered to its reader, nothing taken yet
         bag.spin_then_drain(rec, stop=[signal.SIGTERM])  # the signal came before any spin
         assert rec.counts == {topics.JOINT_STATES: n}
         rec.close()
     finally:
-        ex.shutdown()
         node.destroy_node()
         rec.destroy_node()
         rclpy.try_shutdown(context=ctx)

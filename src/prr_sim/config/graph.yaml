@@ -36,7 +36,9 @@ nodes:
 #   and the estimation of sample k runs while the plant steps to k + 1.
 # Order is delivery order within a process. `bringup --separate` (and
 # load_graph(compose=False)) starts every node in its own process; `--hardware` puts the
-# bridge, its own process, in the plant's place.
+# bridge, its own process, in the plant's place. A container's `nice: N` (0-19) lowers its
+# CPU priority; `fifo: P` (1-99, off unless given) runs it under SCHED_FIFO (needs root or
+# CAP_SYS_NICE; see prr_sim.container).
 containers:
   - name: prr_loop
     nodes: [mujoco_plant, impedance_controller, fts_evaluator]

@@ -26,6 +26,7 @@ import argparse
 import dataclasses
 import math
 import shutil
+import signal
 import struct
 import sys
 import time
@@ -366,8 +367,6 @@ def spin_then_drain(node, stop: list[int] | None = None) -> None:
     closes is ignored: the bag is finished either way (SIGKILL still stops it). ``stop``
     collects the signals (a test passes one in to stop at once).
     """
-    import signal
-
     from prr_msgs_py.node_tools import make_executor
 
     stop = [] if stop is None else stop

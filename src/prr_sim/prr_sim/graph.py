@@ -66,8 +66,10 @@ class ContainerSpec:
 
     def ros_args(self) -> list[str]:
         """Node classes, then ``--ros-args``: every member's file and its own overrides."""
-        args = [*(["--nice", str(self.nice)] if self.nice else [])]
-        args += [*(["--fifo", str(self.fifo)] if self.fifo else []), *self.plugins, "--ros-args"]
+        args = ["--nice", str(self.nice)] if self.nice else []
+        if self.fifo:
+            args += ["--fifo", str(self.fifo)]
+        args += [*self.plugins, "--ros-args"]
         for m in self.members:
             if m.params_file is not None:
                 args += ["--params-file", str(m.params_file)]
