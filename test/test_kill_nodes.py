@@ -25,7 +25,7 @@ import rclpy
 from helpers import ros
 from rclpy.executors import SingleThreadedExecutor
 
-from prr_msgs_py import convert, topics
+from prr_msgs_py import convert, status, topics
 from prr_msgs_py.node_tools import UP_LINE
 from prr_sim.graph import executable_path, load_graph
 
@@ -46,10 +46,20 @@ def listener():
     ex = SingleThreadedExecutor(context=ctx)
     ex.add_node(node)
     cmds: list[tuple[float, int, np.ndarray]] = []
-    heard = {"classifications": 0}
+    heard = {"classifications": 0, "events": []}
 
     def on_classification(_msg):
         heard["classifications"] += 1
+
+    def on_event(msg):
+        heard["events"].append(status.event_from_msg(msg)[1])
+
+    node.create_subscription(
+        topics.TOPIC_TYPES[topics.PLANNER_EVENTS],
+        topics.PLANNER_EVENTS,
+        on_event,
+        topics.TOPIC_QOS[topics.PLANNER_EVENTS],
+    )
 
     node.create_subscription(
         topics.TOPIC_TYPES[topics.CLASSIFICATION],
@@ -74,11 +84,12 @@ def listener():
 
 
 def _run_and_kill(
-    listener, tmp_path, victim: str, scenario: str, kill_after: int, over=None, until_s=0.0
+    listener, tmp_path, victim: str, scenario: str, kill_after: int, over=None, until=None
 ):
     """Kill ``victim`` after ``kill_after`` commands heard here; listen 3 wall s more, and
-    until a command stamped at or after ``until_s`` simulated s is heard (a loaded host can
-    run the 7 processes at a few hundred samples per s). The plant starts when the other
+    until the planner event ``until`` (if given) is heard or a command stamped 5 simulated
+    s is (a loaded host can run the 7 processes at a few hundred samples per s, and can
+    starve a node past its neighbours' wall-clock timeouts). The plant starts when the other
     nodes are up, so the classifier is heard from the first samples (it is not one of the
     plant's ``min_subscribers``), and the kill waits until this listener has heard it too."""
     ex, cmds, heard = listener
@@ -105,10 +116,13 @@ def _run_and_kill(
         t_kill = time.monotonic()
         n_kill = len(cmds)
         ros.wait_for(
-            lambda: time.monotonic() > t_kill + 3.0 and cmds[-1][1] >= until_s * 1e9,
+            lambda: (
+                time.monotonic() > t_kill + 3.0
+                and (until is None or until in heard["events"] or cmds[-1][1] >= 5e9)
+            ),
             120.0,
             spin,
-            f"a command stamped {until_s} s",
+            f"the planner event {until!r}" if until else "3 s",
         )
     finally:
         for p in procs.values():
@@ -154,11 +168,12 @@ def test_killing_the_classifier_degrades_to_retraction(listener, tmp_path):
         "platform_collision",
         100,  # early: the listener lags the graph, and the kill must come 0.2 s before the contact
         {"reactive_planner": {"strategy": "retraction_opening"}},
-        until_s=1.5,  # the contact (0.79 s) is over and released
+        until="released",  # at 1.295 s simulated when no node is starved
     )
     planner = logs["reactive_planner"]
+    everything = "\n".join(f"--- {n}\n{text}" for n, text in logs.items())
     assert "lost the classifier's classifications" in planner  # said once, at once
     assert "structure opening unavailable: retraction only" in planner
     assert "degraded no classification: retraction only" in planner  # at the contact
     assert "reaction_start retraction" in planner
-    assert "released" in planner  # the contact ended: the graph did not stall
+    assert "released" in planner, everything  # the contact ended: the graph did not stall

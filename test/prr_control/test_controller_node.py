@@ -131,3 +131,28 @@ def test_bad_parameters_refuse_to_start():
     with pytest.raises(ParameterError, match="setpoint_timeout"):
         with InProcessNode(ControllerNode, setpoint_timeout=-1.0):
             pass
+
+
+def test_lockstep_waits_again_for_a_planner_that_was_late(params):
+    """A planner starved past the timeout comes back behind: its late set-points are
+    ignored, but the next sample waits for its own instead of going safe at once."""
+    with InProcessNode(ControllerNode) as n:
+        n.node.on_setpoint(sp(0))
+        n.node.on_joint_state(js(params, 0))
+        n.node.on_joint_state(js(params, 1))
+        s, q, qd, t = n.node.pending
+        n.node.pending = (s, q, qd, t - 1.0)
+        n.node.check_timeout()  # sample 1: no set-point in time
+        assert n.node.planner_lost
+        n.node.on_joint_state(js(params, 2))  # answered safe at once: the planner is lost
+        assert [s for s, _ in commands(n)] == [0, MS, 2 * MS]
+        n.node.on_setpoint(sp(1))  # the planner is back, a sample behind
+        assert n.node.faults.counts["stale set-point ignored"] == 1
+        assert not n.node.planner_lost
+        n.node.on_joint_state(js(params, 3))
+        assert len(commands(n)) == 3  # waits for set-point 3 again
+        n.node.on_setpoint(sp(2))
+        n.node.on_setpoint(sp(3))
+        (s3, tau3) = commands(n)[-1]
+        assert s3 == 3 * MS and np.abs(tau3).max() > 1.0
+        assert [np.all(tau == 0.0) for _, tau in commands(n)] == [False, True, True, False]

@@ -6,7 +6,10 @@ acceleration, mode and stiffness) stamped k that the planner sent one sample ahe
 
 ``sync``:
 - ``lockstep``: wait for the set-point of sample k (deterministic; the plant waits too).
-  No set-point within ``setpoint_timeout`` wall seconds: command the safe state.
+  No set-point within ``setpoint_timeout`` wall seconds: command the safe state, and
+  answer the following samples with it at once, until a set-point comes. One that is
+  stamped behind (the planner was starved and works off its backlog) makes the next
+  sample wait again, so the planner catches up instead of the plant running on in zero-g.
 - ``latest``: use the newest set-point not after k (real time); older than
   ``setpoint_timeout``: the safe state. Joint states are read from a depth-1 queue, so a
   controller that fell behind answers the newest sample instead of working off a backlog.
@@ -141,6 +144,12 @@ class ControllerNode(Node):
             self.faults(
                 "stale set-point ignored", f"stamp {stamp} ns, sample {self.last_js} ns done"
             )
+            if self.planner_lost:  # alive but behind: wait for it again, so it can catch up
+                self.planner_lost = False
+                self.get_logger().info(
+                    f"set-points back, {(self.last_js - stamp) / 1e6:.0f} ms of samples behind "
+                    f"(stamp {stamp} ns): waiting for them again"
+                )
             return
         try:
             _, x, xd, xdd, imp = convert.setpoint_from_msg(msg, frame_id=FRAME_WORLD)
