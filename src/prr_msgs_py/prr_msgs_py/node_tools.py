@@ -4,6 +4,7 @@ tally, and a Jazzy-style main() that shuts down cleanly."""
 from __future__ import annotations
 
 import os
+import signal
 import sys
 import time
 from collections.abc import Callable
@@ -14,6 +15,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterException
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 
 EXECUTOR_ENV = "PRR_EXECUTOR"
 """Environment variable choosing the executor of every prr node: ``events`` (default) or
@@ -163,9 +165,9 @@ def make_executor(context=None) -> Executor:
 def spin_nodes(nodes: list[Node], executor: Executor | None = None) -> None:
     """Spin ``nodes`` on one executor until shutdown.
 
-    Waits on a future that never completes, in bounded slices: the EventsExecutor's
-    ``spin()`` does not dispatch at all in rclpy 7.1, and its ``spin_once`` returns after
-    every callback (a Python loop turn per message).
+    Waits on a future that only a stop signal completes (:func:`take_signals`), in bounded
+    slices: the EventsExecutor's ``spin()`` does not dispatch at all in rclpy 7.1, and its
+    ``spin_once`` returns after every callback (a Python loop turn per message).
     """
     from rclpy.task import Future
 
@@ -177,11 +179,13 @@ def spin_nodes(nodes: list[Node], executor: Executor | None = None) -> None:
     bus = intra.bus_of(nodes[0].context)
     if bus is not None:
         bus.attach(ex)
-    never = Future()
+    stopped = Future()  # done at a stop signal: a busy executor returns after its callback
+    _SPINNING.append(stopped)
     try:
-        while nodes[0].context.ok():
-            ex.spin_until_future_complete(never, timeout_sec=0.2)
+        while ok(nodes[0].context):
+            ex.spin_until_future_complete(stopped, timeout_sec=0.2)
     finally:
+        _SPINNING.remove(stopped)
         # release the nodes' handles: destroy_node() otherwise busy-waits for ever on a
         # node the EventsExecutor still uses (seen once after SIGINT mid-callback)
         for node in nodes:
@@ -224,6 +228,39 @@ def run_node(
     return run_nodes([factory], (lambda nodes: spin(nodes[0])) if spin else None, args)
 
 
+_STOP: list[int] = []
+"""The SIGINT / SIGTERM that asked this process to stop (see :func:`take_signals`)."""
+_SPINNING: list = []
+"""The futures :func:`spin_nodes` spins on; a stop signal completes them."""
+
+
+def _on_stop_signal(signum: int, _frame) -> None:
+    _STOP.append(signum)
+    for future in _SPINNING:
+        if not future.done():
+            future.set_result(signum)
+
+
+def take_signals() -> None:
+    """Make SIGINT and SIGTERM end the spin loops between callbacks (main thread only).
+
+    rclpy's own handlers shut the context down at once, from another thread, while a
+    callback may still be publishing ("publisher's context is invalid"), and Python's
+    SIGINT handler then raises KeyboardInterrupt wherever the main thread is. Either way an
+    ordinary Ctrl-C logged a FATAL "Exception in ... callback". Here a signal is only
+    noted; :func:`ok` turns false, the loops return, and the nodes are destroyed before
+    the context is shut down. A second signal changes nothing; SIGKILL still stops a node
+    that hangs.
+    """
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, _on_stop_signal)
+
+
+def ok(context) -> bool:
+    """True while the process should go on: ``context`` is up and no stop signal came."""
+    return context.ok() and not _STOP
+
+
 def run_nodes(
     factories: list[Callable[[], Node]],
     spin: Callable[[list[Node]], None] | None = None,
@@ -239,7 +276,11 @@ def run_nodes(
     """
     from . import intra
 
-    rclpy.init(args=args if args is not None else sys.argv)
+    rclpy.init(
+        args=args if args is not None else sys.argv,
+        signal_handler_options=SignalHandlerOptions.NO,
+    )
+    take_signals()
     context = rclpy.get_default_context()
     bus = intra.enable(context) if intra_process else None
     nodes: list[Node] = []

@@ -28,7 +28,6 @@ import dataclasses
 import time
 
 import numpy as np
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 
@@ -39,6 +38,7 @@ from prr_msgs_py.node_tools import (
     ParameterError,
     declare,
     make_executor,
+    ok,
     publisher,
     run_node,
     subscription,
@@ -280,7 +280,7 @@ class PlantNode(Node):
         filled = False
         if not self._wait_for_subscribers(t0):
             return
-        while rclpy.ok() and self.cmd is None:  # start-up: re-send sample 0 until answered
+        while ok(self.context) and self.cmd is None:  # start-up: re-send sample 0 until answered
             now = time.monotonic()
             if now - last_send > 0.1:
                 self.publish_sample(fill=not filled)
@@ -292,7 +292,7 @@ class PlantNode(Node):
                 )
                 return
             ex.spin_once(timeout_sec=0.01)
-        while rclpy.ok() and not self.done():
+        while ok(self.context) and not self.done():
             tau, self.cmd = self.cmd, None
             if tau is None:
                 tau = self._wait_command()
@@ -313,7 +313,7 @@ class PlantNode(Node):
     def _wait_for_subscribers(self, t0: float) -> bool:
         """Wait until ``min_subscribers`` joint-state subscribers are matched."""
         ex = self.executor_
-        while rclpy.ok() and self.pub_js.get_subscription_count() < self.min_subscribers:
+        while ok(self.context) and self.pub_js.get_subscription_count() < self.min_subscribers:
             if self.startup_timeout > 0 and time.monotonic() - t0 > self.startup_timeout:
                 self.get_logger().error(
                     f"only {self.pub_js.get_subscription_count()} of {self.min_subscribers} subscribers: giving up"
@@ -325,7 +325,7 @@ class PlantNode(Node):
     def _wait_command(self) -> np.ndarray | None:
         deadline = time.monotonic() + self.lockstep_timeout
         ex = self.executor_
-        while self.cmd is None and rclpy.ok():
+        while self.cmd is None and ok(self.context):
             left = deadline - time.monotonic()
             if left <= 0:
                 return None
@@ -341,7 +341,7 @@ class PlantNode(Node):
             return
         self.publish_sample()
         nxt = time.monotonic() + dt
-        while rclpy.ok() and not self.done():
+        while ok(self.context) and not self.done():
             while True:  # drain incoming commands until the sample's deadline
                 left = nxt - time.monotonic()
                 if left <= 0:
