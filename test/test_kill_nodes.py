@@ -14,6 +14,7 @@ classifier: 100) one node is killed. Expected, and asserted:
 
 from __future__ import annotations
 
+import re
 import signal
 import subprocess
 import sys
@@ -84,14 +85,26 @@ def listener():
 
 
 def _run_and_kill(
-    listener, tmp_path, victim: str, scenario: str, kill_after: int, over=None, until=None
+    listener,
+    tmp_path,
+    victim: str,
+    scenario: str,
+    kill_after: int,
+    over=None,
+    until=None,
+    stall: int = 0,
+    safe: int = 0,
 ):
-    """Kill ``victim`` after ``kill_after`` commands heard here; listen 3 wall s more, and
+    """Kill ``victim`` after ``kill_after`` commands heard here (``stall`` > 0: SIGSTOP it
+    instead, and SIGCONT once ``stall`` safe-state commands are heard). Listen 3 wall s
+    more, until ``safe`` safe-state commands are heard (or 20 wall s from the kill), and
     until the planner event ``until`` (if given) is heard or a command stamped 5 simulated
     s is (a loaded host can run the 7 processes at a few hundred samples per s, and can
     starve a node past its neighbours' wall-clock timeouts). The plant starts when the other
     nodes are up, so the classifier is heard from the first samples (it is not one of the
-    plant's ``min_subscribers``), and the kill waits until this listener has heard it too."""
+    plant's ``min_subscribers``), and the kill waits until this listener has heard it too.
+    Returns the kill's monotonic and system time, the commands heard before it, all the
+    commands heard, and every node's log."""
     ex, cmds, heard = listener
     overrides = {"mujoco_plant": {"duration": 0.0, "min_subscribers": 2}, **(over or {})}
     specs = load_graph(scenario, overrides, compose=False)  # each node its own process
@@ -112,13 +125,26 @@ def _run_and_kill(
             spin,
             f"{kill_after} commands and a classification",
         )
-        procs[victim].send_signal(signal.SIGKILL)
-        t_kill = time.monotonic()
+        procs[victim].send_signal(signal.SIGSTOP if stall else signal.SIGKILL)
+        t_kill, t_kill_wall = time.monotonic(), time.time()
         n_kill = len(cmds)
+        if stall:
+            ros.wait_for(
+                lambda: sum(np.all(tau == 0.0) for _, _, tau in cmds[n_kill:]) >= stall,
+                60.0,
+                spin,
+                f"{stall} safe-state commands",
+            )
+            procs[victim].send_signal(signal.SIGCONT)
+
+        def n_safe():
+            return sum(np.all(tau == 0.0) for _, _, tau in cmds[n_kill:])
+
         ros.wait_for(
             lambda: (
                 time.monotonic() > t_kill + 3.0
                 and (until is None or until in heard["events"] or cmds[-1][1] >= 5e9)
+                and (n_safe() >= safe or time.monotonic() > t_kill + 20.0)
             ),
             120.0,
             spin,
@@ -128,21 +154,31 @@ def _run_and_kill(
         for p in procs.values():
             ros.stop(p)
     logs = {n: p.log_path.read_text() for n, p in procs.items()}
-    return t_kill, n_kill, cmds, logs
+    return t_kill, t_kill_wall, n_kill, cmds, logs
+
+
+def _first_log_time(log: str, text: str) -> float:
+    """System time (s) of the first line of a node's log that holds ``text``."""
+    line = next(line for line in log.splitlines() if text in line)
+    return float(re.search(r"\[(\d+\.\d+)\]", line).group(1))
 
 
 @pytest.mark.parametrize("victim", ["momentum_observer", "reactive_planner"])
 def test_killing_an_upstream_node_brings_the_safe_state(listener, tmp_path, victim):
-    t_kill, n_kill, cmds, logs = _run_and_kill(listener, tmp_path, victim, "free_motion", 300)
+    t_kill, t_kill_wall, n_kill, cmds, logs = _run_and_kill(
+        listener, tmp_path, victim, "free_motion", 300, safe=101
+    )
     after = cmds[n_kill:]
     safe = [(t, s) for t, s, tau in after if np.all(tau == 0.0)]
     assert safe, f"no safe-state command after killing {victim}"
-    took = safe[0][0] - t_kill
-    print(f"{victim} killed: first safe command {took * 1e3:.0f} ms later")
-    # setpoint_timeout 0.5 s, plus the samples already in flight and a loaded host's delays
-    # (1.5 s seen in CI while other suites ran)
-    assert took < 0.5 + 1.5
+    heard = safe[0][0] - t_kill
+    took = _first_log_time(logs["impedance_controller"], "safe state") - t_kill_wall
+    print(f"{victim} killed: safe state {took * 1e3:.0f} ms later, heard {heard * 1e3:.0f} ms")
+    # setpoint_timeout 0.5 s, plus the samples already in flight and a loaded host's delays;
+    # the controller's own log line, not this listener's lag (1.5 s heard in CI)
+    assert took < 0.5 + 1.0
     # after the first timeout the controller answers at once: many safe samples, all zero
+    # (waiting a timeout for each, it would answer 40 in the 20 s the listener waits)
     t_first = safe[0][0]
     later = [tau for t, _, tau in after if t > t_first]
     assert len(later) > 100 and all(np.all(tau == 0.0) for tau in later)
@@ -153,7 +189,7 @@ def test_killing_an_upstream_node_brings_the_safe_state(listener, tmp_path, vict
 
 
 def test_killing_the_controller_brings_zero_torque(listener, tmp_path):
-    _t_kill, n_kill, cmds, logs = _run_and_kill(
+    *_, n_kill, cmds, logs = _run_and_kill(
         listener, tmp_path, "impedance_controller", "free_motion", 300
     )
     assert len(cmds) - n_kill < 5  # nothing commands any more
@@ -161,7 +197,7 @@ def test_killing_the_controller_brings_zero_torque(listener, tmp_path):
 
 
 def test_killing_the_classifier_degrades_to_retraction(listener, tmp_path):
-    _, _, _cmds, logs = _run_and_kill(
+    *_, logs = _run_and_kill(
         listener,
         tmp_path,
         "clamping_classifier",
@@ -177,3 +213,30 @@ def test_killing_the_classifier_degrades_to_retraction(listener, tmp_path):
     assert "degraded no classification: retraction only" in planner  # at the contact
     assert "reaction_start retraction" in planner
     assert "released" in planner, everything  # the contact ended: the graph did not stall
+
+
+def test_a_starved_observer_costs_the_safe_state_only_while_it_is_behind(listener, tmp_path):
+    """The observer stops (a starved host) at about 0.3 s simulated, before the contact.
+    The controller times out to the safe state, and the plant runs on with it; the
+    observer runs again after 100 such samples. The planner's first set-point is then
+    stamped behind, and the lockstep controller waits for set-points again. The contact at
+    0.79 s gets its reaction and is released as in an undisturbed run (sample 1295).
+    Before, the graph stayed in zero-g until the planner happened to catch up: released at
+    sample 3920 after a 0.8 s stall."""
+    *_, logs = _run_and_kill(
+        listener,
+        tmp_path,
+        "momentum_observer",
+        "platform_collision",
+        300,
+        until="released",
+        stall=100,
+    )
+    controller, planner = logs["impedance_controller"], logs["reactive_planner"]
+    everything = "\n".join(f"--- {n}\n{text}" for n, text in logs.items())
+    assert "lost the planner's set-points" in controller, everything
+    assert "waiting for them again" in controller, everything
+    released = re.search(r"sample (\d+): released", planner)
+    assert released, everything
+    print(f"observer stopped for 100 safe samples: released at sample {released.group(1)}")
+    assert int(released.group(1)) < 1500, everything

@@ -156,3 +156,21 @@ def test_lockstep_waits_again_for_a_planner_that_was_late(params):
         (s3, tau3) = commands(n)[-1]
         assert s3 == 3 * MS and np.abs(tau3).max() > 1.0
         assert [np.all(tau == 0.0) for _, tau in commands(n)] == [False, True, True, False]
+
+
+def test_lockstep_waits_again_for_a_planner_just_one_sample_late(params):
+    """The set-point of the sample just answered safe also counts as the planner back."""
+    with InProcessNode(ControllerNode) as n:
+        n.node.on_setpoint(sp(0))
+        n.node.on_joint_state(js(params, 0))
+        n.node.on_joint_state(js(params, 1))
+        s, q, qd, t = n.node.pending
+        n.node.pending = (s, q, qd, t - 1.0)
+        n.node.check_timeout()
+        n.node.on_setpoint(sp(1))  # sample 1 went safe a moment ago
+        assert not n.node.planner_lost
+        assert n.node.faults.counts.get("stale set-point ignored", 0) == 0
+        n.node.on_joint_state(js(params, 2))
+        assert len(commands(n)) == 2  # waits for set-point 2
+        n.node.on_setpoint(sp(2))
+        assert [s for s, _ in commands(n)] == [0, MS, 2 * MS]

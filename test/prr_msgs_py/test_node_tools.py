@@ -3,6 +3,7 @@
 import signal
 import subprocess
 import sys
+import threading
 import time
 
 import pytest
@@ -40,6 +41,8 @@ def test_a_stop_signal_inside_a_callback_ends_the_process_quietly(sig):
         stderr=subprocess.STDOUT,
         text=True,
     )
+    watchdog = threading.Timer(60.0, proc.kill)  # a child that never prints ends the read
+    watchdog.start()
     lines = []
     while "busy" not in lines:
         line = proc.stdout.readline()
@@ -51,6 +54,7 @@ def test_a_stop_signal_inside_a_callback_ends_the_process_quietly(sig):
     try:
         assert proc.wait(10.0) == 0
     finally:
+        watchdog.cancel()
         proc.kill()
     assert time.monotonic() - t < 2.0  # the callback, and a 0.2 s turn at most, then exit
     out = "\n".join(lines) + proc.stdout.read()

@@ -138,18 +138,18 @@ class ControllerNode(Node):
             self.faults("rejected set-point stamp", str(exc))
             return
         waiting = self.pending is not None and self.pending[0] == stamp
-        if self.sync == "lockstep" and stamp == self.last_js and not waiting:
-            return  # the planner answering a re-sent sample again: already commanded
-        if stamp < self.last_js and self.sync == "lockstep":
-            self.faults(
-                "stale set-point ignored", f"stamp {stamp} ns, sample {self.last_js} ns done"
-            )
+        if self.sync == "lockstep" and stamp <= self.last_js and not waiting:
             if self.planner_lost:  # alive but behind: wait for it again, so it can catch up
                 self.planner_lost = False
                 self.get_logger().info(
                     f"set-points back, {(self.last_js - stamp) / 1e6:.0f} ms of samples behind "
                     f"(stamp {stamp} ns): waiting for them again"
                 )
+            if stamp == self.last_js:
+                return  # the planner answering a re-sent sample again: already commanded
+            self.faults(
+                "stale set-point ignored", f"stamp {stamp} ns, sample {self.last_js} ns done"
+            )
             return
         try:
             _, x, xd, xdd, imp = convert.setpoint_from_msg(msg, frame_id=FRAME_WORLD)

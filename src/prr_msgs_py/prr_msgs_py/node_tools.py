@@ -6,6 +6,7 @@ from __future__ import annotations
 import os
 import signal
 import sys
+import threading
 import time
 from collections.abc import Callable
 
@@ -179,7 +180,7 @@ def spin_nodes(nodes: list[Node], executor: Executor | None = None) -> None:
     bus = intra.bus_of(nodes[0].context)
     if bus is not None:
         bus.attach(ex)
-    stopped = Future()  # done at a stop signal: a busy executor returns after its callback
+    stopped = Future()  # done after a stop signal
     _SPINNING.append(stopped)
     try:
         while ok(nodes[0].context):
@@ -232,13 +233,25 @@ _STOP: list[int] = []
 """The SIGINT / SIGTERM that asked this process to stop (see :func:`take_signals`)."""
 _SPINNING: list = []
 """The futures :func:`spin_nodes` spins on; a stop signal completes them."""
+_WAKE = threading.Event()
 
 
 def _on_stop_signal(signum: int, _frame) -> None:
+    # no lock the main thread may hold here (a Future's is held while it adds a callback)
     _STOP.append(signum)
-    for future in _SPINNING:
+    _WAKE.set()
+
+
+def _complete_spins() -> None:
+    _WAKE.wait()
+    for future in list(_SPINNING):
         if not future.done():
-            future.set_result(signum)
+            future.set_result(_STOP[0])  # a busy EventsExecutor returns after its callback
+
+
+def stop_signals() -> list[int]:
+    """The stop signals this process got so far (empty: none)."""
+    return list(_STOP)
 
 
 def take_signals() -> None:
@@ -254,6 +267,7 @@ def take_signals() -> None:
     """
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, _on_stop_signal)
+    threading.Thread(target=_complete_spins, name="prr_stop", daemon=True).start()
 
 
 def ok(context) -> bool:

@@ -367,11 +367,12 @@ def spin_then_drain(node, stop: list[int] | None = None) -> None:
     closes is ignored: the bag is finished either way (SIGKILL still stops it). ``stop``
     collects the signals (a test passes one in to stop at once).
     """
-    from prr_msgs_py.node_tools import make_executor
+    from prr_msgs_py.node_tools import make_executor, stop_signals
 
     stop = [] if stop is None else stop
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda signum, _frame: stop.append(signum))
+    stop.extend(stop_signals())  # one that came while the recorder was being built
     ex = make_executor(node.context)
     ex.add_node(node)
     try:
