@@ -133,17 +133,22 @@ def test_bad_parameters_refuse_to_start():
             pass
 
 
+def _lose_the_planner_at_sample_1(n, params) -> None:
+    """Sample 0 commanded; sample 1's set-point does not come in time: safe, planner lost."""
+    n.node.on_setpoint(sp(0))
+    n.node.on_joint_state(js(params, 0))
+    n.node.on_joint_state(js(params, 1))
+    s, q, qd, t = n.node.pending
+    n.node.pending = (s, q, qd, t - 1.0)
+    n.node.check_timeout()
+    assert n.node.planner_lost
+
+
 def test_lockstep_waits_again_for_a_planner_that_was_late(params):
     """A planner starved past the timeout comes back behind: its late set-points are
     ignored, but the next sample waits for its own instead of going safe at once."""
     with InProcessNode(ControllerNode) as n:
-        n.node.on_setpoint(sp(0))
-        n.node.on_joint_state(js(params, 0))
-        n.node.on_joint_state(js(params, 1))
-        s, q, qd, t = n.node.pending
-        n.node.pending = (s, q, qd, t - 1.0)
-        n.node.check_timeout()  # sample 1: no set-point in time
-        assert n.node.planner_lost
+        _lose_the_planner_at_sample_1(n, params)
         n.node.on_joint_state(js(params, 2))  # answered safe at once: the planner is lost
         assert [s for s, _ in commands(n)] == [0, MS, 2 * MS]
         n.node.on_setpoint(sp(1))  # the planner is back, a sample behind
@@ -161,12 +166,7 @@ def test_lockstep_waits_again_for_a_planner_that_was_late(params):
 def test_lockstep_waits_again_for_a_planner_just_one_sample_late(params):
     """The set-point of the sample just answered safe also counts as the planner back."""
     with InProcessNode(ControllerNode) as n:
-        n.node.on_setpoint(sp(0))
-        n.node.on_joint_state(js(params, 0))
-        n.node.on_joint_state(js(params, 1))
-        s, q, qd, t = n.node.pending
-        n.node.pending = (s, q, qd, t - 1.0)
-        n.node.check_timeout()
+        _lose_the_planner_at_sample_1(n, params)
         n.node.on_setpoint(sp(1))  # sample 1 went safe a moment ago
         assert not n.node.planner_lost
         assert n.node.faults.counts.get("stale set-point ignored", 0) == 0
