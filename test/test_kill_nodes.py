@@ -9,7 +9,9 @@ classifier: 100) one node is killed. Expected, and asserted:
   lost the observer's estimates;
 - controller killed: the plant applies zero torque within its lockstep timeout and says so;
 - classifier killed before the contact (strategy retraction + opening, which needs the
-  class): the planner degrades to retraction only, says so, and still reacts.
+  class): the planner degrades to retraction only, says so, and still reacts;
+- observer stopped (SIGSTOP) for 100 safe-state samples, then resumed: the lockstep
+  controller waits for the planner again, and the contact is released as undisturbed.
 """
 
 from __future__ import annotations
