@@ -225,7 +225,7 @@ def test_a_starved_observer_costs_the_safe_state_only_while_it_is_behind(listene
     0.79 s gets its reaction and is released as in an undisturbed run (sample 1295).
     Before, the graph stayed in zero-g until the planner happened to catch up: released at
     sample 3920 after a 0.8 s stall."""
-    *_, logs = _run_and_kill(
+    _, _, n_kill, cmds, logs = _run_and_kill(
         listener,
         tmp_path,
         "momentum_observer",
@@ -240,5 +240,9 @@ def test_a_starved_observer_costs_the_safe_state_only_while_it_is_behind(listene
     assert "waiting for them again" in controller, everything
     released = re.search(r"sample (\d+): released", planner)
     assert released, everything
-    print(f"observer stopped for 100 safe samples: released at sample {released.group(1)}")
+    zero_g = sum(np.all(tau == 0.0) for _, _, tau in cmds[n_kill:])
+    print(
+        f"observer stopped for 100 safe samples: {zero_g} in the safe state, released at "
+        f"sample {released.group(1)}"
+    )
     assert int(released.group(1)) < 1500, everything
