@@ -237,7 +237,7 @@ def test_a_stopping_recorder_takes_what_dds_had_delivered(tmp_path):
             pub.publish(convert.joint_state_to_msg(k * 1_000_000, zero, zero, zero))
         assert pub.wait_for_all_acked(Duration(seconds=10.0))
         assert sum(rec.counts.values()) == 0  # delivered to its reader, nothing taken yet
-        bag.spin_then_drain(rec, stop=[signal.SIGTERM])  # the signal came before any spin
+        bag.spin_then_drain(rec, stop_now=True)  # the signal came before any spin
         assert rec.counts == {topics.JOINT_STATES: n}
         rec.close()
     finally:

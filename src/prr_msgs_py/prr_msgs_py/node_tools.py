@@ -249,11 +249,6 @@ def _complete_spins() -> None:
             future.set_result(_STOP[0])  # a busy EventsExecutor returns after its callback
 
 
-def stop_signals() -> list[int]:
-    """The stop signals this process got so far (empty: none)."""
-    return list(_STOP)
-
-
 def take_signals() -> None:
     """Make SIGINT and SIGTERM end the spin loops between callbacks (main thread only).
 

@@ -26,7 +26,6 @@ import argparse
 import dataclasses
 import math
 import shutil
-import signal
 import struct
 import sys
 import time
@@ -356,27 +355,22 @@ DRAIN_S = 2.0
 """Wall s at most that a stopping recorder keeps taking what DDS had delivered."""
 
 
-def spin_then_drain(node, stop: list[int] | None = None) -> None:
+def spin_then_drain(node, stop_now: bool = False) -> None:
     """Spin the recorder until SIGINT or SIGTERM, then take what is still queued.
 
-    rclpy's own handlers would shut the context down at the signal, and with it the
-    subscriptions: whatever DDS had delivered but the recorder had not yet taken (a second
-    of samples when the host starves it) would be lost. So the signals only stop the spin
-    here; the recorder keeps taking until a turn of 50 ms brings nothing (at most
-    ``DRAIN_S``), and the bag is closed after that. A second signal while it drains or
-    closes is ignored: the bag is finished either way (SIGKILL still stops it). ``stop``
-    collects the signals (a test passes one in to stop at once).
+    The signals only end the spin (:func:`prr_msgs_py.node_tools.take_signals`); the
+    context and the subscriptions stay up. Whatever DDS had delivered but the recorder had
+    not yet taken (a second of samples when the host starves it) is then taken until a turn
+    of 50 ms brings nothing (at most ``DRAIN_S``), and the bag is closed after that. A
+    second signal while it drains or closes changes nothing: the bag is finished either way
+    (SIGKILL still stops it). ``stop_now``: drain at once, as after a signal (a test).
     """
-    from prr_msgs_py.node_tools import make_executor, stop_signals
+    from prr_msgs_py.node_tools import make_executor, ok
 
-    stop = [] if stop is None else stop
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda signum, _frame: stop.append(signum))
-    stop.extend(stop_signals())  # one that came while the recorder was being built
     ex = make_executor(node.context)
     ex.add_node(node)
     try:
-        while not stop and node.context.ok():
+        while not stop_now and ok(node.context):
             ex.spin_once(timeout_sec=0.1)
         end = time.monotonic() + DRAIN_S
         while node.context.ok() and time.monotonic() < end:
