@@ -132,21 +132,18 @@ def _run_and_kill(
         n_kill = len(cmds)
         if stall:
             ros.wait_for(
-                lambda: sum(np.all(tau == 0.0) for _, _, tau in cmds[n_kill:]) >= stall,
+                lambda: _safe_count(cmds[n_kill:]) >= stall,
                 60.0,
                 spin,
                 f"{stall} safe-state commands",
             )
             procs[victim].send_signal(signal.SIGCONT)
 
-        def n_safe():
-            return sum(np.all(tau == 0.0) for _, _, tau in cmds[n_kill:])
-
         ros.wait_for(
             lambda: (
                 time.monotonic() > t_kill + 3.0
                 and (until is None or until in heard["events"] or cmds[-1][1] >= 5e9)
-                and (n_safe() >= safe or time.monotonic() > t_kill + 20.0)
+                and (_safe_count(cmds[n_kill:]) >= safe or time.monotonic() > t_kill + 20.0)
             ),
             120.0,
             spin,
@@ -157,6 +154,11 @@ def _run_and_kill(
             ros.stop(p)
     logs = {n: p.log_path.read_text() for n, p in procs.items()}
     return t_kill, t_kill_wall, n_kill, cmds, logs
+
+
+def _safe_count(cmds) -> int:
+    """How many of these (time, stamp, torque) commands are the safe state (zero torque)."""
+    return sum(np.all(tau == 0.0) for _, _, tau in cmds)
 
 
 def _first_log_time(log: str, text: str) -> float:
@@ -240,7 +242,7 @@ def test_a_starved_observer_costs_the_safe_state_only_while_it_is_behind(listene
     assert "waiting for them again" in controller, everything
     released = re.search(r"sample (\d+): released", planner)
     assert released, everything
-    zero_g = sum(np.all(tau == 0.0) for _, _, tau in cmds[n_kill:])
+    zero_g = _safe_count(cmds[n_kill:])
     print(
         f"observer stopped for 100 safe samples: {zero_g} in the safe state, released at "
         f"sample {released.group(1)}"
