@@ -64,12 +64,13 @@ def record(
     n: int,
     sig: int,
     *flags: str,
-    settle: float = 0.0,
+    delivered: bool = False,
     stall: tuple[int, float] | None = None,
 ) -> tuple[list[float], float]:
     """Record ``n`` joint states (stamps 0..n-1 ms) published at RATE, then send ``sig``
-    ``settle`` wall s after the last one. ``stall = (k, s)`` stops the recorder (SIGSTOP)
-    at sample k for s wall seconds.
+    (``delivered``: once the recorder has acknowledged every one, else at once; a fixed
+    0.5 s was not enough on a starved host). ``stall = (k, s)`` stops the recorder
+    (SIGSTOP) at sample k for s wall seconds.
 
     Returns the wall time of every publish and of the signal.
     """
@@ -99,7 +100,8 @@ def record(
                 stopped_until = None
             pub.publish(convert.joint_state_to_msg(k * 1_000_000, zero + k * 1e-6, zero, zero))
             sent.append(time.monotonic())
-        time.sleep(settle)
+        if delivered:
+            assert pub.wait_for_all_acked(Duration(seconds=30.0)), "not all delivered"
         proc.send_signal(sig)
         t_sig = time.monotonic()
         proc.wait(30)
@@ -122,7 +124,7 @@ def samples(path: Path) -> list[int]:
 
 def test_sigterm_leaves_a_complete_bag_with_every_sample(publisher, tmp_path):
     out = tmp_path / "bag"
-    sent, _ = record(publisher, out, 1500, signal.SIGTERM, settle=0.5)  # all delivered
+    sent, _ = record(publisher, out, 1500, signal.SIGTERM, delivered=True)
     assert bag.is_closed(out)
     assert samples(out) == list(range(len(sent)))
     assert bag.main(["info", str(out)]) == 0
@@ -174,7 +176,9 @@ def test_killed_before_the_first_message_recovers_an_empty_bag_with_its_topics(t
 
 def test_recover_tolerates_a_file_cut_anywhere(publisher, tmp_path):
     whole = tmp_path / "whole"
-    sent, _ = record(publisher, whole, 600, signal.SIGTERM, "--flush-messages", "50", settle=0.5)
+    sent, _ = record(
+        publisher, whole, 600, signal.SIGTERM, "--flush-messages", "50", delivered=True
+    )
     full = samples(whole)
     assert full == list(range(len(sent)))
     data = bag.mcap_path(whole).read_bytes()
@@ -205,13 +209,13 @@ def test_stalled_recorder_loses_nothing_while_the_writer_holds_the_samples(
 ):
     out = tmp_path / "bag"
     pub = make_publisher(depth=2000)  # 2 s at 1 kHz
-    sent, _ = record(pub, out, 2500, signal.SIGTERM, settle=0.5, stall=STALL)
+    sent, _ = record(pub, out, 2500, signal.SIGTERM, delivered=True, stall=STALL)
     assert samples(out) == list(range(len(sent)))
 
 
 def test_stalled_recorder_loses_nothing_with_the_graphs_qos(publisher, tmp_path):
     out = tmp_path / "bag"
-    sent, _ = record(publisher, out, 2500, signal.SIGTERM, settle=0.5, stall=STALL)
+    sent, _ = record(publisher, out, 2500, signal.SIGTERM, delivered=True, stall=STALL)
     got = samples(out)
     assert got == list(range(len(sent))), f"{len(sent) - len(got)} samples lost"
 
