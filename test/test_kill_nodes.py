@@ -28,9 +28,12 @@ import rclpy
 from helpers import ros
 from rclpy.executors import SingleThreadedExecutor
 
+from prr_model.params import load_params
 from prr_msgs_py import convert, status, topics
 from prr_msgs_py.node_tools import UP_LINE
 from prr_sim.graph import executable_path, load_graph
+
+SAMPLE_NS = round(load_params().sample_time * 1e9)
 
 
 def _start(spec, log_dir):
@@ -176,11 +179,24 @@ def test_killing_an_upstream_node_brings_the_safe_state(listener, tmp_path, vict
     safe = [(t, s) for t, s, tau in after if np.all(tau == 0.0)]
     assert safe, f"no safe-state command after killing {victim}"
     heard = safe[0][0] - t_kill
-    took = _first_log_time(logs["impedance_controller"], "safe state") - t_kill_wall
-    print(f"{victim} killed: safe state {took * 1e3:.0f} ms later, heard {heard * 1e3:.0f} ms")
-    # setpoint_timeout 0.5 s, plus the samples already in flight and a loaded host's delays;
-    # the controller's own log line, not this listener's lag (1.5 s heard in CI)
-    assert took < 0.5 + 1.0
+    ctl = logs["impedance_controller"]
+    took = _first_log_time(ctl, "safe state") - t_kill_wall
+    waited = float(re.search(r"lost the planner's set-points: none for (\d+\.\d+) s", ctl)[1])
+    # in lockstep the plant steps only on a command: the robot runs on the set-points in
+    # flight (the planner works one sample ahead), then waits, however slow the host
+    ran_on = round((safe[0][1] - cmds[n_kill - 1][1]) / SAMPLE_NS) - 1
+    print(
+        f"{victim} killed: safe state {took * 1e3:.0f} ms later (the controller waited "
+        f"{waited * 1e3:.0f} ms for the set-point), heard {heard * 1e3:.0f} ms; "
+        f"{ran_on} samples commanded after the kill"
+    )
+    assert ran_on <= 3
+    assert 0.5 <= waited < 0.5 + 0.25  # setpoint_timeout, checked every 10 ms
+    # from the kill: the wait, plus up to 1 s before the sample reached the controller (1.5 s
+    # seen in CI and once here; the suspect is Fast DDS's 1 s health check of the dead
+    # reader's shared-memory port holding the plant's publish, README), plus a loaded host's
+    # delays. The controller's own log line, not this listener's lag.
+    assert took < 0.5 + 1.0 + 0.5
     # after the first timeout the controller answers at once: many safe samples, all zero
     # (waiting a timeout for each, it would answer 40 in the 20 s the listener waits)
     t_first = safe[0][0]

@@ -1,5 +1,7 @@
 """The impedance_controller node: sample pairing, safe state, rejected commands."""
 
+import re
+
 import numpy as np
 import pytest
 from helpers.ros import InProcessNode
@@ -174,3 +176,20 @@ def test_lockstep_waits_again_for_a_planner_just_one_sample_late(params):
         assert len(commands(n)) == 2  # waits for set-point 2
         n.node.on_setpoint(sp(2))
         assert [s for s, _ in commands(n)] == [0, MS, 2 * MS]
+
+
+def test_lost_planner_warning_gives_the_wait_it_measured(params, monkeypatch):
+    """The warning says how long the sample waited (the kill tests separate it from the
+    delay before the sample arrived), not the configured timeout."""
+    with InProcessNode(ControllerNode) as n:
+        said = []
+        monkeypatch.setattr(n.node.get_logger(), "warning", lambda msg, **_: said.append(msg))
+        n.node.on_setpoint(sp(0))
+        n.node.on_joint_state(js(params, 0))
+        n.node.on_joint_state(js(params, 1))
+        s, q, qd, t = n.node.pending
+        n.node.pending = (s, q, qd, t - 0.75)
+        n.node.check_timeout()
+        (line,) = [m for m in said if "lost the planner" in m]
+        waited = float(re.search(r"none for (\d+\.\d+) s at sample stamp 1000000 ns", line)[1])
+        assert 0.75 <= waited < 0.8

@@ -230,14 +230,15 @@ class ControllerNode(Node):
     def check_timeout(self) -> None:
         """Safe state for a sample whose set-point has not come in time."""
         limit = self.timeout if self.commanded else self.startup_timeout
-        if self.pending is not None and time.monotonic() - self.pending[3] > limit:
+        waited = 0.0 if self.pending is None else time.monotonic() - self.pending[3]
+        if waited > limit:
             stamp = self.pending[0]
             self.pending = None
             self.faults("no set-point in time: safe state", f"sample {stamp} ns")
             if self.commanded and not self.planner_lost:
                 self.planner_lost = True
                 self.get_logger().warning(
-                    f"lost the planner's set-points: none for {limit} s at sample stamp "
+                    f"lost the planner's set-points: none for {waited:.3f} s at sample stamp "
                     f"{stamp} ns; safe state (zero-g) until they are back"
                 )
             self.publish(stamp, None)
