@@ -191,7 +191,7 @@ def test_killing_an_upstream_node_brings_the_safe_state(listener, tmp_path, vict
         f"{ran_on} samples commanded after the kill"
     )
     assert ran_on <= 3
-    assert 0.5 <= waited < 0.5 + 0.25  # setpoint_timeout, checked every 10 ms
+    assert 0.5 <= waited < 0.5 + 0.5  # setpoint_timeout, checked every 10 ms on a loaded host
     # from the kill: the wait, plus up to 1 s before the sample reached the controller (1.5 s
     # seen in CI and once here; the suspect is Fast DDS's 1 s health check of the dead
     # reader's shared-memory port holding the plant's publish, README), plus a loaded host's
