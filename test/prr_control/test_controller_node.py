@@ -135,13 +135,14 @@ def test_bad_parameters_refuse_to_start():
             pass
 
 
-def _lose_the_planner_at_sample_1(n, params) -> None:
-    """Sample 0 commanded; sample 1's set-point does not come in time: safe, planner lost."""
+def _lose_the_planner_at_sample_1(n, params, waited: float = 1.0) -> None:
+    """Sample 0 commanded; sample 1's set-point does not come in time (``waited`` s since
+    its joint state): safe, planner lost."""
     n.node.on_setpoint(sp(0))
     n.node.on_joint_state(js(params, 0))
     n.node.on_joint_state(js(params, 1))
     s, q, qd, t = n.node.pending
-    n.node.pending = (s, q, qd, t - 1.0)
+    n.node.pending = (s, q, qd, t - waited)
     n.node.check_timeout()
     assert n.node.planner_lost
 
@@ -184,12 +185,7 @@ def test_lost_planner_warning_gives_the_wait_it_measured(params, monkeypatch):
     with InProcessNode(ControllerNode) as n:
         said = []
         monkeypatch.setattr(n.node.get_logger(), "warning", lambda msg, **_: said.append(msg))
-        n.node.on_setpoint(sp(0))
-        n.node.on_joint_state(js(params, 0))
-        n.node.on_joint_state(js(params, 1))
-        s, q, qd, t = n.node.pending
-        n.node.pending = (s, q, qd, t - 0.75)
-        n.node.check_timeout()
+        _lose_the_planner_at_sample_1(n, params, waited=0.75)
         (line,) = [m for m in said if "lost the planner" in m]
         waited = float(re.search(r"none for (\d+\.\d+) s at sample stamp 1000000 ns", line)[1])
         assert 0.75 <= waited < 0.8
