@@ -7,7 +7,11 @@ evaluator) with ``mujoco_plant.mode=realtime`` and ``impedance_controller.sync=l
 the demo scenario. The plant measures, per sample, the wall time from publishing the joint
 state to receiving the torque command stamped with that sample, and counts a deadline
 miss for each step taken without its own sample's command. ``--fifo P`` runs the
-``prr_loop`` container under SCHED_FIFO at priority P (graph.yaml ``fifo:``). Writes
+``prr_loop`` container under SCHED_FIFO at priority P (graph.yaml ``fifo:``).
+``--loop-only`` runs the ``prr_loop`` container alone (plant, controller, FTS evaluator):
+without a planner the controller answers every sample with the safe state, so this times
+the plant's in-process path to the controller and back without the estimation's load on
+the other core. Writes
 ``results/bench_realtime.json`` with the machine's state before and after
 (``bench/machine.py``).
 """
@@ -35,23 +39,29 @@ PATTERN = re.compile(
 )
 
 
-def graph_with_fifo(priority: int) -> str:
-    """The shipped graph.yaml with ``prr_loop`` under SCHED_FIFO at ``priority``."""
+def edited_graph(fifo: int, loop_only: bool) -> str:
+    """The shipped graph.yaml with ``prr_loop`` under SCHED_FIFO at ``fifo`` (if not 0),
+    and (``loop_only``) without the other containers and their nodes."""
     import yaml
 
     from prr_sim.graph import share_dir
 
     g = yaml.safe_load((share_dir("prr_sim") / "config" / "graph.yaml").read_text())
-    next(c for c in g["containers"] if c["name"] == "prr_loop")["fifo"] = priority
+    loop = next(c for c in g["containers"] if c["name"] == "prr_loop")
+    if fifo:
+        loop["fifo"] = fifo
+    if loop_only:
+        g["containers"] = [loop]
+        g["nodes"] = [n for n in g["nodes"] if n["executable"] in loop["nodes"]]
     path = Path(tempfile.mkdtemp(prefix="prr_rt_graph_")) / "graph.yaml"
     path.write_text(yaml.safe_dump(g))
     return str(path)
 
 
-def run(seconds: float, scenario: str, fifo: int = 0) -> dict:
+def run(seconds: float, scenario: str, fifo: int = 0, loop_only: bool = False) -> dict:
     """One real-time run; the plant's latency figures."""
     env = dict(os.environ, ROS_LOG_DIR=tempfile.mkdtemp(prefix="prr_rt_"))
-    graph = ["--graph", graph_with_fifo(fifo)] if fifo else []
+    graph = ["--graph", edited_graph(fifo, loop_only)] if fifo or loop_only else []
     out = subprocess.run(
         [
             sys.executable,
@@ -65,7 +75,7 @@ def run(seconds: float, scenario: str, fifo: int = 0) -> dict:
             "--set",
             "mujoco_plant.mode=realtime",
             "--set",
-            "mujoco_plant.min_subscribers=2",
+            f"mujoco_plant.min_subscribers={1 if loop_only else 2}",
             "--set",
             "impedance_controller.sync=latest",
         ],
@@ -93,16 +103,18 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--scenario", default="platform_collision")
     ap.add_argument("--fifo", type=int, default=0, help="SCHED_FIFO priority of prr_loop")
+    ap.add_argument("--loop-only", action="store_true", help="the prr_loop container alone")
     ap.add_argument("--out", type=Path, default=Path("results/bench_realtime.json"))
     a = ap.parse_args()
     before = calibrate()
-    runs = [run(a.seconds, a.scenario, a.fifo) for _ in range(a.repeats)]
+    runs = [run(a.seconds, a.scenario, a.fifo, a.loop_only) for _ in range(a.repeats)]
     keys = ("latency_p50_ms", "latency_p99_ms", "deadline_miss_percent")
     res = {
         "runs": runs,
         "median": {k: statistics.median(r[k] for r in runs) for k in keys},
         "scenario": a.scenario,
         "fifo": a.fifo,
+        "loop_only": a.loop_only,
         "machine": {"before": before, "after": calibrate()},
     }
     a.out.parent.mkdir(parents=True, exist_ok=True)

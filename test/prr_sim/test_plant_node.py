@@ -6,6 +6,7 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from helpers import ros
 from rclpy.executors import SingleThreadedExecutor
+from rclpy.serialization import deserialize_message
 
 from prr_model.kinematics import Kinematics
 from prr_msgs_py import convert, qos, stamps, topics
@@ -18,7 +19,7 @@ class Commander:
     def __init__(self, node, torque=(0.0, 0.0, 0.0)):
         self.node = node
         self.torque = np.asarray(torque, dtype=float)
-        self.states, self.clock, self.diag = [], [], []
+        self.states, self.clock, self.diag, self.poses = [], [], [], []
         self.silent_from = None
         self.silent_until = None
         self.nan_at = None
@@ -35,6 +36,14 @@ class Commander:
             topics.TOPIC_TYPES[topics.CLOCK], topics.CLOCK, self.on_clock, qos.CLOCK_QOS
         )
         node.create_subscription(DiagnosticArray, "/diagnostics", self.diag.append, 10)
+        # serialized, read after the run: the commander must keep up with the plant
+        node.create_subscription(
+            topics.TOPIC_TYPES[topics.GT_PLATFORM_POSE],
+            topics.GT_PLATFORM_POSE,
+            self.poses.append,
+            qos.STATE_QOS,
+            raw=True,
+        )
 
     def on_clock(self, msg):
         self.clock.append(stamps.stamp_to_ns(msg.clock))
@@ -178,3 +187,15 @@ def test_realtime_mode_holds_commands_and_times_out_to_zero_torque(ros_node):
     # the silent 300 steps, plus the start before the first command (longer on a loaded
     # machine: 480 seen), and some commanded steps in between
     assert 250 <= zero < 600  # and at least one step with the held command
+    # every sample's ground truth, once, also for the samples whose command never came
+    # (published at their deadline instead of with their command), and it is the pose of
+    # that sample's joint state (to MuJoCo's loop closure, ~1e-8; one sample is ~1e-4 here)
+    pose_type = topics.TOPIC_TYPES[topics.GT_PLATFORM_POSE]
+    poses = [convert.pose_from_msg(deserialize_message(b, pose_type)) for b in cmd.poses]
+    stamps_ = [s for s, _ in poses]
+    assert len(stamps_) == len(set(stamps_))
+    assert set(stamps_) == {s[0] for s in cmd.states}
+    assert max(stamps_) >= 599 * 1_000_000
+    kin, poses = Kinematics(_params()), dict(poses)
+    for stamp, q, _, _ in cmd.states:
+        np.testing.assert_allclose(poses[stamp], kin.pose_from_chains(q[:3], q[3:]), atol=1e-6)

@@ -15,7 +15,9 @@ Modes:
   valid command for ``command_timeout`` (wall s) means zero torque, logged. The plant
   measures the latency from publishing a joint state to receiving its command, and
   counts a deadline miss for every step taken without the command of its own sample
-  (the summary line and /diagnostics give p50/p99 and the share).
+  (the summary line and /diagnostics give p50/p99 and the share). A sample's ground truth
+  is published once its command is in (or at its deadline), so that in one process with
+  the controller its publishes and their deliveries do not come before the command.
 
 Bad commands (NaN, wrong size, wrong names, stale or future stamps) are rejected and
 counted, never applied. Torques are clipped to the torque limit.
@@ -88,7 +90,7 @@ class PlantNode(Node):
         self.seed = declare(
             self, "seed", -1, "realism random seed (-1: the scenario's)", -1, 2**31 - 1
         )
-        self.publish_ground_truth = declare(
+        self.with_ground_truth = declare(
             self, "publish_ground_truth", True, "publish ground-truth topics"
         )
         self.clock_period = declare(
@@ -195,8 +197,9 @@ class PlantNode(Node):
             if sent is not None and len(self.latencies) < self.latencies.maxlen:
                 self.latencies.append(now - sent)
 
-    def publish_sample(self, fill: bool = True) -> None:
-        """Publish clock, joint states and ground truth of the current sample.
+    def publish_sample(self, fill: bool = True, ground_truth: bool = True) -> None:
+        """Publish clock, joint states and (``ground_truth``) the ground truth of the
+        current sample.
 
         ``fill=False`` re-sends the messages of the sample without measuring again, so a
         re-send draws no new sensor noise.
@@ -207,25 +210,34 @@ class PlantNode(Node):
             stamps.clock_msg(ns, m["clock"])
             meas = self.plant.measure()
             m["js"] = wire.joint_state_to_raw(ns, meas.q, meas.qd, meas.tau)
-            if self.publish_ground_truth:
-                gt = self.plant.ground_truth()
-                m["pose"] = wire.pose_to_raw(ns, gt.pose)
-                m["twist"] = wire.twist_to_raw(ns, gt.twist)
-                w = np.zeros(6)
-                if gt.sensor is not None:
-                    w[:2] = gt.sensor.force
-                    w[5] = gt.sensor.torque
-                m["wrench"] = wire.wrench6_to_raw(ns, w)
         if self.plant.sample % self.clock_period == 0:
             self.pub_clock.publish(m["clock"])
         self.pub_js.publish(m["js"])
         if self.mode == "realtime":
             self._sent_wall[self.stamp_ns] = time.monotonic()
             self._sent_wall.pop(self.stamp_ns - 100 * self.dt_ns, None)
-        if self.publish_ground_truth:
-            self.pub_pose.publish(m["pose"])
-            self.pub_twist.publish(m["twist"])
-            self.pub_wrench.publish(m["wrench"])
+        if ground_truth:
+            self.publish_ground_truth(fill)
+
+    def publish_ground_truth(self, fill: bool = True) -> None:
+        """Publish the platform pose, twist and sensor wrench of the current sample (the
+        stored ones with ``fill=False``)."""
+        if not self.with_ground_truth:
+            return
+        m = self._msgs
+        if fill:
+            ns = self.stamp_ns
+            gt = self.plant.ground_truth()
+            m["pose"] = wire.pose_to_raw(ns, gt.pose)
+            m["twist"] = wire.twist_to_raw(ns, gt.twist)
+            w = np.zeros(6)
+            if gt.sensor is not None:
+                w[:2] = gt.sensor.force
+                w[5] = gt.sensor.torque
+            m["wrench"] = wire.wrench6_to_raw(ns, w)
+        self.pub_pose.publish(m["pose"])
+        self.pub_twist.publish(m["twist"])
+        self.pub_wrench.publish(m["wrench"])
 
     def _step(self, tau: np.ndarray | None) -> None:
         if tau is None:
@@ -339,14 +351,22 @@ class PlantNode(Node):
         dt = self.plant.dt
         if not self._wait_for_subscribers(time.monotonic()):
             return
-        self.publish_sample()
+        # the ground truth of a sample goes out once its command is in (or at its deadline):
+        # in one process with the controller its publishes would come first otherwise
+        self.publish_sample(ground_truth=False)
+        truth_due = True
         nxt = time.monotonic() + dt
         while ok(self.context) and not self.done():
             while True:  # drain incoming commands until the sample's deadline
+                if truth_due and self.latest_cmd_stamp == self.stamp_ns:
+                    self.publish_ground_truth()
+                    truth_due = False
                 left = nxt - time.monotonic()
                 if left <= 0:
                     break
                 ex.spin_once(timeout_sec=left)
+            if truth_due:
+                self.publish_ground_truth()
             fresh = time.monotonic() - self.latest_cmd_wall <= self.command_timeout
             if not fresh and not self._in_timeout:
                 self.get_logger().warning(
@@ -358,10 +378,13 @@ class PlantNode(Node):
             if self.latest_cmd_stamp != self.stamp_ns:
                 self.deadline_misses += 1  # the command of this sample is not here in time
             self._step(self.latest_cmd if fresh else None)
-            self.publish_sample()
+            self.publish_sample(ground_truth=False)
+            truth_due = True
             nxt += dt
             if time.monotonic() - nxt > 0.1:  # fell far behind: resynchronise, do not burst
                 nxt = time.monotonic() + dt
+        if truth_due:  # the last sample published
+            self.publish_ground_truth()
         self.get_logger().info(self.summary())
 
     def spin(self) -> None:
