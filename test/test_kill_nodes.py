@@ -25,15 +25,19 @@ import time
 import numpy as np
 import pytest
 import rclpy
+import yaml
 from helpers import ros
 from rclpy.executors import SingleThreadedExecutor
 
 from prr_model.params import load_params
 from prr_msgs_py import convert, status, topics
 from prr_msgs_py.node_tools import UP_LINE
-from prr_sim.graph import executable_path, load_graph
+from prr_sim.graph import executable_path, load_graph, share_dir
 
 SAMPLE_NS = round(load_params().sample_time * 1e9)
+SETPOINT_TIMEOUT = yaml.safe_load(
+    (share_dir("prr_control") / "config" / "impedance_controller.yaml").read_text()
+)["impedance_controller"]["ros__parameters"]["setpoint_timeout"]
 
 
 def _start(spec, log_dir):
@@ -181,28 +185,31 @@ def test_killing_an_upstream_node_brings_the_safe_state(listener, tmp_path, vict
     heard = safe[0][0] - t_kill
     ctl = logs["impedance_controller"]
     took = _first_log_time(ctl, "safe state") - t_kill_wall
-    waited = float(re.search(r"lost the planner's set-points: none for (\d+\.\d+) s", ctl)[1])
+    lost = re.search(r"lost the planner's set-points: none for (\d+\.\d+) s", ctl)
+    assert lost, f"the controller did not say it lost the planner:\n{ctl}"
+    waited = float(lost[1])
     # in lockstep the plant steps only on a command: the robot runs on the set-points in
-    # flight (the planner works one sample ahead), then waits, however slow the host
+    # flight (the planner works one sample ahead), then waits. Counted from the last command
+    # this listener had heard at the kill, so its lag adds to the 1 or 2 seen; a controller
+    # that went on with stale set-points would command hundreds.
     ran_on = round((safe[0][1] - cmds[n_kill - 1][1]) / SAMPLE_NS) - 1
     print(
-        f"{victim} killed: safe state {took * 1e3:.0f} ms later (the controller waited "
-        f"{waited * 1e3:.0f} ms for the set-point), heard {heard * 1e3:.0f} ms; "
+        f"{victim} killed: safe state {took * 1e3:.0f} ms later, of which the controller "
+        f"waited {waited * 1e3:.0f} ms for the set-point; heard {heard * 1e3:.0f} ms; "
         f"{ran_on} samples commanded after the kill"
     )
-    assert ran_on <= 3
-    assert 0.5 <= waited < 0.5 + 0.5  # setpoint_timeout, checked every 10 ms on a loaded host
-    # from the kill: the wait, plus up to 1 s before the sample reached the controller (1.5 s
-    # seen in CI and once here; the suspect is Fast DDS's 1 s health check of the dead
-    # reader's shared-memory port holding the plant's publish, README), plus a loaded host's
+    assert ran_on <= 20
+    assert SETPOINT_TIMEOUT <= waited < SETPOINT_TIMEOUT + 0.5  # checked every 10 ms
+    # before the sample reached the controller: up to 1 s (the whole took 1.5 s once in CI
+    # and once here; the suspect is Fast DDS's 1 s health check of the dead reader's
+    # shared-memory port holding the plant's publish, README), plus a loaded host's
     # delays. The controller's own log line, not this listener's lag.
-    assert took < 0.5 + 1.0 + 0.5
+    assert took - waited < 1.0 + 0.5
     # after the first timeout the controller answers at once: many safe samples, all zero
     # (waiting a timeout for each, it would answer 40 in the 20 s the listener waits)
     t_first = safe[0][0]
     later = [tau for t, _, tau in after if t > t_first]
     assert len(later) > 100 and all(np.all(tau == 0.0) for tau in later)
-    assert "lost the planner's set-points" in logs["impedance_controller"]
     if victim == "momentum_observer":
         assert "lost the observer's estimates" in logs["reactive_planner"]
         assert "lost the observer's estimates" in logs["clamping_classifier"]

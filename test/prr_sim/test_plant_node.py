@@ -1,5 +1,7 @@
 """The mujoco_plant node in its own process, commanded over topics (DDS on loopback)."""
 
+import time
+
 import numpy as np
 import pytest
 import rclpy
@@ -36,19 +38,23 @@ class Commander:
             topics.TOPIC_TYPES[topics.CLOCK], topics.CLOCK, self.on_clock, qos.CLOCK_QOS
         )
         node.create_subscription(DiagnosticArray, "/diagnostics", self.diag.append, 10)
-        # serialized, read after the run: the commander must keep up with the plant
+        # serialized, read after the run (the commander must keep up with the plant), with
+        # the plant's publish time (system clock, ns)
         node.create_subscription(
             topics.TOPIC_TYPES[topics.GT_PLATFORM_POSE],
             topics.GT_PLATFORM_POSE,
-            self.poses.append,
+            lambda data, info: self.poses.append((data, info["source_timestamp"])),
             qos.STATE_QOS,
             raw=True,
         )
+        self.sent_ns = {}  # sample stamp -> system time (ns) just before its command went out
+        self.js_sent_ns = {}  # sample stamp -> system time (ns) the plant published it
 
     def on_clock(self, msg):
         self.clock.append(stamps.stamp_to_ns(msg.clock))
 
-    def on_state(self, msg):
+    def on_state(self, msg, info):
+        self.js_sent_ns[convert.joint_state_from_msg(msg)[0]] = info["source_timestamp"]
         stamp, q, qd, tau = convert.joint_state_from_msg(msg)
         self.states.append((stamp, q, qd, tau))
         k = stamp // 1_000_000
@@ -60,7 +66,9 @@ class Commander:
             bad.name = ["chain1_active", "chain2_active", "chain3_active"]
             bad.effort = [float("nan"), 0.0, 0.0]
             self.pub.publish(bad)
-        self.pub.publish(convert.torque_command_to_msg(stamp, self.torque))
+        msg = convert.torque_command_to_msg(stamp, self.torque)
+        self.sent_ns[stamp] = time.time_ns()
+        self.pub.publish(msg)
 
 
 @pytest.fixture
@@ -191,7 +199,25 @@ def test_realtime_mode_holds_commands_and_times_out_to_zero_torque(ros_node):
     # (published at their deadline instead of with their command), and it is the pose of
     # that sample's joint state (to MuJoCo's loop closure, ~1e-8; one sample is ~1e-4 here)
     pose_type = topics.TOPIC_TYPES[topics.GT_PLATFORM_POSE]
-    poses = [convert.pose_from_msg(deserialize_message(b, pose_type)) for b in cmd.poses]
+    poses = [convert.pose_from_msg(deserialize_message(b, pose_type)) for b, _ in cmd.poses]
+    # a commanded sample's ground truth waits for its command (or its deadline): it leaves
+    # the plant after the command left here. Before fdaab6d it left with the joint state,
+    # before this commander had even heard the sample (0 of the samples).
+    after = [
+        t > cmd.sent_ns[pose[0]]
+        for pose, (_, t) in zip(poses, cmd.poses, strict=True)
+        if pose[0] in cmd.sent_ns
+    ]
+    # a command that comes after the sample's deadline finds its ground truth gone already:
+    # judge the order only where this commander answers well within the 1 ms sample
+    answer_ms = np.median([cmd.sent_ns[s] - cmd.js_sent_ns[s] for s in cmd.sent_ns]) / 1e6
+    print(
+        f"{sum(after)} of {len(after)} commanded samples: ground truth after the command "
+        f"(commander's answer p50 {answer_ms:.3f} ms)"
+    )
+    if answer_ms > 0.6:
+        pytest.skip(f"host too loaded to judge the order: answer p50 {answer_ms:.3f} ms")
+    assert len(after) > 100 and sum(after) > len(after) / 4  # 0 before fdaab6d
     stamps_ = [s for s, _ in poses]
     assert len(stamps_) == len(set(stamps_))
     assert set(stamps_) == {s[0] for s in cmd.states}

@@ -365,8 +365,9 @@ class PlantNode(Node):
                 if left <= 0:
                     break
                 ex.spin_once(timeout_sec=left)
-            if truth_due:
+            if truth_due:  # its command is late
                 self.publish_ground_truth()
+                truth_due = False
             fresh = time.monotonic() - self.latest_cmd_wall <= self.command_timeout
             if not fresh and not self._in_timeout:
                 self.get_logger().warning(
