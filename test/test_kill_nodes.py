@@ -168,6 +168,11 @@ def _safe_count(cmds) -> int:
     return sum(np.all(tau == 0.0) for _, _, tau in cmds)
 
 
+def _all_logs(logs: dict[str, str]) -> str:
+    """Every node's log, one after the other, for a failure message."""
+    return "\n".join(f"--- {n}\n{text}" for n, text in logs.items())
+
+
 def _first_log_time(log: str, text: str) -> float:
     """System time (s) of the first line of a node's log that holds ``text``."""
     line = next(line for line in log.splitlines() if text in line)
@@ -234,7 +239,7 @@ def test_killing_the_classifier_degrades_to_retraction(listener, tmp_path):
         until="released",  # at 1.295 s simulated when no node is starved
     )
     planner = logs["reactive_planner"]
-    everything = "\n".join(f"--- {n}\n{text}" for n, text in logs.items())
+    everything = _all_logs(logs)
     assert "lost the classifier's classifications" in planner  # said once, at once
     assert "structure opening unavailable: retraction only" in planner
     assert "degraded no classification: retraction only" in planner  # at the contact
@@ -260,7 +265,7 @@ def test_a_starved_observer_costs_the_safe_state_only_while_it_is_behind(listene
         stall=100,
     )
     controller, planner = logs["impedance_controller"], logs["reactive_planner"]
-    everything = "\n".join(f"--- {n}\n{text}" for n, text in logs.items())
+    everything = _all_logs(logs)
     assert "lost the planner's set-points" in controller, everything
     assert "waiting for them again" in controller, everything
     released = re.search(r"sample (\d+): released", planner)

@@ -54,8 +54,8 @@ class Commander:
         self.clock.append(stamps.stamp_to_ns(msg.clock))
 
     def on_state(self, msg, info):
-        self.js_sent_ns[convert.joint_state_from_msg(msg)[0]] = info["source_timestamp"]
         stamp, q, qd, tau = convert.joint_state_from_msg(msg)
+        self.js_sent_ns[stamp] = info["source_timestamp"]
         self.states.append((stamp, q, qd, tau))
         k = stamp // 1_000_000
         if self.silent_from is not None and self.silent_from <= k < self.silent_until:
@@ -200,13 +200,20 @@ def test_realtime_mode_holds_commands_and_times_out_to_zero_torque(ros_node):
     # that sample's joint state (to MuJoCo's loop closure, ~1e-8; one sample is ~1e-4 here)
     pose_type = topics.TOPIC_TYPES[topics.GT_PLATFORM_POSE]
     poses = [convert.pose_from_msg(deserialize_message(b, pose_type)) for b, _ in cmd.poses]
+    stamps_ = [s for s, _ in poses]
+    assert len(stamps_) == len(set(stamps_))
+    assert set(stamps_) == {s[0] for s in cmd.states}
+    assert max(stamps_) >= 599 * 1_000_000
+    kin, poses = Kinematics(_params()), dict(poses)
+    for stamp, q, _, _ in cmd.states:
+        np.testing.assert_allclose(poses[stamp], kin.pose_from_chains(q[:3], q[3:]), atol=1e-6)
     # a commanded sample's ground truth waits for its command (or its deadline): it leaves
     # the plant after the command left here. Before fdaab6d it left with the joint state,
     # before this commander had even heard the sample (0 of the samples).
     after = [
-        t > cmd.sent_ns[pose[0]]
-        for pose, (_, t) in zip(poses, cmd.poses, strict=True)
-        if pose[0] in cmd.sent_ns
+        t > cmd.sent_ns[stamp]
+        for stamp, (_, t) in zip(stamps_, cmd.poses, strict=True)
+        if stamp in cmd.sent_ns
     ]
     # a command that comes after the sample's deadline finds its ground truth gone already:
     # judge the order only where this commander answers well within the 1 ms sample
@@ -218,10 +225,3 @@ def test_realtime_mode_holds_commands_and_times_out_to_zero_torque(ros_node):
     if answer_ms > 0.6:
         pytest.skip(f"host too loaded to judge the order: answer p50 {answer_ms:.3f} ms")
     assert len(after) > 100 and sum(after) > len(after) / 4  # 0 before fdaab6d
-    stamps_ = [s for s, _ in poses]
-    assert len(stamps_) == len(set(stamps_))
-    assert set(stamps_) == {s[0] for s in cmd.states}
-    assert max(stamps_) >= 599 * 1_000_000
-    kin, poses = Kinematics(_params()), dict(poses)
-    for stamp, q, _, _ in cmd.states:
-        np.testing.assert_allclose(poses[stamp], kin.pose_from_chains(q[:3], q[3:]), atol=1e-6)

@@ -354,9 +354,9 @@ class PlantNode(Node):
         # the ground truth of a sample goes out once its command is in (or at its deadline):
         # in one process with the controller its publishes would come first otherwise
         self.publish_sample(ground_truth=False)
-        truth_due = True
         nxt = time.monotonic() + dt
         while ok(self.context) and not self.done():
+            truth_due = True
             while True:  # drain incoming commands until the sample's deadline
                 if truth_due and self.latest_cmd_stamp == self.stamp_ns:
                     self.publish_ground_truth()
@@ -367,7 +367,6 @@ class PlantNode(Node):
                 ex.spin_once(timeout_sec=left)
             if truth_due:  # its command is late
                 self.publish_ground_truth()
-                truth_due = False
             fresh = time.monotonic() - self.latest_cmd_wall <= self.command_timeout
             if not fresh and not self._in_timeout:
                 self.get_logger().warning(
@@ -380,12 +379,10 @@ class PlantNode(Node):
                 self.deadline_misses += 1  # the command of this sample is not here in time
             self._step(self.latest_cmd if fresh else None)
             self.publish_sample(ground_truth=False)
-            truth_due = True
             nxt += dt
             if time.monotonic() - nxt > 0.1:  # fell far behind: resynchronise, do not burst
                 nxt = time.monotonic() + dt
-        if truth_due:  # the last sample published
-            self.publish_ground_truth()
+        self.publish_ground_truth()  # of the last sample published
         self.get_logger().info(self.summary())
 
     def spin(self) -> None:
