@@ -30,7 +30,7 @@ from helpers import ros
 from rclpy.executors import SingleThreadedExecutor
 
 from prr_model.params import load_params
-from prr_msgs_py import convert, status, topics
+from prr_msgs_py import convert, status, topics, wire
 from prr_msgs_py.node_tools import UP_LINE
 from prr_sim.graph import executable_path, load_graph, share_dir
 
@@ -58,7 +58,9 @@ def listener():
     cmds: list[tuple[float, int, np.ndarray]] = []
     heard = {"classifications": 0, "events": []}
 
-    def on_classification(_msg):
+    # classifications counted and commands decoded the graph's fast way (raw bytes, the
+    # fixed layout), so that this listener keeps up with the graph it times
+    def on_classification(_data: bytes):
         heard["classifications"] += 1
 
     def on_event(msg):
@@ -76,10 +78,11 @@ def listener():
         topics.CLASSIFICATION,
         on_classification,
         topics.TOPIC_QOS[topics.CLASSIFICATION],
+        raw=True,
     )
 
-    def on_cmd(msg):
-        stamp, tau = convert.torque_command_from_msg(msg)
+    def on_cmd(data: bytes):
+        stamp, tau = convert.torque_command_from_msg(wire.TORQUE_COMMAND.message(data))
         cmds.append((time.monotonic(), stamp, tau))
 
     node.create_subscription(
@@ -87,6 +90,7 @@ def listener():
         topics.JOINT_COMMAND,
         on_cmd,
         topics.TOPIC_QOS[topics.JOINT_COMMAND],
+        raw=True,
     )
     yield ex, cmds, heard
     node.destroy_node()

@@ -197,10 +197,19 @@ def report(name: str, res: dict, err: np.ndarray) -> str:
     )
 
 
+AGE_P99 = 8
+"""Samples: the oldest command (p99) a stable loop applies, the lossy one included."""
+JITTER_S = 0.002
+"""The lossy run's delay jitter on each link (s)."""
+LOSSY_AGE = 2 * round(JITTER_S * 1e9 / DT_NS) + 1
+"""Samples the lossy links add to a command's age: the jitter each way, and one drop."""
+
+
 def host_keeps_real_time(res: dict) -> str:
-    """Why the undisturbed run shows the host cannot close a 1 kHz loop ('' if it can)."""
+    """Why the undisturbed run shows the host cannot close a 1 kHz loop with room for the
+    lossy links ('' if it can)."""
     s = res["summary"]
-    if s["overruns"] or s["command_age_p99"] is None or s["command_age_p99"] > 8:
+    if s["overruns"] or s["command_age_p99"] is None or s["command_age_p99"] > AGE_P99 - LOSSY_AGE:
         return (
             f"host too loaded for a 1 kHz real-time test: undisturbed run had overruns "
             f"{s['overruns']}, command age p99 {s['command_age_p99']} samples, round trip p50 "
@@ -216,7 +225,7 @@ def test_drop_and_jitter_keep_the_loop_stable(tmp_path):
     why = host_keeps_real_time(clean)
     if why:  # the control run failed: this host cannot tell a stable loop from a starved one
         pytest.skip(why)
-    lossy = run_loop(tmp_path / "lossy", 3.0, drop=0.05, jitter=0.002, seed=1)
+    lossy = run_loop(tmp_path / "lossy", 3.0, drop=0.05, jitter=JITTER_S, seed=1)
     e_lossy = tracking_error(lossy)
     print(report("5% drop, 2 ms jitter", lossy, e_lossy))
     s = lossy["summary"]
@@ -227,7 +236,7 @@ def test_drop_and_jitter_keep_the_loop_stable(tmp_path):
         assert s["steps"] == 3000 and s["overruns"] == 0
         assert trips_while_running(res) == []
         assert s["zero_torque_steps"] == 0, "the target's command timeout fired"
-        assert s["command_age_p99"] <= 8
+        assert s["command_age_p99"] <= AGE_P99
         assert err.size > 2900 and err.max() < 0.005
     assert e_lossy.max() < e_clean.max() + 0.002
     assert np.sqrt(np.mean(e_lossy**2)) < 2 * np.sqrt(np.mean(e_clean**2)) + 0.0005
