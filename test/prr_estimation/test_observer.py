@@ -16,7 +16,12 @@ F0 = 20.0 * np.array([np.cos(0.5), np.sin(0.5)])  # a 20 N push
 def slow_motion(params, realism, model=None):
     """The platform moving at 0.1 m/s on a line (friction is sliding, not sticking)."""
     model = model or params
-    s = variant(waypoints=[[0.1, 0.1, 0.0]], speed=0.1, start=[-0.1, -0.1, 0.0])
+    s = variant(
+        waypoints=[[0.1, 0.1, 0.0]],
+        speed=0.1,
+        start=[-0.1, -0.1, 0.0],
+        reaction={"strategy": "none"},
+    )
     return InProcessLoop(
         s,
         params,
@@ -103,3 +108,25 @@ def test_rejects_bad_input(params):
         obs.update(np.zeros(5), np.zeros(6), np.zeros(6))
     with pytest.raises(ValueError, match="gain"):
         MomentumObserver(params, gain=(20.0, -1.0, 20.0))
+
+
+def test_detection_residual_is_the_faster_filtered_estimate(params):
+    """At rest with a constant motor torque, the external wrench balances it: both residuals
+    converge to -F_m, the detection residual with two 200 1/s poles, the estimate with one
+    20 1/s pole; at the joints they read -tau."""
+    obs = MomentumObserver(params)
+    q = obs.kin.inverse(np.array([0.02, -0.03, 0.1]))
+    qv = np.concatenate([q.qa, q.qp])
+    tau = np.array([1.5, -0.7, 0.4])
+    out = obs.update(qv, np.zeros(6), np.zeros(6))
+    F_m = out.terms.J_qax.T @ tau
+    outs = [obs.update(qv, np.zeros(6), np.concatenate([tau, np.zeros(3)])) for _ in range(400)]
+    t = 10e-3
+    k = round(t / obs.dt)
+    slow = 1 - np.exp(-20.0 * t)
+    fast = 1 - (1 + 200.0 * t) * np.exp(-200.0 * t)
+    np.testing.assert_allclose(outs[k - 1].F_ext, -F_m * slow, rtol=0.03)
+    np.testing.assert_allclose(outs[k - 1].F_fast, -F_m * fast, rtol=0.05)
+    np.testing.assert_allclose(outs[-1].F_fast, -F_m, rtol=1e-6)
+    np.testing.assert_allclose(outs[-1].tau_fast, -tau, rtol=1e-6)
+    np.testing.assert_allclose(outs[-1].tau_ext, -tau * (1 - np.exp(-20.0 * 0.4)), rtol=1e-3)

@@ -14,6 +14,15 @@ direct kinematics of the measured joints, the twist from J_x,qa qa_dot, F_m from
 measured active torques. The model (``RobotParams``) may differ from the plant's.
 Output wrench F^_ext = (f_x N, f_y N, m_z N m): world axes, moment about the platform
 centre (frame ``platform_aligned``).
+
+A second residual of the same momentum, with the faster ``detection_gain`` (200 1/s by
+default), runs beside it for contact detection, followed by a first-order low-pass of
+``detection_filter`` (200 1/s): the encoder quantization enters a residual through the
+momentum with the full gain, and the filter takes most of it out again at 5 ms more lag.
+It is noisier than the 20 1/s estimate, which still feeds the classification and the
+line of action. Both are also given in
+joint space, tau^_ext = J_x,qa^T F^_ext at the active joints (N m), where a clamping of
+chain i is loud at joint i.
 """
 
 from __future__ import annotations
@@ -30,16 +39,25 @@ from prr_model.kinematics import Kinematics
 from prr_model.params import RobotParams
 
 DEFAULT_GAIN = (20.0, 20.0, 20.0)  # 1/s, the paper's 1 / (50 ms)
+DEFAULT_DETECTION_GAIN = (200.0, 200.0, 200.0)  # 1/s, the detection residual
+DEFAULT_DETECTION_FILTER = 200.0  # 1/s, its low-pass
 
 
 @dataclasses.dataclass
 class ObserverOutput:
-    """One sample's estimate: pose (m, m, rad), twist, external wrench, model terms."""
+    """One sample's estimate: pose (m, m, rad), twist, external wrench, model terms.
+
+    ``F_fast`` is the detection residual (N, N, N m, frame ``platform_aligned``),
+    ``tau_ext`` and ``tau_fast`` the two residuals at the active joints (N m).
+    """
 
     x: np.ndarray
     xd: np.ndarray
     F_ext: np.ndarray
     terms: ModelState
+    F_fast: np.ndarray
+    tau_ext: np.ndarray
+    tau_fast: np.ndarray
 
 
 class MomentumObserver:
@@ -50,19 +68,30 @@ class MomentumObserver:
         params: RobotParams,
         gain=DEFAULT_GAIN,
         dt: float | None = None,
+        detection_gain=DEFAULT_DETECTION_GAIN,
+        detection_filter: float = DEFAULT_DETECTION_FILTER,
         coulomb_eps: float = COULOMB_EPS,
         friction: bool = True,
         exact_discretization: bool = True,
     ):
         gain = np.asarray(gain, dtype=float)
-        if gain.shape != (3,) or not np.all(np.isfinite(gain)) or np.any(gain <= 0):
-            raise ValueError(f"observer gain must be 3 positive numbers (1/s), got {gain!r}")
+        fast = np.asarray(detection_gain, dtype=float)
+        for name, g in (("gain", gain), ("detection_gain", fast)):
+            if g.shape != (3,) or not np.all(np.isfinite(g)) or np.any(g <= 0):
+                raise ValueError(f"observer {name} must be 3 positive numbers (1/s), got {g!r}")
         self.dt = float(params.sample_time if dt is None else dt)
         if not self.dt > 0:
             raise ValueError(f"observer sample time must be positive, got {self.dt}")
+        if not (np.isfinite(detection_filter) and detection_filter > 0):
+            raise ValueError(
+                f"observer detection_filter must be positive (1/s), got {detection_filter}"
+            )
         self.gain = gain
+        self.detection_gain = fast
+        self._alpha = 1.0 - float(np.exp(-detection_filter * self.dt))
+        gains = np.stack([gain, fast])
         self.k_eff = (
-            (1.0 - np.exp(-gain * self.dt)) / self.dt if exact_discretization else gain.copy()
+            (1.0 - np.exp(-gains * self.dt)) / self.dt if exact_discretization else gains.copy()
         )
         self.kin = Kinematics(params)
         self.model = FastModel(params, coulomb_eps=coulomb_eps, friction=friction)
@@ -77,9 +106,10 @@ class MomentumObserver:
     def reset(self) -> None:
         """Forget the past: the next update starts a new integration (F^ = 0)."""
         self._x: np.ndarray | None = None
-        self._integral = np.zeros(3)
+        self._integral = np.zeros((2, 3))
         self._p0 = np.zeros(3)
-        self._F = np.zeros(3)
+        self._F = np.zeros((2, 3))
+        self._F_det = np.zeros(3)
         self._beta = np.zeros(3)
         self._JT: np.ndarray | None = None
         self.samples = 0
@@ -87,7 +117,7 @@ class MomentumObserver:
     @property
     def estimate(self) -> np.ndarray:
         """The latest F^_ext (3,)."""
-        return self._F.copy()
+        return self._F[0].copy()
 
     def update(self, q, qd, tau) -> ObserverOutput:
         """Advance one sample with measured angles (6,), rates (6,), torques (6 or 3,)."""
@@ -108,21 +138,35 @@ class MomentumObserver:
         )  # fmt: skip
         self._x = t.x
         self.samples += 1
-        return ObserverOutput(x=t.x, xd=t.xd, F_ext=self._F.copy(), terms=t)
+        self._F_det += self._alpha * (self._F[1] - self._F_det)
+        F = np.stack([self._F[0], self._F_det])
+        tau_ext = np.linalg.solve(self._JT, F.T).T  # J_qa,x^T tau = F
+        return ObserverOutput(
+            x=t.x,
+            xd=t.xd,
+            F_ext=self._F[0].copy(),
+            terms=t,
+            F_fast=self._F_det.copy(),
+            tau_ext=tau_ext[0],
+            tau_fast=tau_ext[1],
+        )
 
 
 @numba.njit(cache=True)
 def _advance(M, C, g, fr, J, xd, tau, first, dt, k_eff, JT, beta, integral, p0, F):
-    """One observer sample in place: JT, beta, integral, p0 and F are the state."""
+    """One observer sample in place: JT, beta, integral (2, 3), p0 and F (2, 3) are the
+    state; row 0 is the estimate, row 1 the detection residual (gains k_eff (2, 3))."""
     p = M @ xd
     beta_new = g + fr - C.T @ xd
     JT_new = J[:, 0, :].T.copy()
     if first:
         p0[:] = p
-        F[:] = 0.0
+        F[:, :] = 0.0
     else:
         F_m = 0.5 * (JT_new + JT) @ tau[:3]
-        integral += dt * (F_m - 0.5 * (beta_new + beta) + F)
-        F[:] = k_eff * (p - p0 - integral)
+        drive = F_m - 0.5 * (beta_new + beta)
+        for r in range(2):
+            integral[r] += dt * (drive + F[r])
+            F[r] = k_eff[r] * (p - p0 - integral[r])
     JT[:] = JT_new
     beta[:] = beta_new

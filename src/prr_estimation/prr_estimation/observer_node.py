@@ -1,8 +1,10 @@
 """ROS node ``momentum_observer``: platform pose, twist and F^_ext from joint states.
 
 For every joint-state sample k it publishes ``EST_PLATFORM_POSE`` (world),
-``EST_PLATFORM_TWIST`` (world) and ``EST_EXTERNAL_WRENCH`` (``platform_aligned``: force in
-world axes, moment about the platform centre), all stamped k. Duplicate, stale or
+``EST_PLATFORM_TWIST`` (world), ``EST_EXTERNAL_WRENCH`` (``platform_aligned``: force in
+world axes, moment about the platform centre) and the detection residual on
+``EST_DETECTION_WRENCH`` (``platform_aligned``) and ``EST_DETECTION_JOINT_TORQUE`` (active
+joints), all stamped k. Duplicate, stale or
 out-of-order samples are ignored and counted; invalid ones (NaN, wrong size or names,
 outside the workspace) are rejected, counted and produce no output.
 """
@@ -26,7 +28,12 @@ from prr_msgs_py.node_tools import (
     subscription,
 )
 
-from .observer import DEFAULT_GAIN, MomentumObserver
+from .observer import (
+    DEFAULT_DETECTION_FILTER,
+    DEFAULT_DETECTION_GAIN,
+    DEFAULT_GAIN,
+    MomentumObserver,
+)
 
 
 class ObserverNode(Node):
@@ -37,6 +44,22 @@ class ObserverNode(Node):
         gain = declare(
             self, "gain", list(DEFAULT_GAIN), "observer gain K_o per axis (1/s)", 0.1, 1000.0
         )
+        det_gain = declare(
+            self,
+            "detection_gain",
+            list(DEFAULT_DETECTION_GAIN),
+            "gain of the detection residual per axis (1/s)",
+            0.1,
+            1000.0,
+        )
+        det_filter = declare(
+            self,
+            "detection_filter",
+            DEFAULT_DETECTION_FILTER,
+            "low-pass of the detection residual (1/s)",
+            0.1,
+            1000.0,
+        )
         eps = declare(
             self, "coulomb_eps", COULOMB_EPS, "Coulomb smoothing velocity (rad/s)", 1e-6, 10.0
         )
@@ -46,15 +69,24 @@ class ObserverNode(Node):
             params = load_params(path or None)
         except (OSError, ValueError, KeyError, TypeError, yaml.YAMLError) as exc:
             raise ParameterError(f"parameter 'robot_params': {exc}") from exc
-        self.observer = MomentumObserver(params, gain=gain, coulomb_eps=eps, friction=friction)
+        self.observer = MomentumObserver(
+            params,
+            gain=gain,
+            coulomb_eps=eps,
+            friction=friction,
+            detection_gain=det_gain,
+            detection_filter=det_filter,
+        )
         self.observer.warm_up()  # before the first sample, not during it
         self.faults = FaultCounter(self.get_logger())
         self.last_stamp = -1
         self.pub_pose = publisher(self, topics.EST_PLATFORM_POSE)
         self.pub_twist = publisher(self, topics.EST_PLATFORM_TWIST)
         self.pub_wrench = publisher(self, topics.EST_EXTERNAL_WRENCH)
+        self.pub_wrench_fast = publisher(self, topics.EST_DETECTION_WRENCH)
+        self.pub_tau_fast = publisher(self, topics.EST_DETECTION_JOINT_TORQUE)
         subscription(self, topics.JOINT_STATES, self.on_joint_state, raw=True)
-        self._out: tuple[bytes, bytes, bytes] | None = None  # the last sample's, serialized
+        self._out: tuple[bytes, ...] | None = None  # the last sample's, serialized
         self.get_logger().info(f"gain {gain} 1/s, model {params.source}; output delay 0 samples")
 
     def on_joint_state(self, data: bytes) -> None:
@@ -82,16 +114,20 @@ class ObserverNode(Node):
             wire.pose_to_raw(stamp, out.x),
             wire.twist_to_raw(stamp, out.xd),
             wire.wrench_to_raw(stamp, out.F_ext),
+            wire.wrench_to_raw(stamp, out.F_fast),
+            wire.torque_command_to_raw(stamp, out.tau_fast),
         )
         self._publish()
 
     def _publish(self) -> None:
         if self._out is None:
             return
-        pose, twist, wrench = self._out
+        pose, twist, wrench, wrench_fast, tau_fast = self._out
         self.pub_pose.publish(pose)
         self.pub_twist.publish(twist)
         self.pub_wrench.publish(wrench)
+        self.pub_wrench_fast.publish(wrench_fast)
+        self.pub_tau_fast.publish(tau_fast)
 
 
 def main(args=None) -> int:

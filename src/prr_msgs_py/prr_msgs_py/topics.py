@@ -15,6 +15,10 @@ Stamps are simulated time; all quantities are SI (m, rad, s, N, N m).
 - ``EST_PLATFORM_TWIST`` (geometry_msgs/TwistStamped, world): estimated platform twist.
 - ``EST_EXTERNAL_WRENCH`` (geometry_msgs/WrenchStamped, platform_aligned): estimated external
   wrench ``F^_ext = (f_x, f_y, m_z)``.
+- ``EST_DETECTION_WRENCH`` (geometry_msgs/WrenchStamped, platform_aligned): the observer's
+  detection residual F^_fast (faster and noisier than ``EST_EXTERNAL_WRENCH``).
+- ``EST_DETECTION_JOINT_TORQUE`` (sensor_msgs/JointState): name = ``ACTIVE_JOINT_NAMES``,
+  effort [N m] only: the detection residual at the active joints, tau^_fast.
 - ``DESIRED_TRAJECTORY`` (trajectory_msgs/MultiDOFJointTrajectory, world): one point holding
   the desired platform pose, twist and acceleration at the header stamp, and a second joint
   ``impedance`` with the controller mode, stiffness and damping ratio (see ``convert``).
@@ -45,6 +49,8 @@ GT_CONTACT_WRENCH = "/prr/ground_truth/contact_wrench"
 EST_PLATFORM_POSE = "/prr/estimation/platform_pose"
 EST_PLATFORM_TWIST = "/prr/estimation/platform_twist"
 EST_EXTERNAL_WRENCH = "/prr/estimation/external_wrench"
+EST_DETECTION_WRENCH = "/prr/estimation/detection_wrench"
+EST_DETECTION_JOINT_TORQUE = "/prr/estimation/detection_joint_torque"
 DESIRED_TRAJECTORY = "/prr/planner/desired_trajectory"
 CLASSIFICATION = "/prr/reaction/classification"
 PLANNER_EVENTS = "/prr/planner/events"
@@ -61,6 +67,8 @@ TOPIC_TYPES: dict[str, type] = {
     EST_PLATFORM_POSE: PoseStamped,
     EST_PLATFORM_TWIST: TwistStamped,
     EST_EXTERNAL_WRENCH: WrenchStamped,
+    EST_DETECTION_WRENCH: WrenchStamped,
+    EST_DETECTION_JOINT_TORQUE: JointState,
     DESIRED_TRAJECTORY: MultiDOFJointTrajectory,
     CLASSIFICATION: DiagnosticArray,
     PLANNER_EVENTS: DiagnosticArray,
@@ -77,6 +85,8 @@ TOPIC_QOS: dict[str, QoSProfile] = {
     EST_PLATFORM_POSE: STATE_QOS,
     EST_PLATFORM_TWIST: STATE_QOS,
     EST_EXTERNAL_WRENCH: STATE_QOS,
+    EST_DETECTION_WRENCH: STATE_QOS,
+    EST_DETECTION_JOINT_TORQUE: STATE_QOS,
     DESIRED_TRAJECTORY: COMMAND_QOS,
     CLASSIFICATION: STATE_QOS,
     PLANNER_EVENTS: EVENT_QOS,

@@ -365,5 +365,13 @@ ESTIMATES = {
         topics.EST_EXTERNAL_WRENCH,
         reader(WRENCH, convert.wrench_from_msg, frame_id=FRAME_PLATFORM_ALIGNED),
     ),
+    "wrench_fast": (
+        topics.EST_DETECTION_WRENCH,
+        reader(WRENCH, convert.wrench_from_msg, frame_id=FRAME_PLATFORM_ALIGNED),
+    ),
+    "tau_fast": (
+        topics.EST_DETECTION_JOINT_TORQUE,
+        reader(TORQUE_COMMAND, convert.torque_command_from_msg),
+    ),
 }
 """The observer's outputs by kind: (topic, bytes -> (stamp_ns, value)) with their frames."""

@@ -15,6 +15,18 @@ reactive_planner:
     gamma_deg: 5.0                     # structure opening angle |gamma|
     reaction_stiffness: [2000.0, 2000.0, 85.0]   # K~ during and after a reaction
     release: [3.0, 3.0, 0.3]           # force below this for `dwell` s ends the hold
-    dwell: 0.3                         # s
+    dwell: 0.3                         # s quiet before the hold is released
+    escalation_time: 0.03              # s a contact may last after a reaction step before the next
+    max_escalations: 6                 # ladder steps per contact: retraction, opening, zero-g, ...
+    min_opening_deg: 0.5               # least elbow opening of structure opening, else + retraction
+    onset_lookback: 0.05               # s before detection: the onset pose (SO's translation target)
+    max_lead: 0.005                    # m the task set-point may lead the measured pose
+    detection_mode: residual           # residual (ours) | per_axis (the paper's eps_r on F^_ext)
+    detection_wrench: [5.1, 3.56, 0.46]      # thresholds of the detection residual (N, N, N m)
+    detection_joint: [1.16, 1.34, 1.48]      # ... at the active joints (N m)
+    detection_speed_gain: 0.0          # threshold growth per m/s of platform speed
+    detection_accel_gain: 0.1          # threshold growth per m/s^2 of desired acceleration
+    detection_accel_memory: 0.03       # s the acceleration envelope decays with
+    detection_release_ratio: 0.5       # quiet below this fraction of the thresholds
     classifier_timeout: 0.2            # wall s to wait for a needed classification
     input_timeout: 0.5         # wall s without estimates before saying the observer is lost

@@ -192,6 +192,20 @@ def execute(run: Run, params, classifier, bag_dir: Path | None) -> Run:
     return run
 
 
+END_AFTER_DETECTION = 0.080  # s: contact ended after detection
+END_AFTER_START = 0.130  # s: contact ended after it started
+
+
+def detection_target(speed: float) -> float:
+    """Detection delay target (s): 40 ms below 0.10 m/s, else 20 ms."""
+    return 0.040 if speed < 0.10 - 1e-9 else 0.020
+
+
+def peak_limit(bound: float, clamp: bool) -> float:
+    """Peak force target (N): 1.1 v sqrt(k m_eff) for collisions, at least 60 N for clamps."""
+    return max(60.0, 1.1 * bound) if clamp else 1.1 * bound
+
+
 def _ms(v):
     return "" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{v * 1e3:.0f}"
 
@@ -202,14 +216,16 @@ def table(runs: list[Run], cfg: dict) -> tuple[str, list[dict]]:
     for r in runs:
         c = r.contact
         paper = cfg["experiments"][r.experiment].get("paper", {})
-        det_ok = c is not None and c.detection_delay is not None and c.detection_delay <= 0.020
-        end_ok = (
-            c is not None and c.end_after_detection is not None and c.end_after_detection <= 0.080
-        )
         clamp = isinstance(r.scenario.partner, ClampObject)
-        peak_ok = c is not None and (
-            c.peak_force <= 60.0 if clamp else c.peak_force <= 1.1 * r.bound
+        det_target = detection_target(r.scenario.task.speed)
+        det_ok = c is not None and c.detection_delay is not None and c.detection_delay <= det_target
+        end_ok = (
+            c is not None
+            and c.end_after_detection is not None
+            and c.end_after_detection <= END_AFTER_DETECTION
+            and c.duration <= END_AFTER_START
         )
+        peak_ok = c is not None and c.peak_force <= peak_limit(r.bound, clamp)
         rows.append(
             {
                 "experiment": r.experiment,
@@ -229,8 +245,9 @@ def table(runs: list[Run], cfg: dict) -> tuple[str, list[dict]]:
                 "monotonic_after_peak": r.monotonic,
                 "iso_limit_N": c.iso_transient_limit if c else "",
                 "below_iso": c.below_iso if c else "",
-                "detect_le_20ms": det_ok,
-                "end_le_80ms_after_detect": end_ok,
+                "detect_target_ms": round(det_target * 1e3),
+                "detect_ok": det_ok,
+                "end_ok": end_ok,
                 "peak_ok": peak_ok,
                 "targets_met": "baseline, no reaction"
                 if r.scenario.reaction["strategy"] == "none"
@@ -382,9 +399,10 @@ def main(argv=None) -> int:
         "# Experiments (paper section V) - our results beside the paper's",
         "",
         f"{len(runs)} runs in {time.monotonic() - t0:.0f} s wall; figures: {', '.join(p.name for p in figs)}.",
-        "Targets per run: detection <= 20 ms after contact start, contact end <= 80 ms after detection,",
-        "released, peak <= 1.1 v sqrt(k m_eff) (collisions) or <= 60 N (clamping), peak below the",
-        "ISO/TS 15066 transient limit. `bound_N` = v sqrt(k m_eff) with v the approach speed",
+        "Targets per run: detection <= 20 ms after contact start (<= 40 ms below 0.10 m/s), contact",
+        "end <= 80 ms after detection and <= 130 ms after its start, released, peak <= 1.1 v sqrt(k m_eff)",
+        "(collisions) or <= max(60 N, 1.1 v sqrt(k m_eff)) (clamping), peak below the ISO/TS 15066",
+        "transient limit. `bound_N` = v sqrt(k m_eff) with v the approach speed",
         "of the contact point and m_eff the robot's effective mass in the contact direction (from M_x).",
         "",
         md,

@@ -86,7 +86,9 @@ class InProcessLoop:
         """One sample; returns (measurement, observer output, control output)."""
         meas = self.plant.measure()
         obs = self.observer.update(meas.q, meas.qd, meas.tau)
-        nxt = self.planner.step(self.k, obs.F_ext, obs.x, obs.xd, self.classification)
+        nxt = self.planner.step(
+            self.k, obs.F_ext, obs.x, obs.xd, self.classification, obs.F_fast, obs.tau_fast
+        )
         if self.classifier is not None:
             self.classification = self.classifier.classify(self.k, obs.F_ext, obs.x, meas.q)
         sp = self.setpoint

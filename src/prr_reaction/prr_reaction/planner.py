@@ -1,28 +1,45 @@
 """Reactive motion planner (paper Alg. 1), pure core.
 
 The planner runs once per sample k on the observer's estimate of sample k (pose x,
-twist, F^_ext) and plans the set-point of sample k + 1: a fixed delay of one sample, the
-same in lockstep and in real time. The classification it uses is the classifier's output
-for sample k - 1 (one more sample of fixed delay), so the classifier never sits on the
-planner's path.
+twist, F^_ext and the detection residuals) and plans the set-point of sample k + 1: a
+fixed delay of one sample, the same in lockstep and in real time. The classification it
+uses is the classifier's output for sample k - 1 (one more sample of fixed delay), so the
+classifier never sits on the planner's path.
 
-Alg. 1 with the strategies of the paper's experiments:
+Alg. 1 runs on every sample, in every phase. "Contact" is the eps_r test of
+:mod:`prr_reaction.detection` (the paper's per-axis test on F^_ext, or ours on the
+detection residuals):
 
-- ``|F^_j| >= eps_g,j`` on any axis: zero-g (F_m = g_x, x_d = x, xdot_d = 0), lines 1-3.
-- else ``|F^_j| >= eps_r,j``: the reaction of the strategy, lines 4-21:
-  ``retraction`` (RM, x~_t = x_t + d_react n_f, eq. 15), ``structure_opening`` (SO,
-  x~_r = x_r - sgn(dq_p,i/dx_r) |gamma|, eq. 20, for a classified clamping at chain i),
-  ``retraction_opening`` (RM+SO), ``zero_g`` (ZG), ``none``, and
-  ``retraction_measured``: RM planned from the measured pose and twist instead of the
-  desired one (the paper's named future work). The reaction trajectory is jerk-limited
-  (ruckig) and runs with the reaction stiffness K~.
-- else: follow the task (line 23).
+- ``|F^_j| >= eps_g,j`` on any axis: zero-g (F_m = g_x, x_d = x, xdot_d = 0), lines 1-3,
+  once per contact.
+- else a new contact: the reaction of the strategy, lines 4-21: ``retraction`` (RM,
+  x~_t = x_t + d_react n_f, eq. 15, planned from the desired state as the paper does),
+  ``structure_opening`` (SO, x~_r = x_r - sgn(dq_p,i/dx_r) |gamma|, eq. 20, for a
+  classified clamping at chain i), ``retraction_opening`` (RM+SO), ``zero_g`` (ZG),
+  ``none``, and ``retraction_measured``: RM planned from the measured pose and twist (the
+  paper's named future work). Reaction trajectories are jerk-limited (ruckig) and run
+  with the reaction stiffness K~.
+- a contact that is still there ``escalation_time`` s after the last reaction step, in
+  any phase, gets the next step of the ladder: a retraction from the measured pose along
+  the current line of action, then more opening (a retraction where opening cannot act),
+  then zero-g, then again from the start, ``max_escalations`` steps at most.
+- else: follow the task (line 23), or hold.
 
-After a reaction the robot holds the reaction pose until the force has stayed below the
-release threshold for the dwell time, then waits for :meth:`ReactivePlanner.resume`
-before it continues the task from where it is. A classified collision, an unknown chain
-or a missing classifier all fall back to retraction; a misclassification can at worst
-lead to zero-g through eps_g.
+Structure opening acts only where it opens: the elbow of the clamped chain turns by
+|dq_p,i/dx_r| |gamma|; below ``min_opening`` the retraction is added, with an event. The
+translation target of SO alone is the measured pose at the contact's onset, taken
+``onset_lookback`` s before detection, where the contact force was still zero: a hold
+at the pose of detection would squeeze again.
+
+A hold is released once the detector has been quiet for ``dwell`` s and the hold pose
+lies outside where the contact began: not deeper than the onset pose along the contact
+wrench, F^ . (x_hold - x_onset) >= 0, to first order of the partner's penetration. Then
+the planner waits for :meth:`ReactivePlanner.resume` and continues the task from where it
+is. Before a detection, the task set-point may lead the measured pose by at most
+``max_lead`` (m): the part of a collision's force that the impedance adds while the task
+runs on into the obstacle is bounded by K max_lead (not with strategy ``none``, the
+baseline without any safety). A classified collision, an unknown
+chain or a missing classifier fall back to retraction.
 """
 
 from __future__ import annotations
@@ -37,6 +54,7 @@ from prr_control.impedance import NOMINAL_STIFFNESS, Impedance, Mode
 from prr_model.kinematics import Kinematics
 
 from . import features
+from .detection import ContactDetector, Detection, DetectionConfig
 from .features import direction
 from .trajectory import Limits, Segment, TaskTrajectory
 
@@ -59,6 +77,8 @@ class Phase(enum.Enum):
     HOLDING = "holding"
     WAIT_RESUME = "wait_resume"
 
+
+DEFAULT_DETECTION = DetectionConfig()
 
 REACTION_LIMITS = Limits(
     speed=0.5,
@@ -83,6 +103,12 @@ class ReactionConfig:
     release: tuple[float, float, float] = (3.0, 3.0, 0.3)
     dwell: float = 0.3
     limits: Limits = REACTION_LIMITS
+    detection: DetectionConfig = DEFAULT_DETECTION
+    escalation_time: float = 0.03
+    max_escalations: int = 6
+    min_opening: float = math.radians(0.5)
+    onset_lookback: float = 0.05
+    max_lead: float = 0.005
 
     def __post_init__(self):
         if self.strategy not in STRATEGIES:
@@ -107,6 +133,17 @@ class ReactionConfig:
             raise ValueError(f"gamma must be in [0, 30] deg, got {math.degrees(self.gamma)}")
         if not self.dwell >= 0:
             raise ValueError(f"dwell must be >= 0 s, got {self.dwell}")
+        for name, lo, hi in (
+            ("escalation_time", 1e-3, 10.0),
+            ("min_opening", 0.0, math.radians(30)),
+            ("onset_lookback", 0.0, 0.5),
+            ("max_lead", 1e-4, 1.0),
+        ):
+            v = getattr(self, name)
+            if not lo <= v <= hi:
+                raise ValueError(f"{name} must be in [{lo:g}, {hi:g}], got {v}")
+        if not 0 <= self.max_escalations <= 100:
+            raise ValueError(f"max_escalations must be in [0, 100], got {self.max_escalations}")
         Impedance(Mode.REDUCED, tuple(self.reaction_stiffness)).validated()
 
 
@@ -122,19 +159,44 @@ def reaction_from_dict(raw: dict | None) -> ReactionConfig:
     """A :class:`ReactionConfig` from a scenario's ``reaction`` mapping (degrees as _deg)."""
     raw = dict(raw or {})
     kw = {}
-    names = {f.name for f in dataclasses.fields(ReactionConfig)} - {"gamma", "limits"}
+    names = {f.name for f in dataclasses.fields(ReactionConfig)} - {
+        "gamma",
+        "limits",
+        "min_opening",
+        "detection",
+    }
     if "gamma_deg" in raw:
         kw["gamma"] = math.radians(float(raw.pop("gamma_deg")))
+    if "min_opening_deg" in raw:
+        kw["min_opening"] = math.radians(float(raw.pop("min_opening_deg")))
+    if "detection" in raw:
+        kw["detection"] = detection_from_dict(raw.pop("detection"))
     if "eps_g_factor" in raw:
         f = float(raw.pop("eps_g_factor"))
         kw["eps_g"] = tuple(f * v for v in raw.get("eps_r", ReactionConfig.eps_r))
     for k, v in raw.items():
         if k not in names:
             raise ValueError(
-                f"reaction: unknown key '{k}' (known: {sorted(names | {'gamma_deg', 'eps_g_factor'})})"
+                f"reaction: unknown key '{k}' (known: "
+                f"{sorted(names | {'gamma_deg', 'eps_g_factor', 'min_opening_deg', 'detection'})})"
             )
         kw[k] = tuple(float(a) for a in v) if isinstance(v, list | tuple) else v
+    if "max_escalations" in kw:
+        kw["max_escalations"] = int(kw["max_escalations"])
     return ReactionConfig(**kw)
+
+
+def detection_from_dict(raw: dict | None) -> DetectionConfig:
+    """A :class:`DetectionConfig` from a ``reaction.detection`` mapping."""
+    raw = dict(raw or {})
+    names = {f.name for f in dataclasses.fields(DetectionConfig)}
+    for k in raw:
+        if k not in names:
+            raise ValueError(f"reaction.detection: unknown key '{k}' (known: {sorted(names)})")
+    kw = {
+        k: tuple(float(a) for a in v) if isinstance(v, list | tuple) else v for k, v in raw.items()
+    }
+    return DetectionConfig(**kw)
 
 
 @dataclasses.dataclass
@@ -164,7 +226,8 @@ class Event:
     """Something the planner decided, at the sample whose estimate triggered it."""
 
     sample: int
-    kind: str  # detection, reaction_start, opening_added, zero_g, released, resumed, degraded
+    kind: str  # detection, reaction_start, opening_added, opening_ineffective, escalation,
+    # zero_g, released, resumed, degraded
     detail: str = ""
 
 
@@ -192,12 +255,17 @@ class ReactivePlanner:
         self.task_k0 = 0  # sample at which the current task trajectory started
         self.nominal = Impedance(Mode.NORMAL, tuple(stiffness), tuple(damping_ratio)).validated()
         self.reaction = reaction or ReactionConfig(strategy="none")
+        self.detector = ContactDetector(
+            self.reaction.detection, self.reaction.eps_r, self.reaction.release
+        )
+        self.detector.reset_time(self.dt)
         self.reduced = Impedance(
             Mode.REDUCED, tuple(self.reaction.reaction_stiffness), tuple(damping_ratio)
         )
         self.phase = Phase.TASK
         self.events: list[Event] = []
         self.last: Setpoint | None = None
+        self.last_detection: Detection | None = None
         self._segment: Segment | None = None
         self._seg_k0 = 0
         self._hold: Setpoint | None = None
@@ -205,6 +273,12 @@ class ReactivePlanner:
         self._resume_requested = False
         self._react_k = 0
         self._opened: int | None = None
+        self._history: list[np.ndarray] = []  # measured poses of the task phase, newest last
+        self._onset: np.ndarray | None = None  # measured pose at the contact's onset
+        self._wrench: np.ndarray | None = None  # F^ of the latest reaction step
+        self._step_k = 0  # sample of the latest reaction step
+        self._steps = 0  # escalation steps taken in this contact
+        self._zero_g_tried = False
 
     # ------------------------------------------------------------------ task
     def initial(self, k: int = 0) -> Setpoint:
@@ -238,7 +312,12 @@ class ReactivePlanner:
         return True
 
     # ------------------------------------------------------------------ Alg. 1
-    def needs_classification(self, F_ext) -> bool:
+    def detect(self, F_ext, xd=None, F_fast=None, tau_fast=None) -> Detection:
+        """The eps_r test of one sample, with the desired acceleration of that sample."""
+        xdd_d = self.last.xdd if self.last is not None else np.zeros(3)
+        return self.detector(F_ext, F_fast, tau_fast, xd, xdd_d)
+
+    def needs_classification(self, F_ext, xd=None, F_fast=None, tau_fast=None) -> bool:
         """True when :meth:`step` with this estimate starts a reaction that uses the class."""
         cfg = self.reaction
         if self.phase != Phase.TASK or cfg.strategy not in (
@@ -246,52 +325,95 @@ class ReactivePlanner:
             "retraction_opening",
         ):
             return False
-        a = np.abs(np.asarray(F_ext, dtype=float))
-        return bool(np.any(a >= np.asarray(cfg.eps_r)) and not np.any(a >= np.asarray(cfg.eps_g)))
+        over_g = np.any(np.abs(np.asarray(F_ext, dtype=float)) >= np.asarray(cfg.eps_g))
+        return bool(self.detect(F_ext, xd, F_fast, tau_fast).contact and not over_g)
 
     def step(
-        self, k: int, F_ext, x, xd=None, classification: Classification | None = None
+        self,
+        k: int,
+        F_ext,
+        x,
+        xd=None,
+        classification: Classification | None = None,
+        F_fast=None,
+        tau_fast=None,
     ) -> Setpoint:
-        """Plan the set-point of sample k + 1 from the estimate of sample k."""
+        """Plan the set-point of sample k + 1 from the estimate of sample k.
+
+        F_ext (3,) is the 20 1/s estimate (N, N, N m), x (3,) and xd (3,) the estimated
+        pose and twist, F_fast and tau_fast the detection residuals (N, N, N m; N m).
+        """
         F = np.asarray(F_ext, dtype=float)
         x = np.asarray(x, dtype=float)
         xd = np.zeros(3) if xd is None else np.asarray(xd, dtype=float)
         if not (np.all(np.isfinite(F)) and np.all(np.isfinite(x)) and np.all(np.isfinite(xd))):
             raise ValueError("planner input is not finite")
+        det = self.detect(F, xd, F_fast, tau_fast)
+        self.detector.advance(self.last.xdd if self.last is not None else np.zeros(3))
+        self.last_detection = det
         nxt = k + self.DELAY_SAMPLES
         cfg = self.reaction
-        absF = np.abs(F)
         react = cfg.strategy != "none"
-        if react and self.phase != Phase.ZERO_G and np.any(absF >= np.asarray(cfg.eps_g)):
-            self._enter_zero_g(k, x, "|F^| over eps_g")
-        elif react and self.phase == Phase.TASK and np.any(absF >= np.asarray(cfg.eps_r)):
-            self.events.append(Event(k, "detection", _fmt(F)))
+        over_g = bool(np.any(np.abs(F) >= np.asarray(cfg.eps_g)))
+        if self.phase == Phase.TASK:
+            self._history.append(x.copy())
+            keep = round(cfg.onset_lookback / self.dt) + 1
+            del self._history[:-keep]
+        if not react:
+            pass
+        elif over_g and not self._zero_g_tried and self.phase != Phase.ZERO_G:
+            if self.phase == Phase.TASK:
+                self._new_contact(k, F, det)
+            self._enter_zero_g(k, F, x, "|F^| over eps_g")
+        elif self.phase == Phase.TASK and det.contact:
+            self._new_contact(k, F, det)
             if cfg.strategy == "zero_g":
-                self._enter_zero_g(k, x, "zero-g strategy")
+                self._enter_zero_g(k, F, x, "zero-g strategy")
             else:
                 self._start_reaction(k, F, x, xd, classification)
-        elif (
-            self.phase == Phase.REACTING
-            and self._opened is None
-            and cfg.strategy in ("structure_opening", "retraction_opening")
-            and np.any(absF >= np.asarray(cfg.eps_r))
-            and classification is not None
-            and classification.clamping
-        ):
-            # Alg. 1 runs its reaction branch on every sample over eps_r: a clamping
-            # classified after detection adds the opening to the running reaction.
-            self._add_opening(k, x, classification.chain)
-        sp = self._setpoint(nxt, F, x)
+        elif self.phase != Phase.TASK and det.contact:
+            self._escalate(k, F, x, xd, classification)
+        sp = self._setpoint(nxt, F, x, det)
         self.last = sp
         return sp
 
-    def _enter_zero_g(self, k: int, x: np.ndarray, why: str) -> None:
-        if self.phase == Phase.TASK:
-            self._react_k = k
+    def _new_contact(self, k: int, F: np.ndarray, det: Detection) -> None:
+        self.events.append(Event(k, "detection", f"{_fmt(F)} ratio {det.ratio:.3g}"))
+        self._onset = self._history[0].copy()
+        self._react_k = k
+        self._steps = 0
+        self._zero_g_tried = False
+
+    def _enter_zero_g(self, k: int, F: np.ndarray, x: np.ndarray, why: str) -> None:
         self.phase = Phase.ZERO_G
         self._hold = Setpoint(k + 1, x.copy(), np.zeros(3), np.zeros(3), Impedance(Mode.ZERO_G))
         self._quiet = 0
+        self._mark_step(k, F)
+        self._zero_g_tried = True
         self.events.append(Event(k, "zero_g", why))
+
+    def _mark_step(self, k: int, F: np.ndarray) -> None:
+        self._step_k = k
+        if np.hypot(F[0], F[1]) > features.MIN_FORCE:
+            self._wrench = F.copy()
+
+    def _opening(self, x: np.ndarray, chain: int, k: int) -> float | None:
+        """x~_r of eq. 20 for chain, or None (with an event) where it opens too little."""
+        cfg = self.reaction
+        grad = self.elbow_gradient(x)[chain]
+        opening = abs(grad) * cfg.gamma
+        if opening < cfg.min_opening:
+            self.events.append(
+                Event(
+                    k,
+                    "opening_ineffective",
+                    f"chain {chain + 1}: dq_p/dx_r = {grad:.3g}, opening "
+                    f"{math.degrees(opening):.2g} deg < {math.degrees(cfg.min_opening):.2g} "
+                    "deg: retraction added",
+                )
+            )
+            return None
+        return x[2] - math.copysign(cfg.gamma, grad)
 
     def _start_reaction(self, k, F, x, xd, cls: Classification | None) -> None:
         cfg = self.reaction
@@ -299,6 +421,7 @@ class ReactivePlanner:
         opening = strategy in ("structure_opening", "retraction_opening")
         retract = strategy in ("retraction", "retraction_opening", "retraction_measured")
         chain = None
+        rotation = None
         if opening:
             if cls is None:
                 self.events.append(Event(k, "degraded", "no classification: retraction only"))
@@ -306,37 +429,106 @@ class ReactivePlanner:
             elif not cls.clamping:
                 retract = True  # a collision: only the retraction (the paper's III-C)
             else:
-                chain = cls.chain
+                rotation = self._opening(x, cls.chain, k)
+                if rotation is None:
+                    retract = True
+                else:
+                    chain = cls.chain
         start = self.last if self.last is not None else self._task_setpoint(k)
         target = start.x.copy()
-        target[:2] = x[:2]
+        target[:2] = self._onset[:2]
         if retract:
             target[:2] = x[:2] + cfg.d_react * direction(F)
-        if chain is not None:
-            target[2] = x[2] - math.copysign(cfg.gamma, self.elbow_gradient(x)[chain])
+        if rotation is not None:
+            target[2] = rotation
         if strategy == "retraction_measured":
             x0, xd0, xdd0 = x, xd, np.zeros(3)
         else:
             x0, xd0, xdd0 = start.x, start.xd, start.xdd
-        self._segment = Segment(x0, target, cfg.limits, xd0, xdd0)
-        self._seg_k0 = k + 1
-        self._react_k = k
+        self._plan(k, x0, target, xd0, xdd0)
         self._opened = chain
-        self.phase = Phase.REACTING
+        self._mark_step(k, F)
         what = ("retraction" if retract else "") + (
             f"+opening of chain {chain + 1}" if chain is not None else ""
         )
-        self.events.append(Event(k, "reaction_start", f"{what} to {_fmt(target)}"))
+        self.events.append(Event(k, "reaction_start", f"{what} to {_fmt(self._segment.x1)}"))
 
-    def _add_opening(self, k: int, x: np.ndarray, chain: int) -> None:
-        target = self._segment.x1.copy()
-        target[2] = x[2] - math.copysign(self.reaction.gamma, self.elbow_gradient(x)[chain])
-        sp = self.last
-        self._segment = Segment(sp.x, target, self.reaction.limits, sp.xd, sp.xdd)
+    def _inside(self, x: np.ndarray, target: np.ndarray) -> np.ndarray:
+        """The target, or the farthest pose towards it from x that is in the workspace."""
+        if self.kin is None or self.kin.in_workspace(target):
+            return target
+        lo, hi = 0.0, 1.0
+        for _ in range(12):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if self.kin.in_workspace(x + mid * (target - x)) else (lo, mid)
+        return x + lo * (target - x)
+
+    def _plan(self, k: int, x0, target, xd0, xdd0) -> None:
+        target = self._inside(np.asarray(x0, dtype=float), np.asarray(target, dtype=float))
+        self._segment = Segment(x0, target, self.reaction.limits, xd0, xdd0)
         self._seg_k0 = k + 1
-        self._opened = chain
+        self.phase = Phase.REACTING
+
+    def _escalate(self, k, F, x, xd, cls: Classification | None) -> None:
+        """A contact after a reaction step: add the opening Alg. 1 now can, or the next
+        step of the ladder once the last step has had its time."""
+        cfg = self.reaction
+        if (
+            self.phase == Phase.REACTING
+            and self._opened is None
+            and self._steps == 0
+            and cfg.strategy in ("structure_opening", "retraction_opening")
+            and cls is not None
+            and cls.clamping
+        ):
+            rotation = self._opening(x, cls.chain, k)
+            if rotation is not None:
+                target = self._segment.x1.copy()
+                target[2] = rotation
+                sp = self.last
+                self._plan(k, sp.x, target, sp.xd, sp.xdd)
+                self._opened = cls.chain
+                self.events.append(
+                    Event(
+                        k,
+                        "opening_added",
+                        f"opening of chain {cls.chain + 1} to {_fmt(self._segment.x1)}",
+                    )
+                )
+                return
+        if (k - self._step_k) * self.dt < cfg.escalation_time:
+            return
+        if self._steps >= cfg.max_escalations:
+            return
+        self._steps += 1
+        rung = (self._steps - 1) % 3
+        if rung == 2 or (self.phase == Phase.ZERO_G and rung != 0):
+            if self.phase != Phase.ZERO_G:
+                self._enter_zero_g(k, F, x, f"escalation {self._steps}: contact persists")
+                return
+            rung = 0
+        n = direction(F) if np.hypot(F[0], F[1]) > features.MIN_FORCE else np.zeros(2)
+        target = x.copy()
+        target[:2] = x[:2] + cfg.d_react * n
+        what = "retraction"
+        chain = (
+            self._opened
+            if self._opened is not None
+            else (cls.chain if cls is not None and cls.clamping else None)
+        )
+        if rung == 1 and chain is not None:
+            rotation = self._opening(x, chain, k)
+            if rotation is not None:
+                target[2] = rotation
+                what = f"retraction+opening of chain {chain + 1}"
+        self._plan(k, x, target, np.zeros(3), np.zeros(3))
+        self._mark_step(k, F)
         self.events.append(
-            Event(k, "opening_added", f"opening of chain {chain + 1} to {_fmt(target)}")
+            Event(
+                k,
+                "escalation",
+                f"{self._steps}: contact persists, {what} to {_fmt(self._segment.x1)}",
+            )
         )
 
     def elbow_gradient(self, x) -> np.ndarray:
@@ -347,42 +539,60 @@ class ReactivePlanner:
             kin=self.kin, cfg=self.kin.inverse(np.asarray(x), check=False)
         )
 
-    def _setpoint(self, nxt: int, F: np.ndarray, x: np.ndarray) -> Setpoint:
+    def _outside(self, x_hold: np.ndarray) -> bool:
+        """The hold pose is not deeper in the contact than its onset (first order)."""
+        if self._onset is None or self._wrench is None:
+            return True
+        return float(self._wrench @ (x_hold - self._onset)) >= 0.0
+
+    def _setpoint(self, nxt: int, F: np.ndarray, x: np.ndarray, det: Detection) -> Setpoint:
         cfg = self.reaction
         if self.phase == Phase.TASK:
-            return self._task_setpoint(nxt)
+            sp = self._task_setpoint(nxt)
+            return sp if cfg.strategy == "none" else self._lead_limited(sp, x)
         if self.phase == Phase.REACTING:
             t = (nxt - self._seg_k0) * self.dt
-            x, xd, xdd = self._segment.at(t)
+            xs, xds, xdds = self._segment.at(t)
             if t >= self._segment.duration:
                 self.phase = Phase.HOLDING
-                self._hold = Setpoint(nxt, x, np.zeros(3), np.zeros(3), self.reduced)
+                self._hold = Setpoint(nxt, xs, np.zeros(3), np.zeros(3), self.reduced)
                 self._quiet = 0
-            return Setpoint(nxt, x, xd, xdd, self.reduced)
+            return Setpoint(nxt, xs, xds, xdds, self.reduced)
         # ZERO_G, HOLDING or WAIT_RESUME: hold, count quiet samples, release, resume
         if self.phase == Phase.ZERO_G:
             self._hold = Setpoint(nxt, x.copy(), np.zeros(3), np.zeros(3), Impedance(Mode.ZERO_G))
         if self.phase in (Phase.ZERO_G, Phase.HOLDING):
-            quiet = np.all(np.abs(F) < np.asarray(cfg.release))
-            self._quiet = self._quiet + 1 if quiet else 0
-            if self._quiet * self.dt >= cfg.dwell:
+            self._quiet = self._quiet + 1 if det.quiet else 0
+            if self._quiet * self.dt >= cfg.dwell and self._outside(self._hold.x):
                 if self.phase == Phase.ZERO_G:  # hold where zero-g left the robot
                     self._hold = Setpoint(nxt, x.copy(), np.zeros(3), np.zeros(3), self.nominal)
                 self.phase = Phase.WAIT_RESUME
                 self.events.append(
-                    Event(nxt - 1, "released", f"force below release for {cfg.dwell} s")
+                    Event(nxt - 1, "released", f"quiet for {cfg.dwell} s, hold outside the onset")
                 )
-        elif self._resume_requested:
+        elif self.phase == Phase.WAIT_RESUME and self._resume_requested:
             self._resume_requested = False
             remaining = self._remaining_waypoints(self._react_k)
             self.task = TaskTrajectory(self._hold.x, remaining, self.limits)
             self.task_k0 = nxt
             self.phase = Phase.TASK
             self._segment = None
+            self._history.clear()
             self.events.append(Event(nxt - 1, "resumed", f"{len(remaining)} waypoints left"))
             return self._task_setpoint(nxt)
         h = self._hold
         return Setpoint(nxt, h.x.copy(), np.zeros(3), np.zeros(3), h.impedance)
+
+    def _lead_limited(self, sp: Setpoint, x: np.ndarray) -> Setpoint:
+        """The task set-point, its translation at most max_lead from the measured pose."""
+        lead = sp.x[:2] - x[:2]
+        n = float(np.hypot(lead[0], lead[1]))
+        limit = self.reaction.max_lead
+        if n <= limit:
+            return sp
+        xs = sp.x.copy()
+        xs[:2] = x[:2] + lead * (limit / n)
+        return Setpoint(sp.stamp_sample, xs, sp.xd, sp.xdd, sp.impedance)
 
 
 def _fmt(v) -> str:

@@ -43,6 +43,7 @@ from prr_msgs_py.node_tools import (
 )
 from prr_sim.scenario import ScenarioError, load_scenario
 
+from .detection import DETECTION_MODES
 from .loop import task_limits
 from .planner import (
     STRATEGIES,
@@ -109,7 +110,91 @@ class PlannerNode(Node):
                 self, "release", list(D.release), "release thresholds (N, N, N m)", 1e-3, 1e4
             ),
             "dwell": declare(
-                self, "dwell", D.dwell, "s below release before waiting for resume", 0.0, 60.0
+                self, "dwell", D.dwell, "s quiet before waiting for resume", 0.0, 60.0
+            ),
+            "escalation_time": declare(
+                self,
+                "escalation_time",
+                D.escalation_time,
+                "s a contact may last after a reaction step before the next",
+                1e-3,
+                10.0,
+            ),
+            "max_escalations": declare(
+                self, "max_escalations", D.max_escalations, "escalation steps per contact", 0, 100
+            ),
+            "min_opening_deg": declare(
+                self,
+                "min_opening_deg",
+                math.degrees(D.min_opening),
+                "least elbow opening of structure opening, else retraction is added (deg)",
+                0.0,
+                30.0,
+            ),
+            "onset_lookback": declare(
+                self,
+                "onset_lookback",
+                D.onset_lookback,
+                "s before detection of the onset pose",
+                0.0,
+                0.5,
+            ),
+            "max_lead": declare(
+                self, "max_lead", D.max_lead, "task set-point lead limit (m)", 1e-4, 1.0
+            ),
+        }
+        DD = D.detection
+        detection = {
+            "mode": declare(
+                self, "detection_mode", DD.mode, "contact test", choices=DETECTION_MODES
+            ),
+            "wrench": declare(
+                self,
+                "detection_wrench",
+                list(DD.wrench),
+                "residual thresholds of F^_fast (N, N, N m)",
+                1e-3,
+                1e4,
+            ),
+            "joint": declare(
+                self,
+                "detection_joint",
+                list(DD.joint),
+                "residual thresholds of tau^_fast at the active joints (N m)",
+                1e-3,
+                1e4,
+            ),
+            "speed_gain": declare(
+                self,
+                "detection_speed_gain",
+                DD.speed_gain,
+                "threshold growth per m/s of platform speed",
+                0.0,
+                100.0,
+            ),
+            "accel_gain": declare(
+                self,
+                "detection_accel_gain",
+                DD.accel_gain,
+                "threshold growth per m/s^2 of desired acceleration",
+                0.0,
+                100.0,
+            ),
+            "accel_memory": declare(
+                self,
+                "detection_accel_memory",
+                DD.accel_memory,
+                "s the acceleration envelope of the thresholds decays with",
+                0.0,
+                1.0,
+            ),
+            "release_ratio": declare(
+                self,
+                "detection_release_ratio",
+                DD.release_ratio,
+                "quiet below this fraction of the thresholds",
+                1e-3,
+                0.999,
             ),
         }
         self.cls_timeout = declare(
@@ -123,6 +208,7 @@ class PlannerNode(Node):
         try:
             sc = load_scenario(name)
             merged = {**base, **sc.reaction}
+            merged["detection"] = {**detection, **(sc.reaction.get("detection") or {})}
             if strategy:
                 merged["strategy"] = strategy
             reaction = reaction_from_dict(merged)
@@ -141,7 +227,7 @@ class PlannerNode(Node):
             kinematics=Kinematics(load_params()),
         )
         self.faults = FaultCounter(self.get_logger())
-        self.sync = StampSync(("pose", "twist", "wrench"))
+        self.sync = StampSync(("pose", "twist", "wrench", "wrench_fast", "tau_fast"))
         self.classes: dict[int, Classification] = {}
         self.classifier_up = True
         self.waiting: tuple | None = None  # (k, estimate, wall time): needs class k-1
@@ -181,12 +267,15 @@ class PlannerNode(Node):
 
     # ------------------------------------------------------------------ inputs
     def on_estimate(self, kind: str, conv, msg) -> None:
-        """Collect pose, twist and wrench of a sample; plan when all three are there."""
+        """Collect the estimates of a sample; plan when all of them are there."""
         done = self.sync.feed(kind, conv, msg, self.faults)
         if done is not None:
             stamp, got = done
             self.watch.seen(stamp)
-            self.on_sample(stamp, got["wrench"], got["pose"], got["twist"])
+            self.on_sample(
+                stamp,
+                (got["wrench"], got["pose"], got["twist"], got["wrench_fast"], got["tau_fast"]),
+            )
 
     def on_classification(self, msg) -> None:
         """Store a classification; plan a sample that was waiting for it."""
@@ -206,7 +295,7 @@ class PlannerNode(Node):
         if self.waiting is not None and self.waiting[0] - 1 == k:
             k_w, est, _ = self.waiting
             self.waiting = None
-            self.plan(k_w, *est, self.classes.get(k))
+            self.plan(k_w, est, self.classes.get(k))
 
     def check_classifier(self) -> None:
         """A needed classification that does not come in time: plan without it (and say
@@ -226,7 +315,7 @@ class PlannerNode(Node):
                 f"no classification for sample {k - 1} within {self.cls_timeout} s: "
                 "classifier down, degrading to retraction only"
             )
-            self.plan(k, *est, None)
+            self.plan(k, est, None)
 
     def on_resume(self, request, response):
         """std_srvs/Trigger: continue the task after a reaction."""
@@ -237,8 +326,8 @@ class PlannerNode(Node):
         return response
 
     # ------------------------------------------------------------------ planning
-    def on_sample(self, stamp: int, F, x, xd) -> None:
-        """A complete estimate of one sample."""
+    def on_sample(self, stamp: int, est: tuple) -> None:
+        """A complete estimate of one sample: F^_ext, x, xd, F^_fast, tau^_fast."""
         if stamp == self.last:  # a re-sent sample (start-up handshake): answer again
             for sp in self.sent:
                 self.publish(sp)
@@ -250,27 +339,28 @@ class PlannerNode(Node):
             return
         k = stamp // self.dt_ns
         if self.waiting is not None:  # a newer sample overtook one still waiting
-            k_w, est, _ = self.waiting
+            k_w, est_w, _ = self.waiting
             self.waiting = None
-            self.plan(k_w, *est, self.classes.get(k_w - 1))
+            self.plan(k_w, est_w, self.classes.get(k_w - 1))
         cls = self.classes.get(k - 1)
         if (
             cls is None
             and self.classifier_up
             and self.started
-            and self.planner.needs_classification(F)
+            and self.planner.needs_classification(est[0], est[2], est[3], est[4])
         ):
-            self.waiting = (k, (F, x, xd), time.monotonic())
+            self.waiting = (k, est, time.monotonic())
             return
-        self.plan(k, F, x, xd, cls)
+        self.plan(k, est, cls)
 
-    def plan(self, k: int, F, x, xd, cls) -> None:
+    def plan(self, k: int, est: tuple, cls) -> None:
         """Run Alg. 1 on sample k and publish the set-point of k + 1."""
         self.last = k * self.dt_ns
         self.sent = [] if self.started else [self.planner.initial(k)]
         self.started = True
         try:
-            self.sent.append(self.planner.step(k, F, x, xd, cls))
+            F, x, xd, F_fast, tau_fast = est
+            self.sent.append(self.planner.step(k, F, x, xd, cls, F_fast, tau_fast))
         except ValueError as exc:
             self.faults("planner cannot plan", str(exc))
             self.sent = []

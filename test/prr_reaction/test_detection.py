@@ -1,0 +1,70 @@
+"""The contact detector's two modes, its thresholds and the acceleration envelope."""
+
+import numpy as np
+import pytest
+
+from prr_reaction.detection import LEVER, ContactDetector, DetectionConfig
+
+Z = np.zeros(3)
+
+
+def test_per_axis_is_the_papers_eps_r_test():
+    d = ContactDetector(DetectionConfig(mode="per_axis"), (10.0, 10.0, 1.0), (3.0, 3.0, 0.3))
+    assert not d([9.99, 0.0, 0.0]).contact
+    got = d([0.0, -10.0, 0.0])
+    assert got.contact and got.ratio == pytest.approx(1.0) and not got.quiet
+    assert d([2.9, -2.9, 0.29]).quiet and not d([3.0, 0.0, 0.0]).quiet
+    # the detection residuals play no part in the paper's test
+    assert not d(Z, [100.0, 0, 0], [100.0, 0, 0]).contact
+
+
+def test_residual_mode_tests_every_channel_against_its_threshold():
+    cfg = DetectionConfig(wrench=(5.0, 4.0, 0.5), joint=(1.0, 2.0, 3.0), accel_gain=0.0)
+    d = ContactDetector(cfg)
+    assert not d(Z, [4.99, 3.99, 0.49], [0.99, 1.99, 2.99]).contact
+    for i, v in enumerate((5.0, 4.0, 0.5)):
+        F = np.zeros(3)
+        F[i] = -v
+        assert d(Z, F, Z).contact
+    for i, v in enumerate((1.0, 2.0, 3.0)):
+        tau = np.zeros(3)
+        tau[i] = v
+        assert d(Z, Z, tau).contact
+    assert d(Z, [2.4, 0, 0], [0.49, 0, 0]).quiet and not d(Z, [2.5, 0, 0], Z).quiet
+    # a clamp's slow estimate under eps_r does not hide it: the joint channel decides
+    assert d([6.0, 0.0, 0.0], Z, [1.5, 0, 0]).contact
+    with pytest.raises(ValueError, match="detection residuals"):
+        d(Z)
+
+
+def test_thresholds_grow_with_speed_and_the_acceleration_envelope():
+    cfg = DetectionConfig(wrench=(5.0, 5.0, 0.5), joint=(1.0, 1.0, 1.0), speed_gain=2.0,
+                          accel_gain=0.1, accel_memory=0.03)  # fmt: skip
+    d = ContactDetector(cfg)
+    d.reset_time(1e-3)
+    np.testing.assert_allclose(d.thresholds([0.3, 0.4, 0.0], Z), cfg.base() * 2.0)
+    a = np.array([6.0, 8.0, 20.0])  # |a_t| = 10, alpha = 20 rad/s^2
+    np.testing.assert_allclose(d.thresholds(Z, a), cfg.base() * (1 + 0.1 * (10 + LEVER * 20)))
+    assert d.envelope == 0.0  # a test does not move the state
+    d.advance(a)
+    for _ in range(30):
+        d.advance(Z)
+    assert d.envelope == pytest.approx(12.0 * np.exp(-1.0), rel=1e-9)
+    np.testing.assert_allclose(
+        d.thresholds(Z, Z), cfg.base() * (1 + 0.1 * d.envelope * np.exp(-1 / 30))
+    )
+
+
+@pytest.mark.parametrize(
+    "kw, msg",
+    [
+        ({"mode": "fast"}, "mode"),
+        ({"wrench": (1.0, 0.0, 1.0)}, "wrench"),
+        ({"joint": (1.0, 1.0)}, "joint"),
+        ({"accel_gain": -0.1}, "accel_gain"),
+        ({"release_ratio": 1.0}, "release_ratio"),
+    ],
+)
+def test_bad_detection_parameters_are_refused(kw, msg):
+    with pytest.raises(ValueError, match=msg):
+        DetectionConfig(**kw)
