@@ -85,7 +85,7 @@ class ZeroG(ReactivePlanner):
 
 @pytest.mark.parametrize("friction_comp", [False, True])
 def test_zero_g_push_moves_the_platform(params, friction_comp):
-    s = variant(waypoints=[], start=[0.0, 0.0, 0.0])
+    s = variant(waypoints=[], start=[0.0, 0.0, 0.0], reaction={"strategy": "none"})
     planner = ZeroG(s.start_pose, s.task.waypoints, task_limits(s), 1e-3)
     loop = InProcessLoop(
         s,

@@ -18,7 +18,11 @@ def test_every_experiment_of_the_paper_is_defined(runs):
     assert exps == {"strategy_collision", "strategy_clamping", "stiffness", "velocity"}
     cases = {(r.experiment, r.case) for r in runs}
     for e in ("stiffness", "velocity"):
-        assert {c for x, c in cases if x == e} == {"platform", "link1", "link2", "clamping"}
+        assert {c for x, c in cases if x == e} == {
+            "platform", "link1", "link2", "clamp_chain1", "clamp_chain2", "clamp_chain3", "clamp_home"
+        }  # fmt: skip
+    clamp_cases = {c for x, c in cases if x == "strategy_clamping"}
+    assert clamp_cases == {"clamp_chain1", "clamp_chain2", "clamp_chain3", "clamp_home"}
     speeds = sorted({r.scenario.task.speed for r in runs if r.experiment == "velocity"})
     assert speeds[0] == 0.05 and speeds[-1] == 0.42
     ks = sorted(

@@ -56,7 +56,7 @@ def test_elbow_gradient_matches_finite_differences(params):
 def converged_estimate(params, body, offset, force, moving=False, realism=None):
     """Push with a constant force (holding or moving slowly), return the estimate."""
     wps = [[0.06, 0.0, 0.05]] if moving else []
-    s = variant(waypoints=wps, speed=0.05, start=[0.02, -0.03, 0.05])
+    s = variant(waypoints=wps, speed=0.05, start=[0.02, -0.03, 0.05], reaction={"strategy": "none"})
     loop = InProcessLoop(
         s,
         params,
