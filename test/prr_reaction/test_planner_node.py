@@ -14,6 +14,12 @@ def feed(node, k, x=(0.0, 0.0, 0.0), F=(0.0, 0.0, 0.0)):
     node.on_estimate("wrench", convert.wrench_from_msg, convert.wrench_to_msg(k * MS, F))
     node.on_estimate("twist", convert.twist_from_msg, convert.twist_to_msg(k * MS, (0.0, 0.0, 0.0)))
     node.on_estimate("pose", convert.pose_from_msg, convert.pose_to_msg(k * MS, x))
+    node.on_estimate("wrench_fast", convert.wrench_from_msg, convert.wrench_to_msg(k * MS, F))
+    node.on_estimate(
+        "tau_fast",
+        convert.torque_command_from_msg,
+        convert.torque_command_to_msg(k * MS, (0.0, 0.0, 0.0)),
+    )
 
 
 def test_plans_the_next_sample_and_starts_with_the_current_one():
@@ -58,6 +64,12 @@ def feed_all(node, k, x=(0.0, 0.0, 0.0), F=(0.0, 0.0, 0.0)):
     node.on_estimate("wrench", convert.wrench_from_msg, convert.wrench_to_msg(k * MS, F))
     node.on_estimate("twist", convert.twist_from_msg, convert.twist_to_msg(k * MS, (0.0, 0.0, 0.0)))
     node.on_estimate("pose", convert.pose_from_msg, convert.pose_to_msg(k * MS, x))
+    node.on_estimate("wrench_fast", convert.wrench_from_msg, convert.wrench_to_msg(k * MS, F))
+    node.on_estimate(
+        "tau_fast",
+        convert.torque_command_from_msg,
+        convert.torque_command_to_msg(k * MS, (0.0, 0.0, 0.0)),
+    )
 
 
 def test_missing_classifier_degrades_to_retraction_with_a_log_line(caplog):
