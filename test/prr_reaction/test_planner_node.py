@@ -23,9 +23,10 @@ def feed(node, k, x=(0.0, 0.0, 0.0), F=(0.0, 0.0, 0.0)):
 
 
 def test_plans_the_next_sample_and_starts_with_the_current_one():
+    start = load_scenario("free_motion").start_pose
     with InProcessNode(PlannerNode, scenario="free_motion") as n:
-        feed(n.node, 0)
-        feed(n.node, 1)
+        feed(n.node, 0, x=start)  # the task's lead on the measured pose is limited
+        feed(n.node, 1, x=start)
         sent = [convert.setpoint_from_msg(m) for m in n.sent[topics.DESIRED_TRAJECTORY]]
         assert [s[0] for s in sent] == [0, MS, 2 * MS]
         start = load_scenario("free_motion").start_pose
@@ -99,7 +100,11 @@ def test_reaction_waits_for_the_classification_and_uses_it():
         n.node.on_classification(status.classification_to_msg(0, True, 0.9, 0, (0.95, 0.03, 0.02)))
         assert n.node.waiting is None
         ev = [status.event_from_msg(m) for m in n.sent[topics.PLANNER_EVENTS]]
-        assert ev[-1][1] == "reaction_start" and "opening of chain 1" in ev[-1][2]
+        assert ev[-1][1] == "reaction_start"
+        # clamp_chain1 starts at the home pose, where opening chain 1 cannot act: the class
+        # was used, and the retraction added
+        (ineffective,) = [e for e in ev if e[1] == "opening_ineffective"]
+        assert "chain 1" in ineffective[2] and ev[-1][2].startswith("retraction")
 
 
 def test_silent_classifier_is_declared_lost_only_while_estimates_flow():
