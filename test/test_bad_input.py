@@ -76,6 +76,11 @@ def twist(k: int):
     return convert.twist_to_msg(k * MS, (0.0, 0.0, 0.0))
 
 
+def residual_torque(k: int):
+    """The observer's detection residual at the active joints of sample k (N m)."""
+    return convert.torque_command_to_msg(k * MS, (0.0, 0.0, 0.0))
+
+
 def wrench(k: int):
     """The observer's F^_ext of sample k (no contact)."""
     return convert.wrench_to_msg(k * MS, (0.0, 0.0, 0.0))
@@ -401,6 +406,8 @@ def _estimates(node, k: int, bad_topic: str | None = None, mutate=None) -> None:
         (topics.EST_PLATFORM_POSE, pose),
         (topics.EST_PLATFORM_TWIST, twist),
         (topics.EST_EXTERNAL_WRENCH, wrench),
+        (topics.EST_DETECTION_WRENCH, wrench),
+        (topics.EST_DETECTION_JOINT_TORQUE, residual_torque),
     ):
         if any(s.topic_name == topic for s in node.subscriptions):
             deliver(node, topic, bad(make, mutate, k) if topic == bad_topic else make(k))
@@ -539,6 +546,20 @@ INPUTS = [
         topics.EST_EXTERNAL_WRENCH,
         _planner(topics.EST_EXTERNAL_WRENCH),
         list(wrench_faults("platform")),
+        {},
+    ),
+    (
+        "reactive_planner",
+        topics.EST_DETECTION_WRENCH,
+        _planner(topics.EST_DETECTION_WRENCH),
+        list(wrench_faults("platform")),
+        {},
+    ),
+    (
+        "reactive_planner",
+        topics.EST_DETECTION_JOINT_TORQUE,
+        _planner(topics.EST_DETECTION_JOINT_TORQUE),
+        list(joint_faults(("effort",), JOINT_NAMES)),
         {},
     ),
     (

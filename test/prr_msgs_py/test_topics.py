@@ -32,6 +32,8 @@ EXPECTED_TOPICS = {
     "/prr/estimation/platform_pose": (PoseStamped, pm.STATE_QOS),
     "/prr/estimation/platform_twist": (TwistStamped, pm.STATE_QOS),
     "/prr/estimation/external_wrench": (WrenchStamped, pm.STATE_QOS),
+    "/prr/estimation/detection_wrench": (WrenchStamped, pm.STATE_QOS),
+    "/prr/estimation/detection_joint_torque": (JointState, pm.STATE_QOS),
     "/prr/planner/desired_trajectory": (MultiDOFJointTrajectory, pm.COMMAND_QOS),
     "/prr/reaction/classification": (DiagnosticArray, pm.STATE_QOS),
     "/prr/planner/events": (DiagnosticArray, EVENT_QOS),

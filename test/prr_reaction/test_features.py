@@ -53,10 +53,18 @@ def test_elbow_gradient_matches_finite_differences(params):
         np.testing.assert_allclose(clamp_angles(kin.inverse(x)), np.pi - kin.inverse(x).qp)
 
 
-def converged_estimate(params, body, offset, force, moving=False, realism=None):
+ONE_RETRACTION = {"strategy": "retraction", "detection": {"mode": "per_axis"}, "max_escalations": 0}
+
+
+def converged_estimate(params, body, offset, force, moving=False, realism=None, reaction=None):
     """Push with a constant force (holding or moving slowly), return the estimate."""
     wps = [[0.06, 0.0, 0.05]] if moving else []
-    s = variant(waypoints=wps, speed=0.05, start=[0.02, -0.03, 0.05], reaction={"strategy": "none"})
+    s = variant(
+        waypoints=wps,
+        speed=0.05,
+        start=[0.02, -0.03, 0.05],
+        reaction=reaction or {"strategy": "none"},
+    )
     loop = InProcessLoop(
         s,
         params,
@@ -89,10 +97,11 @@ def test_link_force_line_of_action_passes_through_the_coupling_joint(params, lin
 
     So the estimated LoA passes through C_i (d_i ~ 0), not through the point pushed: for
     a force on a link, F^_ext has two independent numbers (the chain's two joint
-    torques), too few to place the contact along the link.
+    torques), too few to place the contact along the link. The push triggers the
+    paper's per-axis detection and one retraction, and the estimate converges in the hold.
     """
     F, _x, cfg, _ = converged_estimate(
-        params, f"chain{chain + 1}_{link}", (s, 0.0), (12.0, 16.0), moving=True
+        params, f"chain{chain + 1}_{link}", (s, 0.0), (12.0, 16.0), True, reaction=ONE_RETRACTION
     )
     d = coupling_distances(F, cfg)
     print(f"{link} of chain {chain + 1}: d = {np.round(d * 1e3, 2)} mm")

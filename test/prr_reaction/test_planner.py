@@ -319,3 +319,41 @@ def test_holds_stay_outside_and_release_comes_only_after_the_contact(base, strat
     assert released, [e.kind for e in loop.planner.events]
     for e in released:
         assert f[e.sample] == 0.0 and np.all(f[e.sample :] == 0.0)
+
+
+def _released_planner():
+    """A retraction that has been released: the planner waits for resume."""
+    p = _planner("retraction", dwell=0.05)
+    x = np.zeros(3)
+    for k in range(10):
+        p.step(k, np.zeros(3), x, None, None, *QUIET)
+    p.step(10, np.array([-8.0, 0.0, 0.0]), x, None, None, np.array([-6.0, 0.0, 0.0]), np.zeros(3))
+    k = 11
+    while p.phase != Phase.WAIT_RESUME:
+        p.step(k, np.zeros(3), p.last.x, None, None, *QUIET)
+        k += 1
+        assert k < 2000
+    return p, k
+
+
+def test_resume_waits_for_a_quiet_detector_and_a_contact_while_waiting_is_new():
+    p, k = _released_planner()
+    assert p.resume()
+    touch = (np.array([-8.0, 0.0, 0.0]), p.last.x, None, None, np.array([-6.0, 0, 0]), np.zeros(3))
+    p.step(k, *touch)  # a new contact while waiting: detected and reacted to, no resume
+    assert [e.kind for e in p.events].count("detection") == 2
+    assert p.phase == Phase.REACTING and not p._resume_requested
+    assert "resumed" not in [e.kind for e in p.events]
+
+
+def test_zero_dwell_still_needs_a_quiet_sample():
+    p = _planner("zero_g", dwell=0.0)
+    x = np.zeros(3)
+    for k in range(10):
+        p.step(k, np.zeros(3), x, None, None, *QUIET)
+    p.step(10, np.zeros(3), x, None, None, np.array([-6.0, 0.0, 0.0]), np.zeros(3))
+    assert p.phase == Phase.ZERO_G
+    p.step(11, np.zeros(3), x, None, None, np.array([-3.0, 0.0, 0.0]), np.zeros(3))  # not quiet
+    assert p.phase == Phase.ZERO_G
+    p.step(12, np.zeros(3), x, None, None, *QUIET)
+    assert p.phase == Phase.WAIT_RESUME

@@ -33,9 +33,10 @@ at the pose of detection would squeeze again.
 
 A hold is released once the detector has been quiet for ``dwell`` s and the hold pose
 lies outside where the contact began: not deeper than the onset pose along the contact
-wrench, F^ . (x_hold - x_onset) >= 0, to first order of the partner's penetration. Then
-the planner waits for :meth:`ReactivePlanner.resume` and continues the task from where it
-is. Before a detection, the task set-point may lead the measured pose by at most
+force, F^_t . (x_hold,t - x_onset,t) >= 0, to first order of the partner's penetration.
+A quiet hold that fails this test moves back to the onset translation first. Then the
+planner waits for :meth:`ReactivePlanner.resume` (and a quiet detector) and continues
+the task from where it is; a contact while it waits is a new contact. Before a detection, the task set-point may lead the measured pose by at most
 ``max_lead`` (m): the part of a collision's force that the impedance adds while the task
 runs on into the obstacle is bounded by K max_lead (not with strategy ``none``, the
 baseline without any safety). A classified collision, an unknown
@@ -279,6 +280,7 @@ class ReactivePlanner:
         self._step_k = 0  # sample of the latest reaction step
         self._steps = 0  # escalation steps taken in this contact
         self._zero_g_tried = False
+        self._ineffective_said = False
 
     # ------------------------------------------------------------------ task
     def initial(self, k: int = 0) -> Setpoint:
@@ -319,14 +321,9 @@ class ReactivePlanner:
 
     def needs_classification(self, F_ext, xd=None, F_fast=None, tau_fast=None) -> bool:
         """True when :meth:`step` with this estimate starts a reaction that uses the class."""
-        cfg = self.reaction
-        if self.phase != Phase.TASK or cfg.strategy not in (
-            "structure_opening",
-            "retraction_opening",
-        ):
+        if self.reaction.strategy not in ("structure_opening", "retraction_opening"):
             return False
-        over_g = np.any(np.abs(np.asarray(F_ext, dtype=float)) >= np.asarray(cfg.eps_g))
-        return bool(self.detect(F_ext, xd, F_fast, tau_fast).contact and not over_g)
+        return self.detect(F_ext, xd, F_fast, tau_fast).contact
 
     def step(
         self,
@@ -359,30 +356,47 @@ class ReactivePlanner:
             self._history.append(x.copy())
             keep = round(cfg.onset_lookback / self.dt) + 1
             del self._history[:-keep]
+        free = self.phase in (Phase.TASK, Phase.WAIT_RESUME)  # a contact here is a new one
         if not react:
             pass
-        elif over_g and not self._zero_g_tried and self.phase != Phase.ZERO_G:
-            if self.phase == Phase.TASK:
+        elif over_g and (free or (not self._zero_g_tried and self.phase != Phase.ZERO_G)):
+            if free:
                 self._new_contact(k, F, det)
             self._enter_zero_g(k, F, x, "|F^| over eps_g")
-        elif self.phase == Phase.TASK and det.contact:
+        elif free and det.contact:
             self._new_contact(k, F, det)
             if cfg.strategy == "zero_g":
                 self._enter_zero_g(k, F, x, "zero-g strategy")
             else:
                 self._start_reaction(k, F, x, xd, classification)
-        elif self.phase != Phase.TASK and det.contact:
+        elif det.contact:
             self._escalate(k, F, x, xd, classification)
+        elif (
+            self.phase in (Phase.HOLDING, Phase.ZERO_G)
+            and self._quiet >= self._dwell_samples()
+            and not self._outside(self._hold.x)
+        ):
+            target = self._hold.x.copy()
+            target[:2] = self._onset[:2]
+            self._plan(k, self._hold.x, target, np.zeros(3), np.zeros(3))
+            self.events.append(
+                Event(k, "hold_moved", f"quiet, but held inside the onset: to {_fmt(target)}")
+            )
         sp = self._setpoint(nxt, F, x, det)
         self.last = sp
         return sp
 
     def _new_contact(self, k: int, F: np.ndarray, det: Detection) -> None:
         self.events.append(Event(k, "detection", f"{_fmt(F)} ratio {det.ratio:.3g}"))
-        self._onset = self._history[0].copy()
-        self._react_k = k
+        if self.phase == Phase.WAIT_RESUME:  # held outside the last contact: the onset
+            self._onset = self._hold.x.copy()
+        else:
+            self._onset = self._history[0].copy()
+            self._react_k = k
         self._steps = 0
         self._zero_g_tried = False
+        self._ineffective_said = False
+        self._resume_requested = False
 
     def _enter_zero_g(self, k: int, F: np.ndarray, x: np.ndarray, why: str) -> None:
         self.phase = Phase.ZERO_G
@@ -403,15 +417,17 @@ class ReactivePlanner:
         grad = self.elbow_gradient(x)[chain]
         opening = abs(grad) * cfg.gamma
         if opening < cfg.min_opening:
-            self.events.append(
-                Event(
-                    k,
-                    "opening_ineffective",
-                    f"chain {chain + 1}: dq_p/dx_r = {grad:.3g}, opening "
-                    f"{math.degrees(opening):.2g} deg < {math.degrees(cfg.min_opening):.2g} "
-                    "deg: retraction added",
+            if not self._ineffective_said:
+                self._ineffective_said = True
+                self.events.append(
+                    Event(
+                        k,
+                        "opening_ineffective",
+                        f"chain {chain + 1}: dq_p/dx_r = {grad:.3g}, opening "
+                        f"{math.degrees(opening):.2g} deg < {math.degrees(cfg.min_opening):.2g} "
+                        "deg: retraction instead",
+                    )
                 )
-            )
             return None
         return x[2] - math.copysign(cfg.gamma, grad)
 
@@ -464,7 +480,14 @@ class ReactivePlanner:
         return x + lo * (target - x)
 
     def _plan(self, k: int, x0, target, xd0, xdd0) -> None:
-        target = self._inside(np.asarray(x0, dtype=float), np.asarray(target, dtype=float))
+        x0 = np.asarray(x0, dtype=float)
+        wanted = np.asarray(target, dtype=float)
+        target = self._inside(x0, wanted)
+        short = np.linalg.norm(target[:2] - x0[:2]) < 0.2 * np.linalg.norm(wanted[:2] - x0[:2])
+        if short and self._onset is not None:  # the workspace ends behind: back to the onset
+            back = target.copy()
+            back[:2] = self._onset[:2]
+            target = self._inside(x0, back)
         self._segment = Segment(x0, target, self.reaction.limits, xd0, xdd0)
         self._seg_k0 = k + 1
         self.phase = Phase.REACTING
@@ -540,10 +563,14 @@ class ReactivePlanner:
         )
 
     def _outside(self, x_hold: np.ndarray) -> bool:
-        """The hold pose is not deeper in the contact than its onset (first order)."""
+        """The hold is not deeper in the contact than its onset: to first order, it has not
+        moved against the contact force F^_t, F^_t . (x_hold,t - x_onset,t) >= 0."""
         if self._onset is None or self._wrench is None:
             return True
-        return float(self._wrench @ (x_hold - self._onset)) >= 0.0
+        return float(self._wrench[:2] @ (x_hold[:2] - self._onset[:2])) >= -1e-9
+
+    def _dwell_samples(self) -> int:
+        return max(1, math.ceil(self.reaction.dwell / self.dt - 1e-9))
 
     def _setpoint(self, nxt: int, F: np.ndarray, x: np.ndarray, det: Detection) -> Setpoint:
         cfg = self.reaction
@@ -563,21 +590,22 @@ class ReactivePlanner:
             self._hold = Setpoint(nxt, x.copy(), np.zeros(3), np.zeros(3), Impedance(Mode.ZERO_G))
         if self.phase in (Phase.ZERO_G, Phase.HOLDING):
             self._quiet = self._quiet + 1 if det.quiet else 0
-            if self._quiet * self.dt >= cfg.dwell and self._outside(self._hold.x):
+            if self._quiet >= self._dwell_samples() and self._outside(self._hold.x):
                 if self.phase == Phase.ZERO_G:  # hold where zero-g left the robot
                     self._hold = Setpoint(nxt, x.copy(), np.zeros(3), np.zeros(3), self.nominal)
                 self.phase = Phase.WAIT_RESUME
                 self.events.append(
                     Event(nxt - 1, "released", f"quiet for {cfg.dwell} s, hold outside the onset")
                 )
-        elif self.phase == Phase.WAIT_RESUME and self._resume_requested:
+        elif self.phase == Phase.WAIT_RESUME and self._resume_requested and det.quiet:
             self._resume_requested = False
+            self._zero_g_tried = False
             remaining = self._remaining_waypoints(self._react_k)
             self.task = TaskTrajectory(self._hold.x, remaining, self.limits)
             self.task_k0 = nxt
             self.phase = Phase.TASK
             self._segment = None
-            self._history.clear()
+            self._history = [self._hold.x.copy()]
             self.events.append(Event(nxt - 1, "resumed", f"{len(remaining)} waypoints left"))
             return self._task_setpoint(nxt)
         h = self._hold
