@@ -16,7 +16,6 @@ from __future__ import annotations
 import argparse
 import csv
 import dataclasses
-import multiprocessing as mp
 from pathlib import Path
 
 import numpy as np
@@ -57,18 +56,20 @@ def cases(n: int, seed: int) -> list:
         sc = dataclasses.replace(sc, partner=dataclasses.replace(sc.partner, stiffness=k))
         speed = float(rng.choice([0.05, 0.1, 0.2, 0.3, 0.42]))
         strategy = "structure_opening" if kind.startswith("clamp") else "retraction"
-        out.append((f"unseen_{len(out)}_{kind}", sc, speed, strategy))
+        name = f"unseen_{len(out)}_{kind}"
+        try:  # the run's start lies before the contact: it too must be in the workspace
+            run = derive(kin.params, sc, name, speed, strategy, 2.0, 0.2)
+        except ValueError:  # the straight task path never touches the partner
+            continue
+        if kin.in_workspace(run.start_pose) and kin.in_workspace(run.task.waypoints[-1]):
+            out.append((name, run, speed, strategy))
     return out
 
 
 def run_one(item) -> dict:
     """Derive, run and evaluate one case; its row."""
-    name, base, speed, strategy = item
+    name, sc, speed, strategy = item
     params = load_params()
-    try:
-        sc = derive(params, base, name, speed, strategy, 2.0, 0.2)
-    except ValueError as exc:  # the straight task path never touches the partner
-        return {"case": name, "error": str(exc)}
     clf = ContactClassifier.load(Kinematics(params))
     r = execute(Run("unseen", name, f"speed={speed}", sc), params, clf, None)
     c = r.contact
@@ -78,7 +79,7 @@ def run_one(item) -> dict:
         "speed_m_s": speed,
         "k_N_mm": round(sc.partner.stiffness / 1e3, 1),
         "strategy": strategy,
-        "pose": [round(float(v), 3) for v in base.start_pose],
+        "pose": [round(float(v), 3) for v in sc.start_pose],
         "bound_N": round(r.bound, 1),
     }
     if c is None:
@@ -116,8 +117,7 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, default=Path("results/unseen"))
     a = ap.parse_args(argv)
     items = cases(a.cases, a.seed)
-    with mp.get_context("spawn").Pool(2) as pool:
-        rows = list(tqdm(pool.imap(run_one, items), total=len(items), desc="unseen contacts"))
+    rows = [run_one(i) for i in tqdm(items, desc="unseen contacts")]
     a.out.mkdir(parents=True, exist_ok=True)
     keys = list(dict.fromkeys(k for r in rows for k in r))
     with open(a.out / "unseen.csv", "w", newline="") as fh:

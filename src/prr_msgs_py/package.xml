@@ -3,7 +3,7 @@
 <package format="3">
   <name>prr_msgs_py</name>
   <version>0.1.0</version>
-  <description>Shared message contract of the prr graph: topic names, QoS, frame ids, numpy <-> message conversions.</description>
+  <description>Shared message contract of the prr graph: topic names, QoS, frame ids, numpy to message conversions.</description>
   <maintainer email="prr@example.org">prr developers</maintainer>
   <license>Apache-2.0</license>
 
