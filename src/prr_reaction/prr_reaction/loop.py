@@ -20,15 +20,7 @@ from prr_sim.plant import Plant, Realism
 from prr_sim.scenario import Scenario
 
 from .planner import Classification, ReactivePlanner, Setpoint, reaction_from_dict
-from .trajectory import Limits
-
-
-def task_limits(scenario: Scenario) -> Limits:
-    """Trajectory limits of a scenario's task."""
-    t = scenario.task
-    return Limits(
-        speed=t.speed, acceleration=t.acceleration, jerk=t.jerk, angular_speed=t.angular_speed
-    )
+from .trajectory import task_limits
 
 
 @dataclasses.dataclass

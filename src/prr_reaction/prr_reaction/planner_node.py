@@ -44,7 +44,6 @@ from prr_msgs_py.node_tools import (
 from prr_sim.scenario import ScenarioError, load_scenario
 
 from .detection import DETECTION_MODES
-from .loop import task_limits
 from .planner import (
     STRATEGIES,
     Classification,
@@ -53,6 +52,7 @@ from .planner import (
     Setpoint,
     reaction_from_dict,
 )
+from .trajectory import task_limits
 
 D = ReactionConfig()
 

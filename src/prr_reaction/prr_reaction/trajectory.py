@@ -31,6 +31,15 @@ class Limits:
                 raise ValueError(f"trajectory limit {f.name} must be positive, got {v}")
 
 
+def task_limits(scenario) -> Limits:
+    """Trajectory limits of a scenario's task (``scenario.task``: speed m/s, acceleration
+    m/s^2, jerk m/s^3, angular_speed rad/s)."""
+    t = scenario.task
+    return Limits(
+        speed=t.speed, acceleration=t.acceleration, jerk=t.jerk, angular_speed=t.angular_speed
+    )
+
+
 class Segment:
     """One jerk-limited move from a start state to a target pose.
 

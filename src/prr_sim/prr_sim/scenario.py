@@ -28,7 +28,7 @@ from prr_model.kinematics import Kinematics, WorkspaceError
 from prr_model.params import load_params
 
 from .contact import ClampObject, Obstacle
-from .plant import Realism
+from .realism import Realism
 
 _TOP_KEYS = {
     "name",
