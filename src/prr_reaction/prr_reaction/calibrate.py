@@ -160,6 +160,7 @@ def main(argv=None) -> int:
                 "validation_runs": a.validation,
                 "false_detections": false,
                 "largest_ratio": worst,
+                "largest_ratio_per_run": {1000 + i: round(r, 3) for i, (_, r) in enumerate(res)},
             },
             indent=2,
         )
