@@ -86,7 +86,13 @@ class ControllerNode(Node):
         except (OSError, ValueError, KeyError, TypeError, yaml.YAMLError) as exc:
             raise ParameterError(f"parameter 'robot_params': {exc}") from exc
         lim = declare(
-            self, "torque_limit", params.torque_limit, "N m per active joint", 0.0, 1000.0
+            self,
+            "torque_limit",
+            params.torque_limit,
+            "N m per active joint (0: every command is zero torque)",
+            0.0,
+            1000.0,
+            apply=lambda v: setattr(self.ctl, "torque_limit", float(v)),
         )
         max_k = declare(
             self,
@@ -95,13 +101,14 @@ class ControllerNode(Node):
             "largest accepted stiffness (N/m, N/m, N m/rad)",
             0.0,
             1e6,
+            apply=lambda v: setattr(self.ctl, "max_stiffness", tuple(float(a) for a in v)),
         )
         self.ctl = ImpedanceController(
             params,
             comp,
             zero_g_friction=zg_fr,
             coulomb_eps=eps,
-            torque_limit=lim or None,
+            torque_limit=lim,
             max_stiffness=max_k,
         )
         self.ctl.warm_up()  # before the first sample, not during it

@@ -113,8 +113,8 @@ class ImpedanceController:
         self.model = FastModel(params, coulomb_eps=coulomb_eps, friction=True)
         self.dyn = Dynamics(params, self.kin, coulomb_eps=coulomb_eps, friction=True)
         self.torque_limit = float(params.torque_limit if torque_limit is None else torque_limit)
-        if not self.torque_limit > 0:
-            raise ValueError(f"torque limit must be positive, got {self.torque_limit}")
+        if not self.torque_limit >= 0:
+            raise ValueError(f"torque limit must be >= 0 N m, got {self.torque_limit}")
         self.max_stiffness = tuple(max_stiffness)
         self._x: np.ndarray | None = None
 

@@ -3,6 +3,7 @@ tally, and a Jazzy-style main() that shuts down cleanly."""
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import signal
 import sys
@@ -11,7 +12,12 @@ import time
 from collections.abc import Callable
 
 import rclpy
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    SetParametersResult,
+)
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterException
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
@@ -33,6 +39,42 @@ class ParameterError(ValueError):
     """A parameter value the node refuses to start with."""
 
 
+@dataclasses.dataclass(frozen=True)
+class _Rule:
+    """How one declared parameter is checked, and applied while the node runs."""
+
+    default: object
+    description: str
+    lo: float | None
+    hi: float | None
+    choices: tuple[str, ...] | None
+    apply: Callable | None
+
+
+def _check(name: str, rule: _Rule, value):
+    """``value`` if it is valid for ``rule`` (length, range, choices); else ParameterError.
+
+    Arrays come as lists from an override and as ``array.array`` from a service call."""
+    if not isinstance(value, str | bytes) and hasattr(value, "__len__"):
+        value = list(value)
+    if isinstance(rule.default, list | tuple) and len(value) != len(rule.default):
+        raise ParameterError(
+            f"parameter '{name}' = {list(value)} must have {len(rule.default)} entries: "
+            f"{rule.description}"
+        )
+    if rule.lo is not None and rule.hi is not None and not isinstance(value, bool | str):
+        vals = value if isinstance(value, list | tuple) else [value]
+        for v in vals:
+            if not rule.lo <= v <= rule.hi:
+                raise ParameterError(
+                    f"parameter '{name}' = {value} is outside [{rule.lo}, {rule.hi}]: "
+                    f"{rule.description}"
+                )
+    if rule.choices and value not in rule.choices:
+        raise ParameterError(f"parameter '{name}' = {value!r} must be one of {rule.choices}")
+    return value
+
+
 def declare(
     node: Node,
     name: str,
@@ -41,13 +83,18 @@ def declare(
     lo: float | None = None,
     hi: float | None = None,
     choices: tuple[str, ...] | None = None,
+    apply: Callable | None = None,
 ):
     """Declare a parameter with a descriptor (and range) and return its checked value.
 
     Raises :class:`ParameterError` naming the parameter when the value (from YAML or
-    ``--ros-args -p``) is outside ``[lo, hi]`` or not one of ``choices``.
+    ``--ros-args -p``) has the wrong length, is outside ``[lo, hi]`` or not one of
+    ``choices``. Without ``apply`` the parameter is read-only, and ``ros2 param set``
+    says so. With it, a new value gets the same checks while the node runs, and then
+    ``apply(value)``, which may refuse it with a ValueError.
     """
-    desc = ParameterDescriptor(name=name, description=description)
+    desc = ParameterDescriptor(name=name, description=description, read_only=apply is None)
+    constraints = []
     if lo is not None and hi is not None:
         if isinstance(default, bool):
             pass
@@ -57,26 +104,44 @@ def declare(
             desc.floating_point_range = [
                 FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)
             ]
+        elif isinstance(default, list | tuple):
+            constraints.append(f"{len(default)} values, each in [{lo:g}, {hi:g}]")
     if choices:
-        desc.additional_constraints = "one of: " + ", ".join(choices)
+        constraints.append("one of: " + ", ".join(choices))
+    constraints.append("applies live" if apply is not None else "read-only: set at start-up")
+    desc.additional_constraints = "; ".join(constraints)
     try:
         value = node.declare_parameter(name, default, desc).value
     except Exception as exc:  # rclpy raises several types for a bad override
         raise ParameterError(f"parameter '{name}': {exc}") from exc
-    if isinstance(default, list | tuple) and len(value) != len(default):
-        raise ParameterError(
-            f"parameter '{name}' = {list(value)} must have {len(default)} entries: {description}"
-        )
-    if lo is not None and hi is not None and not isinstance(value, bool | str):
-        vals = value if isinstance(value, list | tuple) else [value]
-        for v in vals:
-            if not lo <= v <= hi:
-                raise ParameterError(
-                    f"parameter '{name}' = {value} is outside [{lo}, {hi}]: {description}"
-                )
-    if choices and value not in choices:
-        raise ParameterError(f"parameter '{name}' = {value!r} must be one of {choices}")
+    rule = _Rule(default, description, lo, hi, choices, apply)
+    value = _check(name, rule, value)
+    rules = getattr(node, "_prr_rules", None)
+    if rules is None:
+        rules = {}
+        node._prr_rules = rules
+        node.add_on_set_parameters_callback(lambda params: _on_set(rules, params))
+    rules[name] = rule
     return value
+
+
+def _on_set(rules: dict, params) -> SetParametersResult:
+    """Check every live parameter of a ``set`` like at start-up, then apply them."""
+    staged = []
+    for p in params:
+        rule = rules.get(p.name)
+        if rule is None or rule.apply is None:  # rclpy's own, or read-only (rclpy refuses)
+            continue
+        try:
+            staged.append((rule.apply, _check(p.name, rule, p.value)))
+        except ParameterError as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+    for apply, value in staged:
+        try:
+            apply(value)
+        except ValueError as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+    return SetParametersResult(successful=True)
 
 
 class FaultCounter:

@@ -282,6 +282,18 @@ class ReactivePlanner:
         self._zero_g_tried = False
         self._ineffective_said = False
 
+    def configure(self, reaction: ReactionConfig) -> None:
+        """Take new reaction parameters while running (the thresholds, the ladder's steps
+        and times, K~); the acceleration envelope of the detector carries over."""
+        envelope = self.detector.envelope
+        self.reaction = reaction
+        self.detector = ContactDetector(reaction.detection, reaction.eps_r, reaction.release)
+        self.detector.reset_time(self.dt)
+        self.detector.envelope = envelope
+        self.reduced = Impedance(
+            Mode.REDUCED, tuple(reaction.reaction_stiffness), self.reduced.damping_ratio
+        )
+
     # ------------------------------------------------------------------ task
     def initial(self, k: int = 0) -> Setpoint:
         """The set-point of the first sample (before any estimate exists)."""

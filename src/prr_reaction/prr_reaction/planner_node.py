@@ -19,6 +19,7 @@ parameters are the defaults it starts from, and ``strategy`` overrides the scena
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 
@@ -57,6 +58,33 @@ from .trajectory import task_limits
 D = ReactionConfig()
 
 
+def _floats(v) -> tuple[float, ...]:
+    return tuple(float(a) for a in v)
+
+
+LIVE = {  # node parameter: (ReactionConfig field, conversion)
+    "eps_r": ("eps_r", _floats),
+    "eps_g": ("eps_g", _floats),
+    "d_react": ("d_react", float),
+    "gamma_deg": ("gamma", lambda v: math.radians(float(v))),
+    "reaction_stiffness": ("reaction_stiffness", _floats),
+    "release": ("release", _floats),
+    "dwell": ("dwell", float),
+    "escalation_time": ("escalation_time", float),
+    "max_escalations": ("max_escalations", int),
+    "min_opening_deg": ("min_opening", lambda v: math.radians(float(v))),
+    "onset_lookback": ("onset_lookback", float),
+    "max_lead": ("max_lead", float),
+    "detection_mode": ("detection.mode", str),
+    "detection_wrench": ("detection.wrench", _floats),
+    "detection_joint": ("detection.joint", _floats),
+    "detection_speed_gain": ("detection.speed_gain", float),
+    "detection_accel_gain": ("detection.accel_gain", float),
+    "detection_accel_memory": ("detection.accel_memory", float),
+    "detection_release_ratio": ("detection.release_ratio", float),
+}
+
+
 class PlannerNode(Node):
     """Thin adapter around :class:`ReactivePlanner`."""
 
@@ -84,12 +112,32 @@ class PlannerNode(Node):
         )
         base = {
             "eps_r": declare(
-                self, "eps_r", list(D.eps_r), "reaction thresholds (N, N, N m)", 1e-3, 1e4
+                self,
+                "eps_r",
+                list(D.eps_r),
+                "reaction thresholds (N, N, N m)",
+                1e-3,
+                1e4,
+                apply=self._live("eps_r"),
             ),
             "eps_g": declare(
-                self, "eps_g", list(D.eps_g), "zero-g thresholds (N, N, N m), > eps_r", 1e-3, 1e4
+                self,
+                "eps_g",
+                list(D.eps_g),
+                "zero-g thresholds (N, N, N m), > eps_r",
+                1e-3,
+                1e4,
+                apply=self._live("eps_g"),
             ),
-            "d_react": declare(self, "d_react", D.d_react, "retraction distance (m)", 1e-3, 0.3),
+            "d_react": declare(
+                self,
+                "d_react",
+                D.d_react,
+                "retraction distance (m)",
+                1e-3,
+                0.3,
+                apply=self._live("d_react"),
+            ),
             "gamma_deg": declare(
                 self,
                 "gamma_deg",
@@ -97,6 +145,7 @@ class PlannerNode(Node):
                 "structure opening |gamma| (deg)",
                 0.0,
                 30.0,
+                apply=self._live("gamma_deg"),
             ),
             "reaction_stiffness": declare(
                 self,
@@ -105,12 +154,25 @@ class PlannerNode(Node):
                 "K~ during a reaction",
                 0.0,
                 1e5,
+                apply=self._live("reaction_stiffness"),
             ),
             "release": declare(
-                self, "release", list(D.release), "release thresholds (N, N, N m)", 1e-3, 1e4
+                self,
+                "release",
+                list(D.release),
+                "release thresholds (N, N, N m)",
+                1e-3,
+                1e4,
+                apply=self._live("release"),
             ),
             "dwell": declare(
-                self, "dwell", D.dwell, "s quiet before waiting for resume", 0.0, 60.0
+                self,
+                "dwell",
+                D.dwell,
+                "s quiet before waiting for resume",
+                0.0,
+                60.0,
+                apply=self._live("dwell"),
             ),
             "escalation_time": declare(
                 self,
@@ -119,9 +181,16 @@ class PlannerNode(Node):
                 "s a contact may last after a reaction step before the next",
                 1e-3,
                 10.0,
+                apply=self._live("escalation_time"),
             ),
             "max_escalations": declare(
-                self, "max_escalations", D.max_escalations, "escalation steps per contact", 0, 100
+                self,
+                "max_escalations",
+                D.max_escalations,
+                "escalation steps per contact",
+                0,
+                100,
+                apply=self._live("max_escalations"),
             ),
             "min_opening_deg": declare(
                 self,
@@ -130,6 +199,7 @@ class PlannerNode(Node):
                 "least elbow opening of structure opening, else retraction is added (deg)",
                 0.0,
                 30.0,
+                apply=self._live("min_opening_deg"),
             ),
             "onset_lookback": declare(
                 self,
@@ -138,15 +208,27 @@ class PlannerNode(Node):
                 "s before detection of the onset pose",
                 0.0,
                 0.5,
+                apply=self._live("onset_lookback"),
             ),
             "max_lead": declare(
-                self, "max_lead", D.max_lead, "task set-point lead limit (m)", 1e-4, 1.0
+                self,
+                "max_lead",
+                D.max_lead,
+                "task set-point lead limit (m)",
+                1e-4,
+                1.0,
+                apply=self._live("max_lead"),
             ),
         }
         DD = D.detection
         detection = {
             "mode": declare(
-                self, "detection_mode", DD.mode, "contact test", choices=DETECTION_MODES
+                self,
+                "detection_mode",
+                DD.mode,
+                "contact test",
+                choices=DETECTION_MODES,
+                apply=self._live("detection_mode"),
             ),
             "wrench": declare(
                 self,
@@ -155,6 +237,7 @@ class PlannerNode(Node):
                 "residual thresholds of F^_fast (N, N, N m)",
                 1e-3,
                 1e4,
+                apply=self._live("detection_wrench"),
             ),
             "joint": declare(
                 self,
@@ -163,6 +246,7 @@ class PlannerNode(Node):
                 "residual thresholds of tau^_fast at the active joints (N m)",
                 1e-3,
                 1e4,
+                apply=self._live("detection_joint"),
             ),
             "speed_gain": declare(
                 self,
@@ -171,6 +255,7 @@ class PlannerNode(Node):
                 "threshold growth per m/s of platform speed",
                 0.0,
                 100.0,
+                apply=self._live("detection_speed_gain"),
             ),
             "accel_gain": declare(
                 self,
@@ -179,6 +264,7 @@ class PlannerNode(Node):
                 "threshold growth per m/s^2 of desired acceleration",
                 0.0,
                 100.0,
+                apply=self._live("detection_accel_gain"),
             ),
             "accel_memory": declare(
                 self,
@@ -187,6 +273,7 @@ class PlannerNode(Node):
                 "s the acceleration envelope of the thresholds decays with",
                 0.0,
                 1.0,
+                apply=self._live("detection_accel_memory"),
             ),
             "release_ratio": declare(
                 self,
@@ -195,6 +282,7 @@ class PlannerNode(Node):
                 "quiet below this fraction of the thresholds",
                 1e-3,
                 0.999,
+                apply=self._live("detection_release_ratio"),
             ),
         }
         self.cls_timeout = declare(
@@ -316,6 +404,23 @@ class PlannerNode(Node):
                 "classifier down, degrading to retraction only"
             )
             self.plan(k, est, None)
+
+    def _live(self, name: str):
+        """The setter of a reaction parameter while the node runs: the planner's reaction
+        with that field replaced, checked as at start-up (ValueError refuses it)."""
+        field, conv = LIVE[name]
+
+        def apply(value) -> None:
+            cfg = self.planner.reaction
+            if field.startswith("detection."):
+                det = dataclasses.replace(cfg.detection, **{field[10:]: conv(value)})
+                new = dataclasses.replace(cfg, detection=det)
+            else:
+                new = dataclasses.replace(cfg, **{field: conv(value)})
+            self.planner.configure(new)
+            self.get_logger().info(f"{name} = {value}: applied")
+
+        return apply
 
     def on_resume(self, request, response):
         """std_srvs/Trigger: continue the task after a reaction."""

@@ -1,0 +1,92 @@
+"""Parameters through the parameter services, as `ros2 param set/describe` use them: a live
+parameter gets the start-up checks and applies at once; any other is read-only and says so."""
+
+import numpy as np
+import pytest
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
+
+from prr_control.controller_node import ControllerNode
+from prr_control.impedance import Impedance, Mode
+from prr_estimation.observer_node import ObserverNode
+from prr_reaction.planner_node import PlannerNode
+
+
+@pytest.fixture
+def served():
+    """start(NodeClass) -> (node, call): call(method, *args) runs a parameter-service call."""
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    ex = SingleThreadedExecutor(context=ctx)
+    client_node = rclpy.create_node("param_cli", context=ctx)
+    ex.add_node(client_node)
+    made = []
+
+    def start(cls):
+        node = cls(context=ctx)
+        made.append(node)
+        ex.add_node(node)
+        client = AsyncParameterClient(client_node, node.get_name())
+        assert client.wait_for_services(timeout_sec=10.0)
+
+        def call(method, *args):
+            fut = getattr(client, method)(*args)
+            ex.spin_until_future_complete(fut, timeout_sec=10.0)
+            assert fut.done()
+            return fut.result()
+
+        return node, call
+
+    yield start
+    for n in made:
+        n.destroy_node()
+    client_node.destroy_node()
+    rclpy.try_shutdown(context=ctx)
+
+
+def _set(call, name, value):
+    (r,) = call("set_parameters", [Parameter(name, value=value)]).results
+    return r
+
+
+def test_torque_limit_applies_live(served):
+    node, call = served(ControllerNode)
+    q = node.ctl.kin.inverse(np.zeros(3))
+    qv = np.concatenate([q.qa, q.qp])
+    sp = (np.array([0.01, 0.0, 0.0]), np.zeros(3), np.zeros(3), Impedance(Mode.NORMAL))
+    assert np.any(np.abs(node.ctl.command(qv, np.zeros(6), *sp).tau) > 1.0)
+    r = _set(call, "torque_limit", 0.0)
+    assert r.successful, r.reason
+    np.testing.assert_array_equal(node.ctl.command(qv, np.zeros(6), *sp).tau, 0.0)
+    r = _set(call, "torque_limit", -5.0)
+    assert not r.successful and node.ctl.torque_limit == 0.0
+
+
+def test_a_start_up_only_parameter_is_read_only(served):
+    node, call = served(ObserverNode)
+    r = _set(call, "gain", [-1.0, 30.0, 30.0])
+    assert not r.successful and "read-only" in r.reason.lower()
+    np.testing.assert_array_equal(node.observer.gain, [20.0, 20.0, 20.0])
+    (d,) = call("describe_parameters", ["gain"]).descriptors
+    assert d.read_only and "3 values, each in [0.1, 1000]" in d.additional_constraints
+
+
+def test_planner_thresholds_apply_live_with_the_start_up_checks(served):
+    node, call = served(PlannerNode)
+    assert _set(call, "eps_r", [20.0, 20.0, 2.0]).successful
+    assert node.planner.reaction.eps_r == (20.0, 20.0, 2.0)
+    for bad, why in (
+        ([-1.0, 10.0, 1.0], "outside"),
+        ([1.0, 2.0], "3 entries"),
+        ([50.0, 50.0, 5.0], "eps_g"),  # above eps_g: ReactionConfig refuses it
+    ):
+        r = _set(call, "eps_r", bad)
+        assert not r.successful and why in r.reason, r.reason
+    assert node.planner.reaction.eps_r == (20.0, 20.0, 2.0)
+    assert _set(call, "detection_joint", [2.0, 2.0, 2.0]).successful
+    np.testing.assert_array_equal(node.planner.detector.config.joint, (2.0, 2.0, 2.0))
+    (d,) = call("describe_parameters", ["detection_joint"]).descriptors
+    assert not d.read_only and "applies live" in d.additional_constraints
+    assert not _set(call, "scenario", "platform_collision").successful  # read-only
