@@ -37,6 +37,7 @@ from prr_msgs_py.node_tools import (
     FaultCounter,
     ParameterError,
     declare,
+    diagnostics,
     publisher,
     run_node,
     subscription,
@@ -113,6 +114,17 @@ class ControllerNode(Node):
         )
         self.ctl.warm_up()  # before the first sample, not during it
         self.faults = FaultCounter(self.get_logger())
+        diagnostics(
+            self,
+            "prr_control/impedance_controller",
+            self.faults,
+            lambda: {
+                "last_joint_state_ns": self.last_js,
+                "safe_state_commands": self.safe_count,
+                "planner_lost": self.planner_lost,
+                "torque_limit": self.ctl.torque_limit,
+            },
+        )
         self.setpoints: dict[int, tuple | None] = {}  # stamp -> (x, xd, xdd, Impedance) or None
         self.pending: tuple | None = None  # (stamp, q, qd, wall time) waiting for its set-point
         self.last_js = -1

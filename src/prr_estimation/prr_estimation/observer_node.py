@@ -23,6 +23,7 @@ from prr_msgs_py.node_tools import (
     FaultCounter,
     ParameterError,
     declare,
+    diagnostics,
     publisher,
     run_node,
     subscription,
@@ -79,6 +80,12 @@ class ObserverNode(Node):
         )
         self.observer.warm_up()  # before the first sample, not during it
         self.faults = FaultCounter(self.get_logger())
+        diagnostics(
+            self,
+            "prr_estimation/momentum_observer",
+            self.faults,
+            lambda: {"samples": self.observer.samples, "last_stamp_ns": self.last_stamp},
+        )
         self.last_stamp = -1
         self.pub_pose = publisher(self, topics.EST_PLATFORM_POSE)
         self.pub_twist = publisher(self, topics.EST_PLATFORM_TWIST)

@@ -163,6 +163,41 @@ class FaultCounter:
         return sum(self.counts.values())
 
 
+DIAGNOSTICS = "/diagnostics"
+"""The aggregator's topic (diagnostic_msgs/DiagnosticArray), absolute as ROS tools expect."""
+
+
+def diagnostics(
+    node: Node,
+    name: str,
+    faults: FaultCounter,
+    state: Callable[[], dict],
+    period: float = 1.0,
+):
+    """Publish ``name``'s state and fault counts on /diagnostics every ``period`` wall s.
+
+    ``state()`` gives the node's counters and state as a mapping (values shown as text);
+    the level is OK without faults, WARN with any. Off the sample path: a steady timer.
+    """
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
+    pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS, 10)
+
+    def tick() -> None:
+        values = {**state(), **faults.counts}
+        st = DiagnosticStatus(
+            level=DiagnosticStatus.OK if faults.total == 0 else DiagnosticStatus.WARN,
+            name=name,
+            message="running" if faults.total == 0 else f"{faults.total} inputs rejected",
+            values=[KeyValue(key=str(k), value=str(v)) for k, v in values.items()],
+        )
+        arr = DiagnosticArray(status=[st])
+        arr.header.stamp = node.get_clock().now().to_msg()
+        pub.publish(arr)
+
+    return node.create_timer(period, tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+
 class InputWatch:
     """Says once when an input stops (a dead neighbour node) and once when it is back.
 

@@ -20,6 +20,7 @@ from prr_msgs_py.node_tools import (
     ParameterError,
     StampSync,
     declare,
+    diagnostics,
     input_watch,
     publisher,
     run_node,
@@ -43,6 +44,12 @@ class ClassifierNode(Node):
             raise ParameterError(f"parameter 'model_dir': cannot load the networks: {exc}") from exc
         self.classifier.warm_up()  # before the first sample, not during it
         self.faults = FaultCounter(self.get_logger())
+        diagnostics(
+            self,
+            "prr_reaction/clamping_classifier",
+            self.faults,
+            lambda: {"last_stamp_ns": self.last},
+        )
         self.sync = StampSync(("pose", "wrench"))
         self.last = -1
         self.pub = publisher(self, topics.CLASSIFICATION)

@@ -37,6 +37,7 @@ from prr_msgs_py.node_tools import (
     ParameterError,
     StampSync,
     declare,
+    diagnostics,
     input_watch,
     publisher,
     run_node,
@@ -315,6 +316,22 @@ class PlannerNode(Node):
             kinematics=Kinematics(load_params()),
         )
         self.faults = FaultCounter(self.get_logger())
+        diagnostics(
+            self,
+            "prr_reaction/reactive_planner",
+            self.faults,
+            lambda: {
+                "phase": self.planner.phase.value,
+                "events": len(self.planner.events),
+                "last_stamp_ns": self.last,
+                "detector_ratio": (
+                    f"{self.planner.last_detection.ratio:.3f}"
+                    if self.planner.last_detection is not None
+                    else ""
+                ),
+                "classifier_up": self.classifier_up,
+            },
+        )
         self.sync = StampSync(("pose", "twist", "wrench", "wrench_fast", "tau_fast"))
         self.classes: dict[int, Classification] = {}
         self.classifier_up = True

@@ -22,6 +22,7 @@ from prr_msgs_py.node_tools import (
     FaultCounter,
     ParameterError,
     declare,
+    diagnostics,
     publisher,
     run_node,
     subscription,
@@ -70,6 +71,12 @@ class FtsNode(Node):
         self.scenario = scenario
         self.eval = ContactEvaluator(self.dt, region)
         self.faults = FaultCounter(self.get_logger())
+        diagnostics(
+            self,
+            "prr_sim/fts_evaluator",
+            self.faults,
+            lambda: {"last_stamp_ns": self.last, "contacts": len(self.eval.contacts)},
+        )
         self.last = -1
         self.pub = publisher(self, topics.CONTACT_METRICS)
         subscription(self, topics.GT_CONTACT_WRENCH, self.on_wrench, raw=True)
