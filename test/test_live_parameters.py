@@ -90,3 +90,29 @@ def test_planner_thresholds_apply_live_with_the_start_up_checks(served):
     (d,) = call("describe_parameters", ["detection_joint"]).descriptors
     assert not d.read_only and "applies live" in d.additional_constraints
     assert not _set(call, "scenario", "platform_collision").successful  # read-only
+
+
+def test_a_lower_stiffness_limit_applies_to_the_set_point_in_use(served):
+    node, call = served(ControllerNode)
+    nominal = (int(Mode.NORMAL), (2000.0, 2000.0, 85.0), (1.0, 1.0, 1.0))
+    assert node.impedance(nominal).stiffness == (2000.0, 2000.0, 85.0)
+    assert _set(call, "max_stiffness", [100.0, 100.0, 10.0]).successful
+    with pytest.raises(ValueError, match="above the limit"):
+        node.impedance(nominal)
+
+
+def test_a_set_of_dependent_thresholds_is_taken_whole_or_not_at_all(served):
+    node, call = served(PlannerNode)
+    both = [
+        Parameter("eps_r", value=[45.0, 45.0, 4.5]),
+        Parameter("eps_g", value=[80.0, 80.0, 8.0]),
+    ]
+    assert call("set_parameters_atomically", both).result.successful
+    assert node.planner.reaction.eps_r == (45.0, 45.0, 4.5)
+    assert node.planner.reaction.eps_g == (80.0, 80.0, 8.0)
+    bad = [Parameter("eps_g", value=[50.0, 50.0, 5.0]), Parameter("eps_r", value=[60.0, 60.0, 6.0])]
+    r = call("set_parameters_atomically", bad).result
+    assert not r.successful and "eps_g" in r.reason
+    assert node.planner.reaction.eps_g == (80.0, 80.0, 8.0)  # nothing half-applied
+    assert node.planner.reaction.eps_r == (45.0, 45.0, 4.5)
+    assert list(node.get_parameter("eps_g").value) == [80.0, 80.0, 8.0]

@@ -102,7 +102,7 @@ class ControllerNode(Node):
             "largest accepted stiffness (N/m, N/m, N m/rad)",
             0.0,
             1e6,
-            apply=lambda v: setattr(self.ctl, "max_stiffness", tuple(float(a) for a in v)),
+            apply=self._set_max_stiffness,
         )
         self.ctl = ImpedanceController(
             params,
@@ -185,6 +185,12 @@ class ControllerNode(Node):
             s, q, qd, _ = self.pending
             self.pending = None
             self.command(s, q, qd, entry)
+
+    def _set_max_stiffness(self, value) -> None:
+        """A new stiffness limit applies to the next set-point, also to one already in use."""
+        self.ctl.max_stiffness = tuple(float(a) for a in value)
+        self._imp_key = None
+        self._imp = None
 
     def impedance(self, imp) -> Impedance:
         """The validated impedance of a set-point; the planner repeats it for many samples,

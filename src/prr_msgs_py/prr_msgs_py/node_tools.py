@@ -91,7 +91,7 @@ def declare(
     ``--ros-args -p``) has the wrong length, is outside ``[lo, hi]`` or not one of
     ``choices``. Without ``apply`` the parameter is read-only, and ``ros2 param set``
     says so. With it, a new value gets the same checks while the node runs, and then
-    ``apply(value)``, which may refuse it with a ValueError.
+    ``apply(value)``, which may refuse it with a ValueError (see :func:`_on_set`).
     """
     desc = ParameterDescriptor(name=name, description=description, read_only=apply is None)
     constraints = []
@@ -120,13 +120,17 @@ def declare(
     if rules is None:
         rules = {}
         node._prr_rules = rules
-        node.add_on_set_parameters_callback(lambda params: _on_set(rules, params))
+        node.add_on_set_parameters_callback(lambda params: _on_set(node, rules, params))
     rules[name] = rule
     return value
 
 
-def _on_set(rules: dict, params) -> SetParametersResult:
-    """Check every live parameter of a ``set`` like at start-up, then apply them."""
+def _on_set(node: Node, rules: dict, params) -> SetParametersResult:
+    """Check every live parameter of a ``set`` like at start-up, then apply them.
+
+    A node whose parameters depend on each other stages them in ``apply`` and checks and
+    takes them together in ``node._prr_commit()``, so that a refused set changes nothing.
+    """
     staged = []
     for p in params:
         rule = rules.get(p.name)
@@ -136,11 +140,14 @@ def _on_set(rules: dict, params) -> SetParametersResult:
             staged.append((rule.apply, _check(p.name, rule, p.value)))
         except ParameterError as exc:
             return SetParametersResult(successful=False, reason=str(exc))
-    for apply, value in staged:
-        try:
+    commit = getattr(node, "_prr_commit", None)
+    try:
+        for apply, value in staged:
             apply(value)
-        except ValueError as exc:
-            return SetParametersResult(successful=False, reason=str(exc))
+        if commit is not None and staged:
+            commit()
+    except ValueError as exc:
+        return SetParametersResult(successful=False, reason=str(exc))
     return SetParametersResult(successful=True)
 
 

@@ -91,6 +91,7 @@ class PlannerNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__("reactive_planner", **kwargs)
+        self._staged: dict = {}  # live parameters of the set being applied
         name = declare(
             self,
             "scenario",
@@ -423,21 +424,30 @@ class PlannerNode(Node):
             self.plan(k, est, None)
 
     def _live(self, name: str):
-        """The setter of a reaction parameter while the node runs: the planner's reaction
-        with that field replaced, checked as at start-up (ValueError refuses it)."""
-        field, conv = LIVE[name]
+        """The setter of a reaction parameter while the node runs: it stages the value;
+        :meth:`_prr_commit` takes all values of one set together."""
 
         def apply(value) -> None:
-            cfg = self.planner.reaction
-            if field.startswith("detection."):
-                det = dataclasses.replace(cfg.detection, **{field[10:]: conv(value)})
-                new = dataclasses.replace(cfg, detection=det)
-            else:
-                new = dataclasses.replace(cfg, **{field: conv(value)})
-            self.planner.configure(new)
-            self.get_logger().info(f"{name} = {value}: applied")
+            self._staged[name] = value
 
         return apply
+
+    def _prr_commit(self) -> None:
+        """The planner's reaction with the staged fields replaced, checked as at start-up
+        (ValueError refuses the whole set; a hold keeps its impedance until the next
+        reaction step)."""
+        staged, self._staged = self._staged, {}
+        cfg = self.planner.reaction
+        top, det = {}, {}
+        for name, value in staged.items():
+            field, conv = LIVE[name]
+            if field.startswith("detection."):
+                det[field[len("detection.") :]] = conv(value)
+            else:
+                top[field] = conv(value)
+        new = dataclasses.replace(cfg, detection=dataclasses.replace(cfg.detection, **det), **top)
+        self.planner.configure(new)
+        self.get_logger().info(f"applied {', '.join(f'{k} = {v}' for k, v in staged.items())}")
 
     def on_resume(self, request, response):
         """std_srvs/Trigger: continue the task after a reaction."""

@@ -6,7 +6,7 @@ A scenario YAML (see ``scenarios/*.yaml`` in this package) has the keys::
     start_pose: [x, y, x_r_deg]          # m, m, deg
     task: {speed: 0.25, waypoints: [[x, y, x_r_deg], ...]}
     contact: {type: obstacle|clamp|none, ...}   # see Obstacle / ClampObject
-    realism: {quantization: true, ...}          # overrides of prr_sim.plant.Realism
+    realism: {quantization: true, ...}          # overrides of prr_sim.realism.Realism
     reaction: {...}                             # read by the reactive planner
     duration: 2.0                               # s of simulated time
 
