@@ -239,7 +239,7 @@ def test_structure_opening_at_a_zero_gradient_pose_adds_the_retraction():
         p.step(k, np.zeros(3), x, None, None, *QUIET)
     cls = Classification(9, True, 0.99, 0, (0.99, 0.005, 0.005))
     F = np.array([-8.0, 0.0, 0.0])
-    p.step(10, F, x, None, cls, np.array([-6.0, 0.0, 0.0]), np.zeros(3))
+    p.step(10, F, x, None, cls, np.array([-10.0, 0.0, 0.0]), np.zeros(3))
     kinds = [e.kind for e in p.events]
     assert "opening_ineffective" in kinds
     (rs,) = [e for e in p.events if e.kind == "reaction_start"]
@@ -261,7 +261,13 @@ def test_structure_opening_where_it_acts_rotates_and_goes_back_to_the_onset():
         p.step(k, np.zeros(3), x, None, None, *QUIET)
     cls = Classification(78, True, 0.99, 1, (0.005, 0.99, 0.005))
     p.step(
-        79, np.array([-5.0, 1.0, 0.0]), path[-1], None, cls, np.array([-6.0, 0.0, 0.0]), np.zeros(3)
+        79,
+        np.array([-5.0, 1.0, 0.0]),
+        path[-1],
+        None,
+        cls,
+        np.array([-10.0, 0.0, 0.0]),
+        np.zeros(3),
     )
     assert "opening_ineffective" not in [e.kind for e in p.events]
     target = p._segment.x1
@@ -327,7 +333,7 @@ def _released_planner():
     x = np.zeros(3)
     for k in range(10):
         p.step(k, np.zeros(3), x, None, None, *QUIET)
-    p.step(10, np.array([-8.0, 0.0, 0.0]), x, None, None, np.array([-6.0, 0.0, 0.0]), np.zeros(3))
+    p.step(10, np.array([-8.0, 0.0, 0.0]), x, None, None, np.array([-10.0, 0.0, 0.0]), np.zeros(3))
     k = 11
     while p.phase != Phase.WAIT_RESUME:
         p.step(k, np.zeros(3), p.last.x, None, None, *QUIET)
@@ -339,7 +345,7 @@ def _released_planner():
 def test_resume_waits_for_a_quiet_detector_and_a_contact_while_waiting_is_new():
     p, k = _released_planner()
     assert p.resume()
-    touch = (np.array([-8.0, 0.0, 0.0]), p.last.x, None, None, np.array([-6.0, 0, 0]), np.zeros(3))
+    touch = (np.array([-8.0, 0.0, 0.0]), p.last.x, None, None, np.array([-10.0, 0, 0]), np.zeros(3))
     p.step(k, *touch)  # a new contact while waiting: detected and reacted to, no resume
     assert [e.kind for e in p.events].count("detection") == 2
     assert p.phase == Phase.REACTING and not p._resume_requested
@@ -351,9 +357,9 @@ def test_zero_dwell_still_needs_a_quiet_sample():
     x = np.zeros(3)
     for k in range(10):
         p.step(k, np.zeros(3), x, None, None, *QUIET)
-    p.step(10, np.zeros(3), x, None, None, np.array([-6.0, 0.0, 0.0]), np.zeros(3))
+    p.step(10, np.zeros(3), x, None, None, np.array([-10.0, 0.0, 0.0]), np.zeros(3))
     assert p.phase == Phase.ZERO_G
-    p.step(11, np.zeros(3), x, None, None, np.array([-3.0, 0.0, 0.0]), np.zeros(3))  # not quiet
+    p.step(11, np.zeros(3), x, None, None, np.array([-4.0, 0.0, 0.0]), np.zeros(3))  # not quiet
     assert p.phase == Phase.ZERO_G
     p.step(12, np.zeros(3), x, None, None, *QUIET)
     assert p.phase == Phase.WAIT_RESUME

@@ -25,7 +25,7 @@ reactive_planner:
     detection_wrench: [5.1, 3.56, 0.46]      # thresholds of the detection residual (N, N, N m)
     detection_joint: [1.16, 1.34, 1.48]      # ... at the active joints (N m)
     detection_speed_gain: 0.0          # threshold growth per m/s of platform speed
-    detection_accel_gain: 0.1          # threshold growth per m/s^2 of desired acceleration
+    detection_accel_gain: 0.2          # threshold growth per m/s^2 of desired acceleration
     detection_accel_memory: 0.03       # s the acceleration envelope decays with
     detection_release_ratio: 0.5       # quiet below this fraction of the thresholds
     classifier_timeout: 0.2            # wall s to wait for a needed classification

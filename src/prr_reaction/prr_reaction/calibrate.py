@@ -87,6 +87,46 @@ def _floor(seed: int) -> np.ndarray:
     return peak
 
 
+def reaction_moves(seed: int, moves: int = 12) -> tuple[float, float]:
+    """Largest detector ratio of reaction-like free moves, without and with the
+    acceleration term: 50 mm steps in random directions, with 0 or +-5 deg turns, at the
+    reaction limits (10 m/s^2, 2000 m/s^3), realism on."""
+    from .detection import ContactDetector
+    from .planner import REACTION_LIMITS, ReactivePlanner
+
+    kin = Kinematics(load_params())
+    rng = np.random.default_rng(seed)
+    x0 = kin.random_poses(1, rng, margin=0.8)[0]
+    wps, cur = [], x0.copy()
+    while len(wps) < moves:
+        u = rng.normal(size=2)
+        nxt = cur.copy()
+        nxt[:2] += 0.05 * u / np.linalg.norm(u)
+        nxt[2] += math.radians(float(rng.choice([-5.0, 0.0, 5.0])))
+        if kin.in_workspace(nxt):
+            wps.append(nxt)
+            cur = nxt
+    task = Task(np.array(wps), 0.42, math.radians(90.0), 10.0, 2000.0)
+    realism = dataclasses.replace(Realism(), seed=int(seed))
+    loop = InProcessLoop(Scenario("moves", x0, task, None, realism, {"strategy": "none"}, 3.0))
+    loop.planner = ReactivePlanner(x0, wps, REACTION_LIMITS, loop.plant.dt, kinematics=kin)
+    loop.setpoint = loop.planner.initial(0)
+    shipped = ReactionConfig().detection
+    flat = ContactDetector(dataclasses.replace(shipped, accel_gain=0.0))
+    grown = ContactDetector(shipped)
+    grown.reset_time(loop.plant.dt)
+    worst = [0.0, 0.0]
+    for k in range(round(3.0 / loop.plant.dt)):
+        xdd = loop.setpoint.xdd
+        _, obs, _ = loop.step()
+        for i, d in enumerate((flat, grown)):
+            if k >= 50:
+                r = d(obs.F_ext, obs.F_fast, obs.tau_fast, obs.xd, xdd).ratio
+                worst[i] = max(worst[i], r)
+        grown.advance(xdd)
+    return worst[0], worst[1]
+
+
 def _detections(args) -> tuple[int, float]:
     """(detection events, largest detector ratio) of one free-motion run."""
     seed, detection = args
@@ -142,6 +182,13 @@ def main(argv=None) -> int:
     )
     print(f"{a.margin} x floor: wrench {list(suggested.wrench)}, joints {list(suggested.joint)}")
     print(f"shipped:        wrench {list(shipped.wrench)}, joints {list(shipped.joint)}")
+    with mp.get_context("spawn").Pool(2) as pool:
+        moves = pool.map(reaction_moves, range(2000, 2008))
+    moves_flat, moves_grown = (max(m[i] for m in moves) for i in (0, 1))
+    print(
+        f"reaction-like moves, 8 runs: largest ratio {moves_flat:.2f} without the "
+        f"acceleration term, {moves_grown:.2f} with it"
+    )
     res = validate(range(1000, 1000 + a.validation), shipped)
     false = sum(n for n, _ in res)
     worst = max(r for _, r in res)
@@ -160,6 +207,7 @@ def main(argv=None) -> int:
                 "validation_runs": a.validation,
                 "false_detections": false,
                 "largest_ratio": worst,
+                "reaction_moves_ratio": {"without_accel_term": moves_flat, "with": moves_grown},
                 "largest_ratio_per_run": {1000 + i: round(r, 3) for i, (_, r) in enumerate(res)},
             },
             indent=2,

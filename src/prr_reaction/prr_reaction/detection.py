@@ -21,7 +21,7 @@ Two modes:
 
 The base thresholds are 1.5 times the largest residual of free-motion task runs with
 realism on, and accel_gain keeps reaction-like moves (50 mm at 10 m/s^2 and 2000 m/s^3,
-5 deg turns) below 0.75 of the thresholds; ``python -m prr_reaction.calibrate`` measures
+5 deg turns) below 0.8 of the thresholds; ``python -m prr_reaction.calibrate`` measures
 both and counts false detections on other runs.
 """
 
@@ -43,7 +43,7 @@ class DetectionConfig:
     wrench: tuple[float, float, float] = (5.1, 3.56, 0.46)
     joint: tuple[float, float, float] = (1.16, 1.34, 1.48)
     speed_gain: float = 0.0  # 1/(m/s)
-    accel_gain: float = 0.1  # 1/(m/s^2)
+    accel_gain: float = 0.2  # 1/(m/s^2)
     accel_memory: float = 0.03  # s
     release_ratio: float = 0.5
 

@@ -280,7 +280,7 @@ class ReactivePlanner:
         self._step_k = 0  # sample of the latest reaction step
         self._steps = 0  # escalation steps taken in this contact
         self._zero_g_tried = False
-        self._ineffective_said = False
+        self._ineffective_chain: int | None = None
 
     def configure(self, reaction: ReactionConfig) -> None:
         """Take new reaction parameters while running (the thresholds, the ladder's steps
@@ -407,7 +407,7 @@ class ReactivePlanner:
             self._react_k = k
         self._steps = 0
         self._zero_g_tried = False
-        self._ineffective_said = False
+        self._ineffective_chain = None
         self._resume_requested = False
 
     def _enter_zero_g(self, k: int, F: np.ndarray, x: np.ndarray, why: str) -> None:
@@ -429,8 +429,8 @@ class ReactivePlanner:
         grad = self.elbow_gradient(x)[chain]
         opening = abs(grad) * cfg.gamma
         if opening < cfg.min_opening:
-            if not self._ineffective_said:
-                self._ineffective_said = True
+            if self._ineffective_chain is None:
+                self._ineffective_chain = chain
                 self.events.append(
                     Event(
                         k,
@@ -515,6 +515,7 @@ class ReactivePlanner:
             and cfg.strategy in ("structure_opening", "retraction_opening")
             and cls is not None
             and cls.clamping
+            and cls.chain != self._ineffective_chain
         ):
             rotation = self._opening(x, cls.chain, k)
             if rotation is not None:
