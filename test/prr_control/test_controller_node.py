@@ -106,6 +106,27 @@ def test_stale_joint_state_ignored_and_counted(params):
         assert n.node.faults.counts["stale joint state ignored"] == 1
 
 
+def test_future_joint_state_is_ignored_and_moves_nothing(params):
+    with InProcessNode(ControllerNode, use_sim_time=True) as n:  # the clock reads 0
+        n.node.on_setpoint(sp(0))
+        n.node.on_joint_state(js(params, 0))
+        n.node.on_joint_state(js(params, 5000))  # 5 s ahead of the clock
+        assert n.node.faults.counts["future joint state ignored"] == 1
+        assert n.node.last_js == 0
+        n.node.on_setpoint(sp(1))
+        n.node.on_joint_state(js(params, 1))  # the real next sample is commanded
+        assert [s for s, _ in commands(n)] == [0, MS]
+
+
+def test_a_malformed_joint_state_does_not_make_the_next_one_stale(params):
+    with InProcessNode(ControllerNode) as n:
+        n.node.on_setpoint(sp(0))
+        n.node.on_joint_state(js(params, 0, nan=True))
+        n.node.on_joint_state(js(params, 0))  # its valid repetition is commanded
+        (s0, t0), (s1, t1) = commands(n)
+        assert (s0, s1) == (0, 0) and np.all(t0 == 0.0) and np.abs(t1).max() > 1.0
+
+
 def test_missing_setpoint_times_out_to_safe_state(params):
     with InProcessNode(ControllerNode, startup_timeout=0.01) as n:
         n.node.on_joint_state(js(params, 0))

@@ -43,7 +43,7 @@ def test_stale_out_of_order_and_bad_samples_are_ignored_and_counted(params):
         stamps = [convert.wrench_from_msg(m)[0] for m in n.sent[topics.EST_EXTERNAL_WRENCH]]
         assert stamps == [5_000_000, 8_000_000]
         counts = n.node.faults.counts
-        assert counts["out-of-order joint state ignored"] == 1
+        assert counts["stale joint state ignored"] == 1
         assert counts["rejected joint state"] == 2
         for m in n.sent[topics.EST_EXTERNAL_WRENCH]:
             assert np.all(np.isfinite(convert.wrench_from_msg(m)[1]))

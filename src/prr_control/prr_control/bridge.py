@@ -419,8 +419,8 @@ class BridgeCore:
         if self.link is Link.TRIPPED:
             self.faults("torque command dropped while tripped", f"sample {n}")
             return None
-        self.last_answered = n
         if self.latched:
+            self.last_answered = n
             return self._safe(n, now)
         lim = self.cfg.torque_limit
         values = [float(t) for t in tau]
@@ -432,6 +432,7 @@ class BridgeCore:
         except proto.ProtocolError as exc:
             self.faults(f"rejected torque command: {exc.reason}", exc.detail)
             return None
+        self.last_answered = n  # only a command that is sent moves the gate
         if not self.armed:  # the loop is closed from now on: the target must keep sending
             self.armed = True
             self.last_valid = max(self.last_valid or now, now)

@@ -32,6 +32,7 @@ from prr_model.dynamics import COULOMB_EPS
 from prr_model.kinematics import WorkspaceError
 from prr_model.params import load_params
 from prr_msgs_py import convert, stamps, topics, wire
+from prr_msgs_py.gate import Admit
 from prr_msgs_py.names import FRAME_WORLD
 from prr_msgs_py.node_tools import (
     FaultCounter,
@@ -40,6 +41,7 @@ from prr_msgs_py.node_tools import (
     diagnostics,
     publisher,
     run_node,
+    sample_gate,
     subscription,
 )
 
@@ -127,7 +129,8 @@ class ControllerNode(Node):
         )
         self.setpoints: dict[int, tuple | None] = {}  # stamp -> (x, xd, xdd, Impedance) or None
         self.pending: tuple | None = None  # (stamp, q, qd, wall time) waiting for its set-point
-        self.last_js = -1
+        self.js_gate = sample_gate(self, self.faults)
+        self.sp_gate = sample_gate(self, self.faults)
         self.safe_count = 0
         self.commanded = False
         self.planner_lost = False
@@ -147,6 +150,11 @@ class ControllerNode(Node):
         self._cmd: bytes | None = None  # the last command, serialized
         self.get_logger().info(f"sync {self.sync}; adds no delay (commands the sample it measured)")
 
+    @property
+    def last_js(self) -> int:
+        """Stamp (ns) of the last joint state the controller acted on, -1 before any."""
+        return self.js_gate.last
+
     # ------------------------------------------------------------------ inputs
     def on_setpoint(self, data: bytes) -> None:
         """Store a (serialized) set-point by its stamp (None if invalid: that sample goes safe)."""
@@ -155,6 +163,8 @@ class ControllerNode(Node):
             stamp = stamps.stamp_to_ns(msg.header.stamp)
         except (ValueError, TypeError) as exc:
             self.faults("rejected set-point stamp", str(exc))
+            return
+        if self.sp_gate.admit(stamp, "set-point", count_stale=False) is Admit.FUTURE:
             return
         waiting = self.pending is not None and self.pending[0] == stamp
         if self.sync == "lockstep" and stamp <= self.last_js and not waiting:
@@ -211,20 +221,20 @@ class ControllerNode(Node):
         except (ValueError, TypeError) as exc:
             self.faults("rejected joint-state stamp", str(exc))
             return
-        if stamp == self.last_js:  # a re-sent sample (start-up handshake): answer again
+        verdict = self.js_gate.admit(stamp, "joint state")
+        if verdict is Admit.RESENT:  # the start-up handshake re-sends sample 0: answer again
             if self.pending is None and self._cmd is not None:
                 self.pub.publish(self._cmd)
             return
-        if stamp < self.last_js:
-            self.faults("stale joint state ignored", f"stamp {stamp} ns after {self.last_js} ns")
+        if verdict is not Admit.NEW:
             return
-        self.last_js = stamp
         try:
             _, q, qd, _ = convert.joint_state_from_msg(msg)
         except convert.MessageError as exc:
             self.faults("rejected joint state: safe state", str(exc))
             self.publish(stamp, None)
             return
+        self.js_gate.accept(stamp)
         if self.sync == "lockstep":
             if stamp in self.setpoints:
                 self.command(stamp, q, qd, self.setpoints[stamp])

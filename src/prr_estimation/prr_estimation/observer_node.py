@@ -4,8 +4,8 @@ For every joint-state sample k it publishes ``EST_PLATFORM_POSE`` (world),
 ``EST_PLATFORM_TWIST`` (world), ``EST_EXTERNAL_WRENCH`` (``platform_aligned``: force in
 world axes, moment about the platform centre) and the detection residual on
 ``EST_DETECTION_WRENCH`` (``platform_aligned``) and ``EST_DETECTION_JOINT_TORQUE`` (active
-joints), all stamped k. Duplicate, stale or
-out-of-order samples are ignored and counted; invalid ones (NaN, wrong size or names,
+joints), all stamped k. Stale samples, and samples stamped ahead of the node's clock by
+more than ``future_tolerance``, are ignored and counted; invalid ones (NaN, wrong size or names,
 outside the workspace) are rejected, counted and produce no output.
 """
 
@@ -19,6 +19,7 @@ from prr_model.dynamics import COULOMB_EPS
 from prr_model.kinematics import WorkspaceError
 from prr_model.params import load_params
 from prr_msgs_py import convert, topics, wire
+from prr_msgs_py.gate import Admit
 from prr_msgs_py.node_tools import (
     FaultCounter,
     ParameterError,
@@ -26,6 +27,7 @@ from prr_msgs_py.node_tools import (
     diagnostics,
     publisher,
     run_node,
+    sample_gate,
     subscription,
 )
 
@@ -84,9 +86,9 @@ class ObserverNode(Node):
             self,
             "prr_estimation/momentum_observer",
             self.faults,
-            lambda: {"samples": self.observer.samples, "last_stamp_ns": self.last_stamp},
+            lambda: {"samples": self.observer.samples, "last_stamp_ns": self.gate.last},
         )
-        self.last_stamp = -1
+        self.gate = sample_gate(self, self.faults)
         self.pub_pose = publisher(self, topics.EST_PLATFORM_POSE)
         self.pub_twist = publisher(self, topics.EST_PLATFORM_TWIST)
         self.pub_wrench = publisher(self, topics.EST_EXTERNAL_WRENCH)
@@ -103,20 +105,18 @@ class ObserverNode(Node):
         except convert.MessageError as exc:
             self.faults("rejected joint state", str(exc))
             return
-        if stamp == self.last_stamp:  # a re-sent sample (start-up handshake): answer again
+        verdict = self.gate.admit(stamp, "joint state")
+        if verdict is Admit.RESENT:  # the start-up handshake re-sends sample 0: answer again
             self._publish()
             return
-        if stamp < self.last_stamp:
-            self.faults(
-                "out-of-order joint state ignored", f"stamp {stamp} ns after {self.last_stamp} ns"
-            )
+        if verdict is not Admit.NEW:
             return
         try:
             out = self.observer.update(q, qd, tau)
         except (WorkspaceError, ValueError, np.linalg.LinAlgError) as exc:
             self.faults("joint state outside the model", str(exc))
             return
-        self.last_stamp = stamp
+        self.gate.accept(stamp)
         self._out = (
             wire.pose_to_raw(stamp, out.x),
             wire.twist_to_raw(stamp, out.xd),

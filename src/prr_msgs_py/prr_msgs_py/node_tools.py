@@ -252,6 +252,65 @@ def input_watch(node: Node, what: str, consequence: str = "") -> InputWatch:
     return InputWatch(node.get_logger(), what, timeout, consequence)
 
 
+class NodeGate:
+    """A :class:`~prr_msgs_py.gate.SampleGate` read against the node's own clock.
+
+    ``admit(stamp, what)`` returns the verdict and counts a future or stale sample in
+    ``faults`` (logged once per kind); ``accept(stamp)`` advances the gate.
+    """
+
+    def __init__(self, node: Node, faults: FaultCounter, tolerance: float):
+        from .gate import SampleGate
+
+        self.gate = SampleGate(round(tolerance * 1e9))
+        self.faults = faults
+        self._now = node.get_clock().handle.get_now
+
+    @property
+    def last(self) -> int:
+        """The last accepted stamp (ns), -1 before the first."""
+        return self.gate.last
+
+    def now_ns(self) -> int:
+        """The node's clock (ns): sim time on use_sim_time, else the wall clock."""
+        return self._now().nanoseconds
+
+    def admit(self, stamp: int, what: str, count_stale: bool = True):
+        """The gate's verdict on ``stamp`` [ns]; future (and ``count_stale``) ones counted."""
+        from .gate import Admit
+
+        now = self.now_ns()
+        verdict = self.gate.check(stamp, now)
+        if verdict is Admit.FUTURE or (verdict is Admit.STALE and count_stale):
+            self.faults(
+                f"{verdict.value} {what} ignored",
+                self.gate.describe(verdict, stamp, self.gate.last, now),
+            )
+        return verdict
+
+    def accept(self, stamp: int) -> None:
+        """The node acted on sample ``stamp`` [ns]."""
+        self.gate.accept(stamp)
+
+
+def sample_gate(node: Node, faults: FaultCounter) -> NodeGate:
+    """A :class:`NodeGate` with the node's ``future_tolerance`` parameter (s)."""
+    from .gate import DEFAULT_TOLERANCE
+
+    if node.has_parameter("future_tolerance"):
+        tol = node.get_parameter("future_tolerance").value
+    else:
+        tol = declare(
+            node,
+            "future_tolerance",
+            DEFAULT_TOLERANCE,
+            "s a sample's stamp may lead the node's clock (must exceed the /clock period)",
+            1e-3,
+            3600.0,
+        )
+    return NodeGate(node, faults, tol)
+
+
 def make_executor(context=None) -> Executor:
     """The executor every prr node spins: rclpy's C++ EventsExecutor by default.
 
@@ -452,18 +511,24 @@ class StampSync:
                 del d[s]
         return out
 
-    def feed(self, name: str, convert, msg, faults: FaultCounter) -> tuple[int, dict] | None:
+    def feed(
+        self, name: str, convert, msg, faults: FaultCounter, gate: NodeGate | None = None
+    ) -> tuple[int, dict] | None:
         """Convert a message with ``convert`` (-> (stamp, value)) and :meth:`add` it.
 
-        A message that does not convert is counted in ``faults`` as ``rejected <name>``.
+        A message that does not convert is counted in ``faults`` as ``rejected <name>``;
+        one that ``gate`` says is from the future is counted and never stored.
         Returns ``(stamp, {name: value})`` once the stamp is complete.
         """
         from .convert import MessageError
+        from .gate import Admit
 
         try:
             stamp, value = convert(msg)
         except MessageError as exc:
             faults(f"rejected {name}", str(exc))
+            return None
+        if gate is not None and gate.admit(stamp, name, count_stale=False) is Admit.FUTURE:
             return None
         got = self.add(name, stamp, value)
         return None if got is None else (stamp, got)

@@ -15,6 +15,7 @@ from rclpy.node import Node
 from prr_model.kinematics import Kinematics
 from prr_model.params import load_params
 from prr_msgs_py import status, topics, wire
+from prr_msgs_py.gate import Admit
 from prr_msgs_py.node_tools import (
     FaultCounter,
     ParameterError,
@@ -24,6 +25,7 @@ from prr_msgs_py.node_tools import (
     input_watch,
     publisher,
     run_node,
+    sample_gate,
     subscription,
 )
 
@@ -48,10 +50,10 @@ class ClassifierNode(Node):
             self,
             "prr_reaction/clamping_classifier",
             self.faults,
-            lambda: {"last_stamp_ns": self.last},
+            lambda: {"last_stamp_ns": self.gate.last},
         )
         self.sync = StampSync(("pose", "wrench"))
-        self.last = -1
+        self.gate = sample_gate(self, self.faults)
         self.pub = publisher(self, topics.CLASSIFICATION)
         for kind in self.sync.names:
             topic, conv = wire.ESTIMATES[kind]
@@ -74,24 +76,24 @@ class ClassifierNode(Node):
 
     def on_estimate(self, kind: str, conv, msg) -> None:
         """Collect pose and wrench of a sample; classify when both are there."""
-        done = self.sync.feed(kind, conv, msg, self.faults)
+        done = self.sync.feed(kind, conv, msg, self.faults, self.gate)
         if done is None:
             return
         stamp, got = done
         self.watch.seen(stamp)
         x, F = got["pose"], got["wrench"]
-        if stamp == self.last:  # re-sent sample: answer again
+        verdict = self.gate.admit(stamp, "estimate")
+        if verdict is Admit.RESENT:  # re-sent sample: answer again
             self.pub.publish(self._msg)
             return
-        if stamp < self.last:
-            self.faults("stale estimate ignored", f"stamp {stamp} ns after {self.last} ns")
+        if verdict is not Admit.NEW:
             return
-        self.last = stamp
         try:
             c = self.classifier.classify(stamp, F, x)
         except ValueError as exc:
             self.faults("rejected estimate: cannot classify", str(exc))
             return
+        self.gate.accept(stamp)
         status.classification_to_msg(stamp, c.clamping, c.p_clamping, c.chain, c.p_chain, self._msg)
         self.pub.publish(self._msg)
 

@@ -31,6 +31,7 @@ from prr_control.impedance import NOMINAL_STIFFNESS
 from prr_model.kinematics import Kinematics
 from prr_model.params import load_params
 from prr_msgs_py import convert, status, topics, wire
+from prr_msgs_py.gate import Admit
 from prr_msgs_py.node_tools import (
     FaultCounter,
     InputWatch,
@@ -41,6 +42,7 @@ from prr_msgs_py.node_tools import (
     input_watch,
     publisher,
     run_node,
+    sample_gate,
     subscription,
 )
 from prr_sim.scenario import ScenarioError, load_scenario
@@ -334,6 +336,8 @@ class PlannerNode(Node):
             },
         )
         self.sync = StampSync(("pose", "twist", "wrench", "wrench_fast", "tau_fast"))
+        self.gate = sample_gate(self, self.faults)
+        self.cls_gate = sample_gate(self, self.faults)
         self.classes: dict[int, Classification] = {}
         self.classifier_up = True
         self.waiting: tuple | None = None  # (k, estimate, wall time): needs class k-1
@@ -374,7 +378,7 @@ class PlannerNode(Node):
     # ------------------------------------------------------------------ inputs
     def on_estimate(self, kind: str, conv, msg) -> None:
         """Collect the estimates of a sample; plan when all of them are there."""
-        done = self.sync.feed(kind, conv, msg, self.faults)
+        done = self.sync.feed(kind, conv, msg, self.faults, self.gate)
         if done is not None:
             stamp, got = done
             self.watch.seen(stamp)
@@ -389,6 +393,8 @@ class PlannerNode(Node):
             stamp, clamping, p, chain, p_chain = status.classification_from_msg(msg)
         except convert.MessageError as exc:
             self.faults("rejected classification", str(exc))
+            return
+        if self.cls_gate.admit(stamp, "classification", count_stale=False) is Admit.FUTURE:
             return
         k = stamp // self.dt_ns
         self.cls_watch.seen(stamp)

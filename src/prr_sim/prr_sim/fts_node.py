@@ -17,6 +17,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 
 from prr_msgs_py import convert, stamps, status, topics, wire
+from prr_msgs_py.gate import Admit
 from prr_msgs_py.names import FRAME_FTS
 from prr_msgs_py.node_tools import (
     FaultCounter,
@@ -25,6 +26,7 @@ from prr_msgs_py.node_tools import (
     diagnostics,
     publisher,
     run_node,
+    sample_gate,
     subscription,
 )
 
@@ -75,9 +77,9 @@ class FtsNode(Node):
             self,
             "prr_sim/fts_evaluator",
             self.faults,
-            lambda: {"last_stamp_ns": self.last, "contacts": len(self.eval.contacts)},
+            lambda: {"last_stamp_ns": self.gate.last, "contacts": len(self.eval.contacts)},
         )
-        self.last = -1
+        self.gate = sample_gate(self, self.faults)
         self.pub = publisher(self, topics.CONTACT_METRICS)
         subscription(self, topics.GT_CONTACT_WRENCH, self.on_wrench, raw=True)
         subscription(self, topics.PLANNER_EVENTS, self.on_event)
@@ -89,10 +91,12 @@ class FtsNode(Node):
         except convert.MessageError as exc:
             self.faults("rejected sensor wrench", str(exc))
             return
-        if stamp <= self.last:
-            self.faults("stale sensor sample ignored", f"{stamp} ns")
+        verdict = self.gate.admit(stamp, "sensor sample")
+        if verdict is Admit.RESENT:
+            self.faults("re-sent sensor sample ignored", f"{stamp} ns")
+        if verdict is not Admit.NEW:
             return
-        self.last = stamp
+        self.gate.accept(stamp)
         f = float(np.linalg.norm(w[:3]))
         done = self.eval.sample(stamp * 1e-9, f if f > self.threshold else 0.0)
         if done is not None:

@@ -1,0 +1,110 @@
+"""The graph of config/graph.yaml with every node in its own process, and a listener.
+
+``with SeparateGraph(tmp_path, "free_motion") as g:`` starts the nodes (the plant last,
+once the others are up), and ``g.cmds`` collects every torque command heard as
+``(monotonic s, stamp ns, tau)``. ``g.spin()`` serves the listener; ``g.logs()`` gives each
+node's output. The test process is a second process on the graph's domain, like any tool.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+
+from helpers import ros
+from prr_msgs_py import convert, topics, wire
+from prr_msgs_py.node_tools import UP_LINE
+from prr_sim.graph import executable_path, load_graph
+
+
+class SeparateGraph:
+    """Every node of the graph in its own process, and a listener node in this one."""
+
+    def __init__(self, log_dir: Path, scenario: str, overrides: dict | None = None):
+        self.log_dir = Path(log_dir)
+        over = {"mujoco_plant": {"duration": 0.0, "min_subscribers": 2}}
+        for name, params in (overrides or {}).items():
+            over[name] = {**over.get(name, {}), **params}
+        self.specs = load_graph(scenario, over, compose=False)
+        self.procs: dict[str, subprocess.Popen] = {}
+        self.cmds: list[tuple[float, int, np.ndarray]] = []
+        self.joint_state = None  # the last joint-state message heard
+
+    def __enter__(self) -> SeparateGraph:
+        self.ctx = rclpy.Context()
+        rclpy.init(context=self.ctx)
+        self.node = rclpy.create_node("outside_tool", context=self.ctx)
+        self.ex = SingleThreadedExecutor(context=self.ctx)
+        self.ex.add_node(self.node)
+        self.node.create_subscription(
+            topics.TOPIC_TYPES[topics.JOINT_COMMAND],
+            topics.JOINT_COMMAND,
+            self._on_cmd,
+            topics.TOPIC_QOS[topics.JOINT_COMMAND],
+            raw=True,
+        )
+        self.node.create_subscription(
+            topics.TOPIC_TYPES[topics.JOINT_STATES],
+            topics.JOINT_STATES,
+            lambda m: setattr(self, "joint_state", m),
+            topics.TOPIC_QOS[topics.JOINT_STATES],
+        )
+        try:
+            for s in self.specs:
+                if s.executable != "mujoco_plant":
+                    self.procs[s.executable] = self._start(s)
+            ros.wait_for(
+                lambda: all(UP_LINE in self.log(n) for n in self.procs),
+                120.0,
+                self.spin,
+                "the nodes to come up",
+            )
+            plant = next(s for s in self.specs if s.executable == "mujoco_plant")
+            self.procs["mujoco_plant"] = self._start(plant)
+        except BaseException:
+            self.__exit__(None, None, None)
+            raise
+        return self
+
+    def __exit__(self, *exc) -> None:
+        for p in self.procs.values():
+            ros.stop(p)
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.ctx)
+
+    def _start(self, spec) -> subprocess.Popen:
+        cmd = [sys.executable, str(executable_path(spec.package, spec.executable))]
+        path = self.log_dir / f"{spec.executable}.out"
+        return subprocess.Popen(
+            [*cmd, *spec.ros_args()], stdout=open(path, "w"), stderr=subprocess.STDOUT
+        )
+
+    def _on_cmd(self, data: bytes) -> None:
+        stamp, tau = convert.torque_command_from_msg(wire.TORQUE_COMMAND.message(data))
+        self.cmds.append((time.monotonic(), stamp, tau))
+
+    def spin(self) -> None:
+        """Serve the listener once (up to 10 ms)."""
+        self.ex.spin_once(timeout_sec=0.01)
+
+    def log(self, name: str) -> str:
+        """Everything node ``name`` wrote so far."""
+        return (self.log_dir / f"{name}.out").read_text()
+
+    def logs(self) -> str:
+        """Every node's output, for a failure message."""
+        return "\n".join(f"--- {n}\n{self.log(n)}" for n in self.procs)
+
+    def wait_commands(self, n: int, timeout: float = 120.0) -> None:
+        """Until ``n`` commands have been heard in all."""
+        ros.wait_for(lambda: len(self.cmds) >= n, timeout, self.spin, f"{n} commands")
+
+    def safe_commands(self, since: int = 0) -> int:
+        """Safe-state (zero-torque) commands heard from index ``since`` on."""
+        return sum(bool(np.all(tau == 0.0)) for _, _, tau in self.cmds[since:])

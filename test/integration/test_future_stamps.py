@@ -1,0 +1,51 @@
+"""A joint state stamped in the future, published by an outside tool, leaves the loop running.
+
+The graph runs in lockstep on sim time, every node in its own process. This test process
+publishes copies of a real joint state stamped (a) with the wall clock, as ``ros2 topic
+pub`` with ``stamp: now`` does, and (b) 5 s of sim time ahead. Every node must reject them
+before they change any state: the loop runs on with real commands, none of them the safe
+state, and the controller and the observer say what they ignored.
+"""
+
+from __future__ import annotations
+
+import copy
+import time
+
+import numpy as np
+from helpers import ros
+from helpers.graph import SeparateGraph
+
+from prr_model.params import load_params
+from prr_msgs_py import stamps, topics
+
+SAMPLE_NS = round(load_params().sample_time * 1e9)
+
+
+def test_future_stamped_joint_states_do_not_wedge_the_loop(tmp_path):
+    with SeparateGraph(tmp_path, "free_motion") as g:
+        pub = g.node.create_publisher(
+            topics.TOPIC_TYPES[topics.JOINT_STATES],
+            topics.JOINT_STATES,
+            topics.TOPIC_QOS[topics.JOINT_STATES],
+        )
+        ros.wait_for(
+            lambda: pub.get_subscription_count() >= 2 and g.joint_state is not None,
+            60.0,
+            g.spin,
+            "the controller and the observer to match",
+        )
+        g.wait_commands(300)
+        real = stamps.stamp_to_ns(g.joint_state.header.stamp)
+        for ahead in (time.time_ns(), real + 5_000_000_000):
+            fake = copy.deepcopy(g.joint_state)
+            stamps.ns_to_stamp(ahead, fake.header.stamp)
+            pub.publish(fake)
+        n0 = len(g.cmds)
+        g.wait_commands(n0 + 500, timeout=60.0)
+        after = g.cmds[n0:]
+        steps = np.diff([s for _, s, _ in after])
+        assert np.all(steps == SAMPLE_NS), f"the loop skipped or repeated samples\n{g.logs()}"
+        assert g.safe_commands(n0) == 0, g.logs()
+        for node in ("impedance_controller", "momentum_observer"):
+            assert "future joint state ignored" in g.log(node), g.logs()
