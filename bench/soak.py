@@ -35,6 +35,8 @@ import threading
 import time
 from pathlib import Path
 
+from tqdm import tqdm
+
 HERE = Path(__file__).resolve().parent
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 os.environ.setdefault("ROS_DOMAIN_ID", str(random.randint(1, 101)))
@@ -180,7 +182,14 @@ def check_bag(path: Path, n_samples: int) -> dict:
     with Reader(path) as reader:
         conns = [c for c in reader.connections if c.topic in PER_SAMPLE]
         total = reader.message_count
-        for conn, _, raw in reader.messages(connections=conns):
+        bar = tqdm(
+            reader.messages(connections=conns),
+            total=sum(c.msgcount for c in conns),
+            desc="bag check",
+            unit="msg",
+            disable=None,
+        )
+        for conn, _, raw in bar:
             sec, nsec = struct.unpack_from("<iI", raw, 4)  # CDR header, then header.stamp
             k = (sec * 10**9 + nsec) // SAMPLE_NS
             d = seen[conn.topic]
@@ -264,8 +273,10 @@ def soak(a: argparse.Namespace) -> dict:
         procs[plant] = start(plant, cmds[plant], log_dir)
         next_sample = time.monotonic()
         last_print = 0.0
+        bar = tqdm(total=duration, desc="soak", unit="sim s", disable=None)
         while procs[plant].poll() is None:
             now = time.monotonic()
+            bar.update(round(clock.ns * 1e-9, 3) - bar.n)
             if now - t0 > a.timeout:
                 print(f"soak: timeout after {a.timeout:.0f} s wall", flush=True)
                 break
@@ -292,6 +303,7 @@ def soak(a: argparse.Namespace) -> dict:
                     ended_early[n] = p.returncode
                     print(f"soak: {n} exited early with code {p.returncode}", flush=True)
             time.sleep(0.05)
+        bar.close()
         samples.append(
             {
                 "wall_s": round(time.monotonic() - t0, 2),

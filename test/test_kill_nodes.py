@@ -4,8 +4,10 @@ The whole graph of config/graph.yaml runs in lockstep; after 300 commanded sampl
 classifier: 100) one node is killed. Expected, and asserted:
 
 - observer or planner killed: the controller commands the safe state (zero-g: zero torque
-  for this horizontal robot) within its set-point timeout, says it lost the planner's
-  set-points, and keeps answering every sample at once; the planner / classifier say they
+  for this horizontal robot) within its set-point timeout once the planner's liveliness
+  is lost (a lease after the kill, two for the observer: the planner stops asserting its
+  writer once its own input is gone), says it lost the planner's set-points, and keeps
+  answering every sample at once; the planner / classifier say they
   lost the observer's estimates;
 - controller killed: the plant applies zero torque within its lockstep timeout and says so;
 - classifier killed before the contact (strategy retraction + opening, which needs the
@@ -32,6 +34,7 @@ from rclpy.executors import SingleThreadedExecutor
 from prr_model.params import load_params
 from prr_msgs_py import convert, status, topics, wire
 from prr_msgs_py.node_tools import UP_LINE
+from prr_msgs_py.qos import LEASE
 from prr_sim.graph import executable_path, load_graph, share_dir
 
 SAMPLE_NS = round(load_params().sample_time * 1e9)
@@ -213,7 +216,11 @@ def test_killing_an_upstream_node_brings_the_safe_state(listener, tmp_path, vict
     # and once here; the suspect is Fast DDS's 1 s health check of the dead reader's
     # shared-memory port holding the plant's publish, README), plus a loaded host's
     # delays. The controller's own log line, not this listener's lag.
-    assert took - waited < 1.0 + 0.5
+    # and before the controller saw the planner gone: one liveliness lease per node between
+    # the victim and the controller (the planner stops asserting once the observer is
+    # gone), plus the planner's assertion period
+    hops = 2 if victim == "momentum_observer" else 1
+    assert took - waited < 1.0 + 0.5 + hops * LEASE + LEASE / 5
     # after the first timeout the controller answers at once: many safe samples, all zero
     # (waiting a timeout for each, it would answer 40 in the 20 s the listener waits)
     t_first = safe[0][0]

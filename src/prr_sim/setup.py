@@ -31,6 +31,7 @@ setup(
             "prr_bag = prr_sim.bag:main",
             "udp_device = prr_sim.udp_device:main",
             "bridge_demo = prr_sim.bridge_demo:main",
+            "visualizer = prr_sim.visualizer_node:main",
         ]
     },
 )

@@ -28,6 +28,8 @@ def start(package: str, name: str, params: dict | None = None, log_dir: Path | N
     for k, v in (params or {}).items():
         if isinstance(v, bool):
             v = "true" if v else "false"
+        elif v == "":
+            v = '""'  # a bare k:= is no value
         cmd += ["-p", f"{k}:={v}"]
     log_dir = Path(log_dir or os.environ.get("ROS_LOG_DIR", "/tmp"))
     out = open(log_dir / f"{name}.out", "w")

@@ -3,8 +3,11 @@
 The graph runs in lockstep on sim time, every node in its own process. This test process
 publishes copies of a real joint state stamped (a) with the wall clock, as ``ros2 topic
 pub`` with ``stamp: now`` does, and (b) 5 s of sim time ahead. Every node must reject them
-before they change any state: the loop runs on with real commands, none of them the safe
-state, and the controller and the observer say what they ignored.
+before they change any state. While this second publisher exists the controller commands
+the safe state (it cannot tell whose samples it gets, see ``prr_msgs_py.sources``); once
+it is gone the loop runs on with real commands, none of them the safe state, and the
+controller and the observer say what they ignored. Before the gate, the first message
+made every later real sample look stale, and the loop stopped for good.
 """
 
 from __future__ import annotations
@@ -41,6 +44,21 @@ def test_future_stamped_joint_states_do_not_wedge_the_loop(tmp_path):
             fake = copy.deepcopy(g.joint_state)
             stamps.ns_to_stamp(ahead, fake.header.stamp)
             pub.publish(fake)
+        ros.wait_for(
+            lambda: "future joint state ignored" in g.log("impedance_controller"),
+            30.0,
+            g.spin,
+            "the controller to see the future samples",
+        )
+        g.node.destroy_publisher(pub)
+        ros.wait_for(
+            lambda: "one publisher again" in g.log("impedance_controller"),
+            30.0,
+            g.spin,
+            "the controller to see the stranger gone",
+        )
+        assert "a stranger publishes" in g.log("impedance_controller")
+        g.wait_commands(len(g.cmds) + 50)  # what was in flight when it left
         n0 = len(g.cmds)
         g.wait_commands(n0 + 500, timeout=60.0)
         after = g.cmds[n0:]

@@ -1,6 +1,7 @@
 """The impedance_controller node: sample pairing, safe state, rejected commands."""
 
 import re
+import time
 
 import numpy as np
 import pytest
@@ -164,8 +165,39 @@ def _lose_the_planner_at_sample_1(n, params, waited: float = 1.0) -> None:
     n.node.on_joint_state(js(params, 1))
     s, q, qd, t = n.node.pending
     n.node.pending = (s, q, qd, t - waited)
+    _planner_gone(n, since=t - waited)
     n.node.check_timeout()
     assert n.node.planner_lost
+
+
+def _planner_gone(n, since: float) -> None:
+    """The planner's set-point writer was alive, and lost its liveliness at ``since``."""
+    live = n.node.planner_live
+    live.changed(topics.DESIRED_TRAJECTORY, 1, since - 1.0)
+    live.changed(topics.DESIRED_TRAJECTORY, 0, since)
+
+
+def test_lockstep_waits_for_a_slow_planner_that_is_alive(params):
+    """A loaded host: the set-point of sample 1 takes 10 s, but the planner's writer is
+    alive all along. The controller waits, and commands the sample when it comes."""
+    with InProcessNode(ControllerNode) as n:
+        n.node.on_setpoint(sp(0))
+        n.node.on_joint_state(js(params, 0))
+        n.node.planner_live.changed(topics.DESIRED_TRAJECTORY, 1, time.monotonic())
+        n.node.on_joint_state(js(params, 1))
+        s, q, qd, t = n.node.pending
+        n.node.pending = (s, q, qd, t - 10.0)
+        n.node.check_timeout()
+        assert n.node.pending is not None and not n.node.planner_lost
+        n.node.on_setpoint(sp(1))
+        assert [s for s, _ in commands(n)] == [0, MS]
+        assert n.node.safe_count == 0
+        _planner_gone(n, since=time.monotonic() - 0.6)  # now it dies while sample 2 waits
+        n.node.on_joint_state(js(params, 2))
+        s, q, qd, t = n.node.pending
+        n.node.pending = (s, q, qd, t - 0.6)
+        n.node.check_timeout()
+        assert n.node.planner_lost and np.all(commands(n)[-1][1] == 0.0)
 
 
 def test_lockstep_waits_again_for_a_planner_that_was_late(params):

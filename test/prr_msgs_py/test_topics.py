@@ -82,9 +82,30 @@ def test_clock_qos():
 
 def test_clock_qos_matches_rclpy_time_source_and_reliable_subscribers():
     time_source_sub = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
-    for sub in (time_source_sub, pm.STATE_QOS):
+    for sub in (time_source_sub, pm.CLOCK_QOS):
         compatibility, reason = qos_check_compatible(pm.CLOCK_QOS, sub)
         assert compatibility != QoSCompatibility.ERROR, reason
+
+
+def test_sample_streams_carry_a_liveliness_lease_that_asserted_writers_match():
+    from rclpy.qos import LivelinessPolicy
+
+    from prr_msgs_py.qos import LEASE, asserted
+
+    for q in (pm.STATE_QOS, pm.COMMAND_QOS):
+        assert q.liveliness == LivelinessPolicy.AUTOMATIC
+        assert q.liveliness_lease_duration.nanoseconds == round(LEASE * 1e9)
+        manual = asserted(q)
+        assert manual.liveliness == LivelinessPolicy.MANUAL_BY_TOPIC
+        assert q.liveliness == LivelinessPolicy.AUTOMATIC  # a copy: the shared one unchanged
+        compatibility, reason = qos_check_compatible(manual, q)
+        assert compatibility == QoSCompatibility.OK, reason
+        # a tool publishing with default QoS offers no lease: it does not reach the graph
+        compatibility, _ = qos_check_compatible(QoSProfile(depth=10), q)
+        assert compatibility == QoSCompatibility.ERROR
+        # and a tool echoing with default QoS still hears the graph
+        compatibility, reason = qos_check_compatible(manual, QoSProfile(depth=10))
+        assert compatibility == QoSCompatibility.OK, reason
 
 
 def test_latched_qos():

@@ -1,5 +1,7 @@
 """The reactive_planner node: one sample ahead, pairing pose and wrench by stamp."""
 
+import time
+
 import numpy as np
 from helpers.ros import InProcessNode
 
@@ -76,7 +78,9 @@ def feed_all(node, k, x=(0.0, 0.0, 0.0), F=(0.0, 0.0, 0.0)):
 def test_missing_classifier_degrades_to_retraction_with_a_log_line(caplog):
     from prr_msgs_py import status
 
-    with InProcessNode(PlannerNode, scenario="clamp_chain1", strategy="structure_opening") as n:
+    with InProcessNode(
+        PlannerNode, scenario="clamp_chain1", strategy="structure_opening", sync="latest"
+    ) as n:
         feed_all(n.node, 0)
         feed_all(n.node, 1, F=(0.0, 25.0, 0.0))  # a reaction that needs the class of sample 0
         assert len(n.sent[topics.DESIRED_TRAJECTORY]) == 2 and n.node.waiting is not None
@@ -88,6 +92,29 @@ def test_missing_classifier_degrades_to_retraction_with_a_log_line(caplog):
         assert kinds == ["detection", "degraded", "reaction_start"]
         sp = convert.setpoint_from_msg(n.sent[topics.DESIRED_TRAJECTORY][-1])
         assert sp[0] == 2 * MS and sp[4][0] == 1  # reduced stiffness: the retraction runs
+
+
+def test_lockstep_waits_for_a_live_classifier_and_degrades_once_it_is_gone():
+    """Lockstep: a needed classification is waited for as long as the classifier is
+    alive (a loaded host), however long; once it has been gone for classifier_timeout the
+    planner degrades to retraction only."""
+    from prr_msgs_py import status
+
+    with InProcessNode(PlannerNode, scenario="clamp_chain1", strategy="structure_opening") as n:
+        node = n.node
+        node.classifier_live.changed(topics.CLASSIFICATION, 1, time.monotonic())
+        feed_all(node, 0)
+        feed_all(node, 1, F=(0.0, 25.0, 0.0))
+        k, est, t = node.waiting
+        node.waiting = (k, est, t - 60.0)  # a minute: still alive, still waited for
+        node.check_classifier()
+        assert node.waiting is not None and node.classifier_up
+        now = time.monotonic()
+        node.classifier_live.changed(topics.CLASSIFICATION, 0, now - node.cls_timeout - 0.01)
+        node.check_classifier()
+        assert node.waiting is None and node.classifier_up is False
+        kinds = [status.event_from_msg(m)[1] for m in n.sent[topics.PLANNER_EVENTS]]
+        assert kinds == ["detection", "degraded", "reaction_start"]
 
 
 def test_reaction_waits_for_the_classification_and_uses_it():
@@ -110,7 +137,9 @@ def test_reaction_waits_for_the_classification_and_uses_it():
 def test_silent_classifier_is_declared_lost_only_while_estimates_flow():
     from prr_msgs_py import status
 
-    with InProcessNode(PlannerNode, scenario="clamp_chain1", strategy="structure_opening") as n:
+    with InProcessNode(
+        PlannerNode, scenario="clamp_chain1", strategy="structure_opening", sync="latest"
+    ) as n:
         node = n.node
         feed_all(node, 0)
         node.on_classification(status.classification_to_msg(0, False, 0.1, 0, (0.4, 0.3, 0.3)))

@@ -16,7 +16,12 @@ from prr_sim.scenario import load_scenario
 
 
 class Commander:
-    """Echoes a torque command for every joint state, or stays silent when told."""
+    """Echoes a torque command for every joint state, or stays silent when told.
+
+    Its writer's liveliness is asserted by its commands only (MANUAL_BY_TOPIC), like the
+    controller's: silent for longer than the lease, it is gone. ``delay_from`` ..
+    ``delay_until``: those samples are answered ``delay`` s late, while a steady timer
+    keeps the writer alive (a slow controller on a loaded host)."""
 
     def __init__(self, node, torque=(0.0, 0.0, 0.0)):
         self.node = node
@@ -25,8 +30,12 @@ class Commander:
         self.silent_from = None
         self.silent_until = None
         self.nan_at = None
+        self.delay_from = self.delay_until = None
+        self.delay = 0.0
         self.pub = node.create_publisher(
-            topics.TOPIC_TYPES[topics.JOINT_COMMAND], topics.JOINT_COMMAND, qos.COMMAND_QOS
+            topics.TOPIC_TYPES[topics.JOINT_COMMAND],
+            topics.JOINT_COMMAND,
+            qos.asserted(qos.COMMAND_QOS),
         )
         node.create_subscription(
             topics.TOPIC_TYPES[topics.JOINT_STATES],
@@ -66,9 +75,29 @@ class Commander:
             bad.name = ["chain1_active", "chain2_active", "chain3_active"]
             bad.effort = [float("nan"), 0.0, 0.0]
             self.pub.publish(bad)
+        if self.delay_from is not None and self.delay_from <= k < self.delay_until:
+            self._answer_later(stamp)
+            return
+        self._answer(stamp)
+
+    def _answer(self, stamp):
         msg = convert.torque_command_to_msg(stamp, self.torque)
         self.sent_ns[stamp] = time.time_ns()
         self.pub.publish(msg)
+
+    def _answer_later(self, stamp):
+        keep_alive = self.node.create_timer(0.05, self.pub.assert_liveliness)
+        done = []
+
+        def answer():
+            if done:
+                return
+            done.append(True)
+            self.node.destroy_timer(keep_alive)
+            self.node.destroy_timer(timer)
+            self._answer(stamp)
+
+        timer = self.node.create_timer(self.delay, answer)
 
 
 @pytest.fixture
@@ -88,7 +117,8 @@ def run_plant(ros_node, commander_setup, params):
     node, ex = ros_node
     cmd = Commander(node)
     commander_setup(cmd)
-    proc = ros.start("prr_sim", "mujoco_plant", params)
+    # the commander is this test's node, not the impedance_controller the plant expects
+    proc = ros.start("prr_sim", "mujoco_plant", {"expected_command_publisher": "", **params})
     try:
         ros.wait_for(
             lambda: (
@@ -153,6 +183,24 @@ def test_nan_command_rejected_and_missed_samples_counted(ros_node):
     assert values["lockstep_misses"] == "3"
     assert values["rejected torque command"] == "1"
     assert np.all(np.isfinite(np.array([s[1] for s in cmd.states])))
+
+
+def test_lockstep_waits_for_a_slow_controller_that_is_alive(ros_node):
+    """Samples 100-102 are answered 0.3 s late, six times the lockstep timeout: the
+    controller is slow, not gone, and the run is the same as an undisturbed one."""
+
+    def setup(c):
+        c.torque = np.array([0.5, 0.5, 0.5])
+        c.delay_from, c.delay_until, c.delay = 100, 103, 0.3
+
+    cmd, code, out = run_plant(
+        ros_node,
+        setup,
+        {"scenario": "free_motion", "realism": False, "duration": 0.2, "lockstep_timeout": 0.05},
+    )
+    assert code == 0, out
+    assert "lockstep misses 0" in out and "zero-torque steps 0" in out, out
+    assert sorted({s[0] for s in cmd.states}) == [k * 1_000_000 for k in range(201)]
 
 
 def test_bad_parameter_refuses_to_start(tmp_path):

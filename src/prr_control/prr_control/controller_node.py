@@ -5,9 +5,11 @@ torques of sample k, from the measurement of k and the set-point (desired pose, 
 acceleration, mode and stiffness) stamped k that the planner sent one sample ahead.
 
 ``sync``:
-- ``lockstep``: wait for the set-point of sample k (deterministic; the plant waits too).
-  No set-point within ``setpoint_timeout`` wall seconds: command the safe state, and
-  answer the following samples with it at once, until a set-point comes. One that is
+- ``lockstep``: wait for the set-point of sample k (deterministic; the plant waits too),
+  for as long as the planner is alive by DDS liveliness (:mod:`prr_msgs_py.liveness`): a
+  slow planner on a loaded host is waited for. Once the planner has been gone for
+  ``setpoint_timeout`` wall seconds: command the safe state, and answer the following
+  samples with it at once, until a set-point comes. One that is
   stamped behind (the planner was starved and works off its backlog) makes the next
   sample wait again, so the planner catches up instead of the plant running on in zero-g.
 - ``latest``: use the newest set-point not after k (real time); older than
@@ -33,15 +35,18 @@ from prr_model.kinematics import WorkspaceError
 from prr_model.params import load_params
 from prr_msgs_py import convert, stamps, topics, wire
 from prr_msgs_py.gate import Admit
+from prr_msgs_py.liveness import Liveliness
 from prr_msgs_py.names import FRAME_WORLD
 from prr_msgs_py.node_tools import (
     FaultCounter,
     ParameterError,
+    assert_while,
     declare,
     diagnostics,
     publisher,
     run_node,
     sample_gate,
+    source_guard,
     subscription,
 )
 
@@ -66,7 +71,7 @@ class ControllerNode(Node):
             self,
             "setpoint_timeout",
             0.5,
-            "wall s without a set-point before the safe state",
+            "wall s without a set-point (lockstep: with the planner gone) before the safe state",
             1e-4,
             60.0,
         )
@@ -137,15 +142,29 @@ class ControllerNode(Node):
         self.setpoint_wall = -float("inf")
         self._imp_key: tuple | None = None
         self._imp: Impedance | None = None
-        self.pub = publisher(self, topics.JOINT_COMMAND)
+        self.planner_live = Liveliness([topics.DESIRED_TRAJECTORY], time.monotonic())
+        self.js_guard = source_guard(self, topics.JOINT_STATES, "expected_joint_state_publisher")
+        self.sp_guard = source_guard(
+            self, topics.DESIRED_TRAJECTORY, "expected_setpoint_publisher", "reactive_planner"
+        )
+        self.pub = publisher(self, topics.JOINT_COMMAND, asserted=True)
+        assert_while(self, [self.pub], lambda: self.sync == "latest" or self.planner_live.alive())
         subscription(
             self,
             topics.JOINT_STATES,
             self.on_joint_state,
             raw=True,
             depth=1 if self.sync == "latest" else None,
+            guard=self.js_guard,
         )
-        subscription(self, topics.DESIRED_TRAJECTORY, self.on_setpoint, raw=True)
+        subscription(
+            self,
+            topics.DESIRED_TRAJECTORY,
+            self.on_setpoint,
+            raw=True,
+            liveliness=self.planner_live,
+            guard=self.sp_guard,
+        )
         self.create_timer(0.01, self.check_timeout, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._cmd: bytes | None = None  # the last command, serialized
         self.get_logger().info(f"sync {self.sync}; adds no delay (commands the sample it measured)")
@@ -165,6 +184,9 @@ class ControllerNode(Node):
             self.faults("rejected set-point stamp", str(exc))
             return
         if self.sp_gate.admit(stamp, "set-point", count_stale=False) is Admit.FUTURE:
+            return
+        if self.sp_guard.present:
+            self.faults("set-point ignored: a stranger publishes set-points", f"stamp {stamp} ns")
             return
         waiting = self.pending is not None and self.pending[0] == stamp
         if self.sync == "lockstep" and stamp <= self.last_js and not waiting:
@@ -222,6 +244,12 @@ class ControllerNode(Node):
             self.faults("rejected joint-state stamp", str(exc))
             return
         verdict = self.js_gate.admit(stamp, "joint state")
+        if verdict is Admit.FUTURE:
+            return
+        if self.js_guard.present or self.sp_guard.present:  # whose sample is it? safe, keep none
+            self.faults("a stranger publishes on the inputs: safe state", f"stamp {stamp} ns")
+            self.publish(stamp, None)
+            return
         if verdict is Admit.RESENT:  # the start-up handshake re-sends sample 0: answer again
             if self.pending is None and self._cmd is not None:
                 self.pub.publish(self._cmd)
@@ -264,8 +292,17 @@ class ControllerNode(Node):
 
     def check_timeout(self) -> None:
         """Safe state for a sample whose set-point has not come in time."""
-        limit = self.timeout if self.commanded else self.startup_timeout
-        waited = 0.0 if self.pending is None else time.monotonic() - self.pending[3]
+        if self.pending is None:
+            return
+        now = time.monotonic()
+        if self.commanded and self.sync == "lockstep":  # slow is not gone
+            limit, waited = (
+                self.timeout,
+                min(self.planner_live.gone_for(now), now - self.pending[3]),
+            )
+        else:
+            limit = self.timeout if self.commanded else self.startup_timeout
+            waited = now - self.pending[3]
         if waited > limit:
             stamp = self.pending[0]
             self.pending = None

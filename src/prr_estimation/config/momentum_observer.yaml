@@ -8,3 +8,5 @@ momentum_observer:
     coulomb_eps: 0.01          # rad/s, smoothing of sgn(qdot) in the friction model
     friction: true             # friction model in beta
     robot_params: ""           # model parameter file; empty: prr_model's robot.yaml
+    future_tolerance: 0.2              # s a sample's stamp may lead the node's clock (> the /clock period)
+    expected_joint_state_publisher: ""  # the only node publishing joint states ("": any one)

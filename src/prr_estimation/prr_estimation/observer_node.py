@@ -28,6 +28,7 @@ from prr_msgs_py.node_tools import (
     publisher,
     run_node,
     sample_gate,
+    source_guard,
     subscription,
 )
 
@@ -94,7 +95,8 @@ class ObserverNode(Node):
         self.pub_wrench = publisher(self, topics.EST_EXTERNAL_WRENCH)
         self.pub_wrench_fast = publisher(self, topics.EST_DETECTION_WRENCH)
         self.pub_tau_fast = publisher(self, topics.EST_DETECTION_JOINT_TORQUE)
-        subscription(self, topics.JOINT_STATES, self.on_joint_state, raw=True)
+        guard = source_guard(self, topics.JOINT_STATES, "expected_joint_state_publisher")
+        subscription(self, topics.JOINT_STATES, self.on_joint_state, raw=True, guard=guard)
         self._out: tuple[bytes, ...] | None = None  # the last sample's, serialized
         self.get_logger().info(f"gain {gain} 1/s, model {params.source}; output delay 0 samples")
 

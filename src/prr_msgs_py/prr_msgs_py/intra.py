@@ -53,6 +53,8 @@ class _Sub:
     qos: QoSProfile
     raw: bool
     dds: object | None = None  # the rclpy Subscription while the topic comes from DDS
+    events: object | None = None  # its SubscriptionEventCallbacks
+    on_local: Callable[[], None] | None = None  # called once it is delivered in the process
 
     def deliver(self, data: bytes) -> None:
         """The serialized message, as bytes or as a message object of its own."""
@@ -115,11 +117,22 @@ class Bus:
         return pub
 
     def subscription(
-        self, node: Node, msg_type: type, topic: str, callback, qos: QoSProfile, raw: bool
+        self,
+        node: Node,
+        msg_type: type,
+        topic: str,
+        callback,
+        qos: QoSProfile,
+        raw: bool,
+        events=None,
+        on_local: Callable[[], None] | None = None,
     ) -> _Sub:
-        """A subscriber of ``topic``: a DDS subscription until a local publisher appears."""
-        sub = _Sub(node, msg_type, topic, callback, qos, raw)
-        sub.dds = node.create_subscription(msg_type, topic, callback, qos, raw=raw)
+        """A subscriber of ``topic``: a DDS subscription (with the event callbacks
+        ``events``) until a local publisher appears; then ``on_local()``."""
+        sub = _Sub(node, msg_type, topic, callback, qos, raw, events=events, on_local=on_local)
+        sub.dds = node.create_subscription(
+            msg_type, topic, callback, qos, raw=raw, event_callbacks=events
+        )
         self.subs.setdefault(topic, []).append(sub)
         if self.linked:
             self._wire(topic)
@@ -180,6 +193,8 @@ class Bus:
             if s.dds is not None:
                 s.node.destroy_subscription(s.dds)
                 s.dds = None
+                if s.on_local is not None:
+                    s.on_local()
         for p in pubs:
             p._subs[:] = subs
 

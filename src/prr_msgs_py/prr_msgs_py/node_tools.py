@@ -24,6 +24,9 @@ from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedE
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
+from .liveness import Liveliness
+from .sources import SourceGuard
+
 EXECUTOR_ENV = "PRR_EXECUTOR"
 """Environment variable choosing the executor of every prr node: ``events`` (default) or
 ``single`` (rclpy's stock SingleThreadedExecutor, for comparison)."""
@@ -192,10 +195,18 @@ def diagnostics(
 
     def tick() -> None:
         values = {**state(), **faults.counts}
+        level = DiagnosticStatus.OK if faults.total == 0 else DiagnosticStatus.WARN
+        message = "running" if faults.total == 0 else f"{faults.total} inputs rejected"
+        bad = strangers(node)
+        for g in bad:
+            values[f"stranger on {g.topic}"] = g.describe()
+        if bad:
+            level = DiagnosticStatus.ERROR
+            message = "a second publisher on " + ", ".join(g.topic for g in bad)
         st = DiagnosticStatus(
-            level=DiagnosticStatus.OK if faults.total == 0 else DiagnosticStatus.WARN,
+            level=level,
             name=name,
-            message="running" if faults.total == 0 else f"{faults.total} inputs rejected",
+            message=message,
             values=[KeyValue(key=str(k), value=str(v)) for k, v in values.items()],
         )
         arr = DiagnosticArray(status=[st])
@@ -265,6 +276,7 @@ class NodeGate:
         self.gate = SampleGate(round(tolerance * 1e9))
         self.faults = faults
         self._now = node.get_clock().handle.get_now
+        self._peak = 0
 
     @property
     def last(self) -> int:
@@ -272,8 +284,11 @@ class NodeGate:
         return self.gate.last
 
     def now_ns(self) -> int:
-        """The node's clock (ns): sim time on use_sim_time, else the wall clock."""
-        return self._now().nanoseconds
+        """The latest time (ns) the node's clock has read: sim time on use_sim_time, else
+        the wall clock. A clock that jumps back (a second ``/clock`` publisher, a replay)
+        does not make the real samples look future."""
+        self._peak = max(self._peak, self._now().nanoseconds)
+        return self._peak
 
     def admit(self, stamp: int, what: str, count_stale: bool = True):
         """The gate's verdict on ``stamp`` [ns]; future (and ``count_stale``) ones counted."""
@@ -534,26 +549,44 @@ class StampSync:
         return None if got is None else (stamp, got)
 
 
-def publisher(node: Node, topic: str):
-    """A publisher on one of the graph's topics, with its message type and QoS."""
+def publisher(node: Node, topic: str, asserted: bool = False):
+    """A publisher on one of the graph's topics, with its message type and QoS.
+
+    ``asserted``: its liveliness is MANUAL_BY_TOPIC (:func:`prr_msgs_py.qos.asserted`); the
+    node keeps it alive with :func:`assert_while`.
+    """
     from . import intra
+    from .qos import asserted as manual
     from .topics import TOPIC_QOS, TOPIC_TYPES
 
+    q = manual(TOPIC_QOS[topic]) if asserted else TOPIC_QOS[topic]
     bus = intra.bus_of(node.context)
     if bus is not None:
-        return bus.publisher(node, TOPIC_TYPES[topic], topic, TOPIC_QOS[topic])
-    return node.create_publisher(TOPIC_TYPES[topic], topic, TOPIC_QOS[topic])
+        return bus.publisher(node, TOPIC_TYPES[topic], topic, q)
+    return node.create_publisher(TOPIC_TYPES[topic], topic, q)
 
 
-def subscription(node: Node, topic: str, callback, raw: bool = False, depth: int | None = None):
+def subscription(
+    node: Node,
+    topic: str,
+    callback,
+    raw: bool = False,
+    depth: int | None = None,
+    liveliness: Liveliness | None = None,
+    guard: SourceGuard | None = None,
+):
     """A subscription to one of the graph's topics, with its message type and QoS.
 
     ``raw``: the callback gets the serialized bytes (read them with ``wire.Layout.message``).
     ``depth``: keep only this many unread samples (e.g. 1: always the newest) instead of the
     topic's depth. In a process with intra-process delivery (:mod:`prr_msgs_py.intra`) a
     topic published in the process reaches ``callback`` by a direct call instead.
+    ``liveliness``: told the topic's DDS liveliness events (and when it is delivered
+    inside the process). ``guard`` (from :func:`source_guard`): told the matched writers.
     """
     import copy
+
+    from rclpy.event_handler import SubscriptionEventCallbacks
 
     from . import intra
     from .topics import TOPIC_QOS, TOPIC_TYPES
@@ -562,7 +595,108 @@ def subscription(node: Node, topic: str, callback, raw: bool = False, depth: int
     if depth is not None:
         q = copy.copy(q)
         q.depth = depth
+    events = None
+    if liveliness is not None or guard is not None:
+        events = SubscriptionEventCallbacks(
+            liveliness=None
+            if liveliness is None
+            else lambda info: liveliness.changed(topic, info.alive_count, time.monotonic()),
+            matched=None if guard is None else lambda info: _matched(node, guard, info),
+            incompatible_qos=None if guard is None else lambda info: _incompatible(node, topic),
+        )
     bus = intra.bus_of(node.context)
     if bus is not None:
-        return bus.subscription(node, TOPIC_TYPES[topic], topic, callback, q, raw)
-    return node.create_subscription(TOPIC_TYPES[topic], topic, callback, q, raw=raw)
+        local = None
+        if liveliness is not None:
+            local = lambda: liveliness.delivered_locally(topic, time.monotonic())  # noqa: E731
+        return bus.subscription(node, TOPIC_TYPES[topic], topic, callback, q, raw, events, local)
+    return node.create_subscription(
+        TOPIC_TYPES[topic], topic, callback, q, raw=raw, event_callbacks=events
+    )
+
+
+def source_guard(node: Node, topic: str, parameter: str, default: str = "") -> SourceGuard:
+    """A :class:`~prr_msgs_py.sources.SourceGuard` of ``topic`` expecting the node named by
+    the read-only parameter ``parameter`` (default ``default``; ``""``: any one publisher).
+
+    Pass it to :func:`subscription`. It is refreshed from the graph when the matched
+    writers change and every wall second; /diagnostics turns ERROR while it sees a
+    stranger, and the log says when one comes and goes.
+    """
+    if node.has_parameter(parameter):  # one parameter for several topics of one node
+        expected = node.get_parameter(parameter).value
+    else:
+        expected = declare(
+            node,
+            parameter,
+            default,
+            f"the only node that may publish on {topic} (node name or /namespace/name; "
+            "empty: any one publisher)",
+        )
+    guard = SourceGuard(topic, expected)
+    guards = getattr(node, "_prr_guards", None)
+    if guards is None:
+        guards = node._prr_guards = []
+        node.create_timer(
+            1.0,
+            lambda: [_refresh(node, g) for g in guards if g.matched > 0],
+            clock=Clock(clock_type=ClockType.STEADY_TIME),
+        )
+    guards.append(guard)
+    return guard
+
+
+def _refresh(node: Node, guard: SourceGuard, matched: int | None = None) -> None:
+    """Names of the topic's publishers from the graph (and the matched count of a DDS
+    event); says when a stranger comes or goes."""
+    before = guard.present
+    if matched is not None:
+        guard.matched_changed(matched)
+    infos = node.get_publishers_info_by_topic(guard.topic)
+    guard.graph([f"{i.node_namespace.rstrip('/')}/{i.node_name}" for i in infos])
+    if guard.present != before:
+        _say(node, guard)
+
+
+def _matched(node: Node, guard: SourceGuard, info) -> None:
+    _refresh(node, guard, info.current_count)
+
+
+def _say(node: Node, guard: SourceGuard) -> None:
+    if guard.present:
+        node.get_logger().error(f"a stranger publishes: {guard.describe()}")
+    else:
+        node.get_logger().info(f"one publisher again on {guard.topic}: {guard.describe()}")
+
+
+def _incompatible(node: Node, topic: str) -> None:
+    said = getattr(node, "_prr_incompatible", None)
+    if said is None:
+        said = node._prr_incompatible = set()
+    if topic not in said:
+        said.add(topic)
+        node.get_logger().warning(
+            f"a publisher on {topic} offers QoS this graph does not match (it needs a "
+            "liveliness lease, see prr_msgs_py.qos): its messages are not received"
+        )
+
+
+def strangers(node: Node) -> list[SourceGuard]:
+    """The node's guarded topics on which a stranger publishes now."""
+    return [g for g in getattr(node, "_prr_guards", []) if g.present]
+
+
+def assert_while(node: Node, publishers: list, alive: Callable[[], bool]):
+    """Assert the liveliness of ``publishers`` (made with ``asserted=True``) on a steady
+    timer, at a fifth of the lease, whenever ``alive()`` says the node's awaited
+    neighbours are alive. A node that waits on a gone neighbour so looks gone too, and
+    the node waiting on it gives up in turn."""
+    from .qos import LEASE
+
+    def tick() -> None:
+        if alive():
+            for p in publishers:
+                p.assert_liveliness()
+
+    tick()
+    return node.create_timer(LEASE / 5, tick, clock=Clock(clock_type=ClockType.STEADY_TIME))

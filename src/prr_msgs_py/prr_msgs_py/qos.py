@@ -6,18 +6,35 @@ A dropped sample stalls the loop or silently corrupts a recording, so every data
 reliable. Treat these profiles as read-only; copy one before changing it.
 """
 
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+import copy
+
+from rclpy.duration import Duration
+from rclpy.qos import (
+    DurabilityPolicy,
+    HistoryPolicy,
+    LivelinessPolicy,
+    QoSProfile,
+    ReliabilityPolicy,
+)
 
 DEPTH = 2000
 """Samples a writer keeps for a slow reader: 2 s at 1 kHz (about 0.6 MB per joint-state
 writer). With 100 the 10-minute soak once lost 34 samples of every topic when the recorder
 stalled on a loaded machine (``test/prr_sim/test_bag_kill.py``)."""
 
+LEASE = 1.0
+"""s of DDS liveliness lease on the sample streams: a writer whose process is killed or
+stopped, or that stops asserting (:mod:`prr_msgs_py.liveness`), counts as gone this long
+after its last assertion. A reader asks for the same lease, so a writer that offers none
+(a tool publishing with default QoS) does not match it."""
+
 STATE_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
     depth=DEPTH,
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.VOLATILE,
+    liveliness=LivelinessPolicy.AUTOMATIC,
+    liveliness_lease_duration=Duration(seconds=LEASE),
 )
 """Measured and estimated state streams (joint states, ground truth, estimates).
 
@@ -31,6 +48,8 @@ COMMAND_QOS = QoSProfile(
     depth=DEPTH,
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.VOLATILE,
+    liveliness=LivelinessPolicy.AUTOMATIC,
+    liveliness_lease_duration=Duration(seconds=LEASE),
 )
 """Command streams (joint torque command, desired trajectory).
 
@@ -73,3 +92,12 @@ EVENT_QOS = QoSProfile(
     depth=DEPTH,
 )
 """Planner events: rare, reliable, and kept for late joiners (the last 100)."""
+
+
+def asserted(profile: QoSProfile) -> QoSProfile:
+    """``profile`` for a writer that asserts its liveliness itself (MANUAL_BY_TOPIC): alive
+    while it publishes or asserts, which a lockstep node does only while its own awaited
+    neighbours are alive. Readers keep AUTOMATIC, which matches it."""
+    q = copy.copy(profile)
+    q.liveliness = LivelinessPolicy.MANUAL_BY_TOPIC
+    return q

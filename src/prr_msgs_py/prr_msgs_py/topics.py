@@ -33,7 +33,7 @@ Stamps are simulated time; all quantities are SI (m, rad, s, N, N m).
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
-from rclpy.qos import QoSProfile
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
@@ -92,3 +92,26 @@ TOPIC_QOS: dict[str, QoSProfile] = {
     PLANNER_EVENTS: EVENT_QOS,
     CONTACT_METRICS: EVENT_QOS,
 }
+
+VISUALIZATION = "/prr/visualization"
+"""visualization_msgs/MarkerArray in ``FRAME_WORLD`` from the visualizer (``prr_sim``): the
+robot, the partner, the line of action and the force, the classified chain, the planner's
+phase, the desired pose and the reaction target (``prr_sim.markers``), at its ``rate``
+parameter. No node of the graph consumes it, so it is not among ``TOPIC_TYPES``: the
+recorder's default set and the recorder's wait for publishers stay those of the graph."""
+VISUALIZATION_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=10,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+"""RELIABLE, so both RViz's reliable and Foxglove's best-effort subscriptions match; a few
+frames of slack, and VOLATILE: a late viewer waits at most one period for a fresh frame."""
+
+
+def display_topics() -> dict[str, tuple[type, QoSProfile]]:
+    """``{topic: (type, QoS)}`` of the topics for people (``VISUALIZATION``), not in
+    ``TOPIC_TYPES``; a recorder takes them when they are named (``prr_bag record TOPIC``)."""
+    from visualization_msgs.msg import MarkerArray
+
+    return {VISUALIZATION: (MarkerArray, VISUALIZATION_QOS)}

@@ -28,5 +28,9 @@ reactive_planner:
     detection_accel_gain: 0.2          # threshold growth per m/s^2 of desired acceleration
     detection_accel_memory: 0.03       # s the acceleration envelope decays with
     detection_release_ratio: 0.5       # quiet below this fraction of the thresholds
-    classifier_timeout: 0.2            # wall s to wait for a needed classification
+    sync: lockstep                     # lockstep: wait for a live classifier; latest: real time
+    classifier_timeout: 0.2            # wall s (lockstep: with the classifier gone) to wait for a class
     input_timeout: 0.5         # wall s without estimates before saying the observer is lost
+    future_tolerance: 0.2              # s a sample's stamp may lead the node's clock (> the /clock period)
+    expected_estimate_publisher: momentum_observer  # the only node publishing estimates
+    expected_classification_publisher: clamping_classifier  # the only one classifying

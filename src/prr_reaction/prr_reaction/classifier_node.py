@@ -26,6 +26,7 @@ from prr_msgs_py.node_tools import (
     publisher,
     run_node,
     sample_gate,
+    source_guard,
     subscription,
 )
 
@@ -62,6 +63,7 @@ class ClassifierNode(Node):
                 topic,
                 lambda m, kind=kind, conv=conv: self.on_estimate(kind, conv, m),
                 raw=True,
+                guard=source_guard(self, topic, "expected_estimate_publisher", "momentum_observer"),
             )
         self._msg = topics.TOPIC_TYPES[topics.CLASSIFICATION]()
         self.watch = input_watch(

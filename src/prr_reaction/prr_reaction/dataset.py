@@ -250,7 +250,12 @@ def generate(out: Path, workers: int = 2) -> dict:
     t0 = time.monotonic()
     with mp.get_context("spawn").Pool(workers) as pool:
         parts = list(
-            tqdm(pool.imap(run_case, cases, chunksize=2), total=len(cases), desc="contact runs")
+            tqdm(
+                pool.imap(run_case, cases, chunksize=2),
+                total=len(cases),
+                desc="contact runs",
+                disable=None,
+            )
         )
     data = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
     data["feature_names"] = np.array(FEATURE_NAMES)

@@ -263,57 +263,153 @@ def table(runs: list[Run], cfg: dict) -> tuple[str, list[dict]]:
     return "\n".join(md), rows
 
 
+PAPER_FIGURES = {
+    # The paper's reported values (section V-B, V-C), drawn into our redrawn figures.
+    # "after_reaction": s after the reaction start; "since_contact": s since contact start;
+    # "force": N. Keys: experiment, then case ("*" any case) with labelled values.
+    "strategy_collision": {
+        "platform": [
+            ("after_reaction", 0.034, "paper: ZG ends 34 ms after reaction start"),
+            ("after_reaction", 0.074, "paper: RM ends 74 ms after reaction start"),
+            ("force", 50.0, "paper: f_max 50 N (shown collision)"),
+        ]
+    },
+    "strategy_clamping": {
+        "*": [("after_reaction", 0.110, "paper: SO, RM, RM+SO end < 110 ms")],
+    },
+    "stiffness": {
+        "platform": [
+            ("force", 70.0, "paper: peak <= 70 N"),
+            ("since_contact", 0.055, "paper: softest ends 55 ms"),
+            ("since_contact", 0.100, "paper: stiffest ends 100 ms"),
+        ],
+        "link2": [
+            ("since_contact", 0.055, "paper: softest ends 55 ms"),
+            ("since_contact", 0.100, "paper: stiffest ends 100 ms"),
+        ],
+        "clamp": [
+            ("since_contact", 0.055, "paper: softest ends 55 ms"),
+            ("since_contact", 0.100, "paper: stiffest ends 100 ms"),
+        ],
+    },
+    "velocity": {
+        "platform": [
+            ("since_contact", 0.040, "paper: detected < 40 ms"),
+            ("since_contact", 0.090, "paper: ended < 90 ms"),
+        ],
+        "link1": [("force", 30.0, "paper: peak 30 N")],
+        "link2": [("force", 60.0, "paper: peak 60 N")],
+        "clamp": [("force", 60.0, "paper: peak 60 N")],
+        "*": [("since_contact", 0.130, "paper: all ended < 130 ms")],
+    },
+}
+FIGURES = {  # file: (the paper's figure, experiments drawn)
+    "fig8_strategies": ("Fig. 8", ["strategy_collision", "strategy_clamping"]),
+    "fig10_stiffness": ("Fig. 10", ["stiffness"]),
+    "fig11_velocity": ("Fig. 11", ["velocity"]),
+}
+SWEEP_UNITS = {"k": "N/mm", "speed": "m/s", "strategy": ""}
+WINDOW = (-0.010, 0.160)  # s around contact start shown
+
+
+def paper_values(experiment: str, case: str) -> list[tuple[str, float, str]]:
+    """The paper's values drawn into the panel of ``case`` of ``experiment``."""
+    table = PAPER_FIGURES.get(experiment, {})
+    kind = "clamp" if case.startswith("clamp") else case
+    return [*table.get(case, table.get(kind, [])), *table.get("*", [])]
+
+
 def figures(runs: list[Run], out: Path) -> list[Path]:
-    """Redraw the paper's Figs. 8 (strategies), 10 (stiffness) and 11 (velocity)."""
+    """Redraw the paper's Figs. 8 (strategies), 10 (stiffness) and 11 (velocity).
+
+    Per case a panel of the contact force over time since contact start, one curve per
+    swept value, detection (blue dot) and contact end (green square) marked, and the paper's
+    reported values as dashed grey lines (``PAPER_FIGURES``). The clamping strategies are
+    normalised to each run's peak, as in the paper's Fig. 8b.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     paths = []
-    groups = {
-        "fig8_strategies": ["strategy_collision", "strategy_clamping"],
-        "fig10_stiffness": ["stiffness"],
-        "fig11_velocity": ["velocity"],
-    }
-    for name, exps in groups.items():
+    for name, (paper_fig, exps) in FIGURES.items():
         panels = [
             (e, c) for e in exps for c in dict.fromkeys(r.case for r in runs if r.experiment == e)
         ]
         if not panels:
             continue
+        ncol = min(4, len(panels))
+        nrow = math.ceil(len(panels) / ncol)
         fig, axes = plt.subplots(
-            1, len(panels), figsize=(4 * len(panels), 3.4), dpi=110, squeeze=False
+            nrow, ncol, figsize=(3.6 * ncol, 3.0 * nrow), dpi=110, squeeze=False
         )
-        for ax, (e, case) in zip(axes[0], panels, strict=True):
-            for r in [r for r in runs if r.experiment == e and r.case == case]:
+        for ax in axes.flat[len(panels) :]:
+            ax.set_visible(False)
+        for ax, (e, case) in zip(axes.flat, panels, strict=False):
+            norm = e == "strategy_clamping"
+            mine = [r for r in runs if r.experiment == e and r.case == case and r.contact]
+            colors = plt.cm.viridis(np.linspace(0.0, 0.85, max(len(mine), 1)))
+            reactions = []
+            for r, color in zip(mine, colors, strict=True):
                 c = r.contact
-                if c is None:
-                    continue
-                t0 = c.start
-                sel = (r.t >= t0 - 0.01) & (r.t <= t0 + 0.25)
-                f = r.f[sel]
-                if e == "strategy_clamping":
-                    f = f / max(c.peak_force, 1e-9)
-                ax.plot((r.t[sel] - t0) * 1e3, f, label=r.label.split("=")[1])
+                scale = max(c.peak_force, 1e-9) if norm else 1.0
+                sel = (r.t >= c.start + WINDOW[0]) & (r.t <= c.start + WINDOW[1])
+                key, value = r.label.split("=")
+                unit = SWEEP_UNITS.get(key, "")
+                ax.plot(
+                    (r.t[sel] - c.start) * 1e3,
+                    r.f[sel] / scale,
+                    color=color,
+                    label=f"{value} {unit}".strip(),
+                )
                 if c.detection is not None:
-                    ax.plot(
-                        [(c.detection - t0) * 1e3],
-                        [
-                            np.interp(c.detection, r.t, r.f)
-                            / (c.peak_force if e == "strategy_clamping" else 1)
-                        ],
-                        "o",
-                        color="b",
-                        ms=4,
-                    )
+                    f_det = np.interp(c.detection, r.t, r.f) / scale
+                    ax.plot([(c.detection - c.start) * 1e3], [f_det], "o", color="b", ms=4)
                 if c.end is not None:
-                    ax.plot([(c.end - t0) * 1e3], [0.0], "s", color="g", ms=4)
-            ax.set_title(f"{e.replace('_', ' ')}: {case}")
-            ax.set_xlabel("time since contact start (ms)")
-            ax.set_ylabel("f_C / f_C,max" if e == "strategy_clamping" else "f_C (N)")
+                    ax.plot([(c.end - c.start) * 1e3], [0.0], "s", color="g", ms=4)
+                if c.reaction_start is not None:
+                    reactions.append(c.reaction_start - c.start)
+            for kind, value, text in paper_values(e, case):
+                if kind == "force":
+                    if not norm:
+                        ax.axhline(value, color="0.4", ls="--", lw=0.9)
+                        ax.annotate(
+                            text,
+                            (WINDOW[0] * 1e3 + 2.0, value),
+                            fontsize=6,
+                            ha="left",
+                            va="bottom",
+                            color="0.3",
+                        )
+                    continue
+                if kind == "after_reaction":
+                    if not reactions:
+                        continue
+                    value = float(np.median(reactions)) + value
+                ax.axvline(value * 1e3, color="0.4", ls="--", lw=0.9)
+                ax.annotate(
+                    text,
+                    (value * 1e3, 0.03),
+                    xycoords=("data", "axes fraction"),
+                    fontsize=6,
+                    rotation=90,
+                    ha="right",
+                    va="bottom",
+                    color="0.3",
+                )
+            ax.set_xlim(WINDOW[0] * 1e3, WINDOW[1] * 1e3)
+            ax.set_title(f"{e.replace('_', ' ')}: {case}", fontsize=9)
+            ax.set_xlabel("time since contact start (ms)", fontsize=8)
+            ax.set_ylabel("f_C / f_C,max" if norm else "f_C (N)", fontsize=8)
+            ax.tick_params(labelsize=7)
             ax.grid(alpha=0.3)
-            ax.legend(fontsize=7)
+            ax.legend(fontsize=6, loc="upper right")
+        fig.suptitle(
+            f"ours, drawn like the paper's {paper_fig}\nblue dot: detection and reaction start, "
+            "green square: contact end, dashed grey: the paper's reported values",
+            fontsize=8,
+        )
         fig.tight_layout()
         p = out / f"{name}.png"
         fig.savefig(p)
@@ -324,11 +420,15 @@ def figures(runs: list[Run], out: Path) -> list[Path]:
 
 def graph_check(runs: list[Run], out: Path) -> list[dict]:
     """Run one scenario per experiment through the ROS graph; compare the metrics."""
+    from tqdm import tqdm
+
     from prr_sim.bringup import run_graph
     from prr_sim.graph import load_graph
 
     checks = []
-    for exp in dict.fromkeys(r.experiment for r in runs):
+    for exp in tqdm(
+        list(dict.fromkeys(r.experiment for r in runs)), desc="graph runs", disable=None
+    ):
         r = next(x for x in runs if x.experiment == exp)
         yaml_path = out / "scenarios" / f"{r.scenario.name}.yaml"
         json_path = out / "graph" / f"{r.scenario.name}.json"
@@ -383,7 +483,7 @@ def main(argv=None) -> int:
 
         shutil.rmtree(bags, ignore_errors=True)
         bags.mkdir(parents=True)
-    for r in tqdm(runs, desc="experiment runs"):
+    for r in tqdm(runs, desc="experiment runs", disable=None):
         execute(r, params, clf, bags)
     md, rows = table(runs, cfg)
     with open(a.out / "results.csv", "w", newline="") as fh:

@@ -7,10 +7,15 @@ one sample of delay (the same in lockstep and real time); on its first estimate 
 sends the set-point of that sample so the controller can start.
 
 The classification it uses is the classifier's for sample k - 1. It waits for it only
-when the estimate starts a reaction that needs it (structure opening); if the classifier
-does not answer within ``classifier_timeout`` it plans a retraction only and says so
-once, until the classifier is back. A classifier silent for longer than that (a dead node)
-is declared lost at once, so a contact after that does not wait for it. Decisions go out on ``PLANNER_EVENTS``; the service
+when the estimate starts a reaction that needs it (structure opening). ``sync``:
+
+- ``lockstep``: it waits for as long as the classifier is alive by DDS liveliness
+  (:mod:`prr_msgs_py.liveness`), so a loaded host changes no result; a classifier gone for
+  ``classifier_timeout`` wall s is declared lost, and the planner plans a retraction only
+  and says so once, until the classifier is back. Its own set-point writer stays alive
+  only while the observer is, so the controller waiting on it sees a dead observer too;
+- ``latest`` (real time): it waits at most ``classifier_timeout``; a classifier silent
+  for longer than that while estimates flow is declared lost at once. Decisions go out on ``PLANNER_EVENTS``; the service
 ``RESUME_SERVICE`` (std_srvs/Trigger) continues the task after a reaction.
 
 The scenario's ``reaction`` block sets the strategy and its parameters; the node's own
@@ -32,17 +37,20 @@ from prr_model.kinematics import Kinematics
 from prr_model.params import load_params
 from prr_msgs_py import convert, status, topics, wire
 from prr_msgs_py.gate import Admit
+from prr_msgs_py.liveness import Liveliness
 from prr_msgs_py.node_tools import (
     FaultCounter,
     InputWatch,
     ParameterError,
     StampSync,
+    assert_while,
     declare,
     diagnostics,
     input_watch,
     publisher,
     run_node,
     sample_gate,
+    source_guard,
     subscription,
 )
 from prr_sim.scenario import ScenarioError, load_scenario
@@ -293,9 +301,19 @@ class PlannerNode(Node):
             self,
             "classifier_timeout",
             0.2,
-            "wall s to wait for a needed classification",
+            "wall s to wait for a needed classification (lockstep: with the classifier gone)",
             1e-3,
             10.0,
+        )
+        self.lockstep = (
+            declare(
+                self,
+                "sync",
+                "lockstep",
+                "waiting for the classifier",
+                choices=("lockstep", "latest"),
+            )
+            == "lockstep"
         )
         try:
             sc = load_scenario(name)
@@ -345,7 +363,11 @@ class PlannerNode(Node):
         self.started = False
         self.sent: list[Setpoint] = []
         self.n_events = 0
-        self.pub = publisher(self, topics.DESIRED_TRAJECTORY)
+        now = time.monotonic()
+        self.observer_live = Liveliness([wire.ESTIMATES[k][0] for k in self.sync.names], now)
+        self.classifier_live = Liveliness([topics.CLASSIFICATION], now)
+        self.pub = publisher(self, topics.DESIRED_TRAJECTORY, asserted=True)
+        assert_while(self, [self.pub], lambda: not self.lockstep or self.observer_live.alive())
         self.pub_events = publisher(self, topics.PLANNER_EVENTS)
         for kind in self.sync.names:
             topic, conv = wire.ESTIMATES[kind]
@@ -354,8 +376,21 @@ class PlannerNode(Node):
                 topic,
                 lambda m, kind=kind, conv=conv: self.on_estimate(kind, conv, m),
                 raw=True,
+                liveliness=self.observer_live,
+                guard=source_guard(self, topic, "expected_estimate_publisher", "momentum_observer"),
             )
-        subscription(self, topics.CLASSIFICATION, self.on_classification)
+        subscription(
+            self,
+            topics.CLASSIFICATION,
+            self.on_classification,
+            liveliness=self.classifier_live,
+            guard=source_guard(
+                self,
+                topics.CLASSIFICATION,
+                "expected_classification_publisher",
+                "clamping_classifier",
+            ),
+        )
         self.create_service(Trigger, topics.RESUME_SERVICE, self.on_resume)
         self.create_timer(
             0.005, self.check_classifier, clock=Clock(clock_type=ClockType.STEADY_TIME)
@@ -413,6 +448,9 @@ class PlannerNode(Node):
         """A needed classification that does not come in time: plan without it (and say
         when the estimates stop)."""
         self.watch.check()
+        if self.lockstep:
+            self._check_classifier_alive()
+            return
         last_estimate = self.watch.last_wall
         estimates_flow = (
             last_estimate is not None and time.monotonic() - last_estimate < self.cls_timeout
@@ -426,6 +464,24 @@ class PlannerNode(Node):
             self.get_logger().warning(
                 f"no classification for sample {k - 1} within {self.cls_timeout} s: "
                 "classifier down, degrading to retraction only"
+            )
+            self.plan(k, est, None)
+
+    def _check_classifier_alive(self) -> None:
+        """Lockstep: the classifier is lost once it has been gone for the timeout."""
+        gone = self.classifier_live.gone_for(time.monotonic())
+        if self.started and self.classifier_up and gone > self.cls_timeout:
+            self.classifier_up = False
+            self.get_logger().warning(
+                f"lost the classifier's classifications: gone for {gone:.3f} s; structure "
+                "opening unavailable: retraction only until they are back"
+            )
+        if self.waiting is not None and not self.classifier_up:
+            k, est, _ = self.waiting
+            self.waiting = None
+            self.get_logger().warning(
+                f"no classification for sample {k - 1}: classifier down, degrading to "
+                "retraction only"
             )
             self.plan(k, est, None)
 

@@ -115,7 +115,9 @@ def search_and_test(data, feature_set, task, rows, rng) -> tuple[MLP, dict]:
     va = idx(SEARCH_VAL)
     best = None
     combos = list(itertools.product(GRID["depth"], GRID["width"], GRID["l2"]))
-    for depth, width, l2 in tqdm(combos, desc=f"grid {task}/{feature_set}", leave=False):
+    for depth, width, l2 in tqdm(
+        combos, desc=f"grid {task}/{feature_set}", leave=False, disable=None
+    ):
         net = train_net(X[tr], y[tr], n_cls, depth, width, l2)
         C = confusion(y[va], np.argmax(net.probabilities(X[va]), axis=1), n_cls)
         acc = balanced_accuracy(C)
@@ -213,12 +215,11 @@ def main(argv=None) -> None:
     }
     t0 = time.monotonic()
     nets = {}
-    for feature_set in ("paper", "ours"):
-        report[feature_set] = {}
-        for task in ("clamp", "chain"):
-            net, rep = search_and_test(data, feature_set, task, rows, rng)
-            nets[(feature_set, task)] = net
-            report[feature_set][task] = rep
+    searches = list(itertools.product(("paper", "ours"), ("clamp", "chain")))
+    for feature_set, task in tqdm(searches, desc="classifier searches", disable=None):
+        net, rep = search_and_test(data, feature_set, task, rows, rng)
+        nets[(feature_set, task)] = net
+        report.setdefault(feature_set, {})[task] = rep
     report["training_seconds_total"] = round(time.monotonic() - t0, 1)
     a.models.mkdir(parents=True, exist_ok=True)
     for task in ("clamp", "chain"):

@@ -7,3 +7,4 @@ fts_evaluator:
     output_json: ""          # all contacts written here at shutdown ("" = none)
     force_threshold: 0.0     # N: contact while |f| > this (0: any force; raise it for a noisy real sensor)
     sample_time: 0.001       # s
+    future_tolerance: 0.2              # s a sample's stamp may lead the node's clock (> the /clock period)

@@ -24,6 +24,14 @@ nodes:
     executable: fts_evaluator
     plugin: prr_sim.fts_node:FtsNode
     scenario: true
+  # Markers for RViz and Foxglove (/prr/visualization). `optional`: started only on request
+  # (load_graph(visualize=True)), as its own process: it consumes the graph's topics and
+  # publishes nothing the graph reads, and its readers cost the plant's writers CPU.
+  - package: prr_sim
+    executable: visualizer
+    plugin: prr_sim.visualizer_node:VisualizerNode
+    scenario: true
+    optional: true
 
 # Processes that compose several nodes (`ros2 run prr_sim prr_container`), each with one
 # executor and intra-process delivery (prr_msgs_py.intra): a message between two nodes of

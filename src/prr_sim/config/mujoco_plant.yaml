@@ -4,7 +4,7 @@ mujoco_plant:
     use_sim_time: false        # the plant is the clock
     scenario: free_motion      # shipped scenario name or a YAML path
     mode: lockstep             # lockstep | realtime
-    lockstep_timeout: 1.0      # wall s to wait for each sample's command
+    lockstep_timeout: 1.0      # wall s with the controller gone (DDS liveliness) before zero torque
     startup_timeout: 60.0      # wall s to wait for the first command (0: forever)
     command_timeout: 0.005     # realtime: wall s without a command before zero torque
     duration: -1.0             # simulated s (-1: the scenario's, 0: forever)
@@ -13,3 +13,4 @@ mujoco_plant:
     publish_ground_truth: true
     clock_period: 10           # samples between /clock messages (10: 100 Hz)
     min_subscribers: 0         # joint-state subscribers to wait for before the first step
+    expected_command_publisher: impedance_controller  # the only node commanding torques ("": any one)

@@ -4,6 +4,7 @@
     prr_bag info BAG                       topics, types, counts, rates, duration
     prr_bag recover BAG [-o DIR]           a complete bag from one whose recorder was killed
     prr_bag plot BAG [-o PNG]              contact force, F^_ext, pose and mode over time
+    prr_bag animate BAG [-o GIF|MP4]       the robot, partner, line of action and force over time
 
 Recording uses rosbags with the MCAP storage plugin and writes the raw bytes each
 subscription received (no re-serialisation), with every topic's QoS in the metadata, so
@@ -137,6 +138,14 @@ def provisional_metadata(writer, path: Path) -> None:
     tmp.replace(path / "metadata.yaml")
 
 
+def _known_topics() -> dict[str, tuple[type, object]]:
+    """``{topic: (type, QoS)}`` a recorder takes: the graph's, and the display topics."""
+    from prr_msgs_py import topics
+
+    graph = {t: (cls, topics.TOPIC_QOS[t]) for t, cls in topics.TOPIC_TYPES.items()}
+    return {**graph, **topics.display_topics()}
+
+
 def make_recorder(
     output: Path | None,
     topic_names: list[str] | None,
@@ -174,11 +183,10 @@ def make_recorder(
             out, names, self.wait, flush_interval_, flush_messages_ = cfg
             self.output = out
             names = names or list(topics.TOPIC_TYPES)
-            unknown = [t for t in names if t not in topics.TOPIC_TYPES]
+            known = _known_topics()
+            unknown = [t for t in names if t not in known]
             if unknown:
-                raise ParameterError(
-                    f"unknown topics {unknown}; known: {sorted(topics.TOPIC_TYPES)}"
-                )
+                raise ParameterError(f"unknown topics {unknown}; known: {sorted(known)}")
             self.writer = Writer(out, version=WRITER_VERSION, storage_plugin=StoragePlugin.MCAP)
             try:
                 self.writer.open()
@@ -189,7 +197,7 @@ def make_recorder(
             self.counts: dict[str, int] = {}
             self.conns = {}
             for name in names:
-                cls, q = topics.TOPIC_TYPES[name], topics.TOPIC_QOS[name]
+                cls, q = known[name]
                 self.conns[name] = self.writer.add_connection(
                     name, msgtype_name(cls), typestore=store, offered_qos_profiles=[rosbags_qos(q)]
                 )
@@ -218,6 +226,7 @@ def make_recorder(
                 [topics.JOINT_STATES] if topics.JOINT_STATES in names else []
             )
             self.pending = list(order)
+            self.display = topics.display_topics()
             self.t0 = time.monotonic()
             self._now = self.get_clock().handle.get_now  # 1.5 us; Clock.now() costs 6
             self._subscribe_ready()
@@ -239,6 +248,13 @@ def make_recorder(
                 )
                 if not others_ready:
                     return
+                if name in self.display:  # not a graph topic: rclpy's own subscription
+                    cls, q = self.display[name]
+                    self.create_subscription(
+                        cls, name, lambda data, name=name: self._write(name, data), q, raw=True
+                    )
+                    self.pending.pop(0)
+                    continue
                 subscription(
                     self,
                     name,
@@ -332,14 +348,14 @@ def RecorderNode(**kwargs):
 
 def record(args) -> int:
     """``prr_bag record``: exit 1 with one line on stderr if it cannot start."""
-    from prr_msgs_py import topics
     from prr_msgs_py.node_tools import run_node
 
     out = Path(args.output or f"bags/run_{time.strftime('%Y%m%d_%H%M%S')}")
-    unknown = [t for t in args.topics if t not in topics.TOPIC_TYPES]
+    known = _known_topics()
+    unknown = [t for t in args.topics if t not in known]
     problem = None
     if unknown:
-        problem = f"unknown topics {unknown}; known: {sorted(topics.TOPIC_TYPES)}"
+        problem = f"unknown topics {unknown}; known: {sorted(known)}"
     elif out.exists():
         problem = f"output '{out}' exists already; the recorder only creates new bags"
     if problem is not None:
@@ -578,10 +594,15 @@ def recover(bag: str | Path, output: str | Path | None = None) -> McapScan:
         shutil.rmtree(tmp_root)
     tmp_root.mkdir(parents=True)
     target = tmp_root / final.name
+    from tqdm import tqdm
+
     store = get_typestore(Stores.ROS2_JAZZY)
     scan = McapScan(src)
     conns: dict[int, object] = {}
-    with Writer(target, version=WRITER_VERSION, storage_plugin=StoragePlugin.MCAP) as w:
+    with (
+        Writer(target, version=WRITER_VERSION, storage_plugin=StoragePlugin.MCAP) as w,
+        tqdm(desc=f"recover {final.name}", unit="msg", disable=None) as bar,
+    ):
 
         def connection(topic: str, msgtype: str, qos: list):
             return w.add_connection(topic, msgtype, typestore=store, offered_qos_profiles=qos)
@@ -591,6 +612,7 @@ def recover(bag: str | Path, output: str | Path | None = None) -> McapScan:
                 topic, msgtype = scan.topic(cid)
                 conns[cid] = connection(topic, msgtype, _channel_qos(scan.channels[cid][3]))
             w.write(conns[cid], t, data)
+            bar.update()
         seen = {scan.topic(cid)[0] for cid in conns}
         for topic, msgtype, qos in _metadata_topics(bag):
             if topic not in seen:
@@ -856,9 +878,65 @@ def main(argv=None) -> int:
     p = sub.add_parser("plot", help="plot a bag to PNG")
     p.add_argument("bag")
     p.add_argument("-o", "--output")
+    n = sub.add_parser("animate", help="animate a bag to GIF (or MP4 with ffmpeg)")
+    n.add_argument("bag")
+    n.add_argument("-o", "--output", help="a .gif or .mp4 file (default: BAG/animation.gif)")
+    n.add_argument("--scenario", help="the run's scenario (name or YAML), to draw its partner")
+    n.add_argument("--fps", type=float, default=None, help="frames per wall s")
+    n.add_argument("--speed", type=float, default=None, help="simulated s per wall s")
+    n.add_argument("--max-frames", type=int, default=None)
+    n.add_argument("--start", type=float, default=None, help="first simulated s animated")
+    n.add_argument("--end", type=float, default=None, help="last simulated s animated")
+    y = sub.add_parser("play", help="replay a bag into another domain or under a prefix")
+    y.add_argument("bag")
+    y.add_argument(
+        "--domain", type=int, default=None, help="ROS domain id (default: ROS_DOMAIN_ID)"
+    )
+    y.add_argument("--prefix", default="", help="prepended to every topic, e.g. /replay")
+    y.add_argument("--rate", type=float, default=1.0, help="bag s per wall s")
+    y.add_argument("--force", action="store_true", help="play into a domain with a live graph")
+    y.add_argument("--topics", nargs="+", default=None, help="topics (default: all in the bag)")
     a = ap.parse_args(argv)
     a.ros_args = ros_args
-    return {"record": record, "info": info, "recover": recover_cmd, "plot": plot}[a.cmd](a)
+    cmds = {"record": record, "info": info, "recover": recover_cmd, "plot": plot}
+    return {**cmds, "animate": animate_cmd, "play": play_cmd}[a.cmd](a)
+
+
+def play_cmd(args) -> int:
+    """``prr_bag play``: :func:`prr_sim.bag_play.play`; exit 2 when refused."""
+    from . import bag_play
+
+    try:
+        n = bag_play.play(args.bag, args.domain, args.prefix, args.rate, args.force, args.topics)
+    except bag_play.RefusedError as exc:
+        print(f"prr_bag: refused: {exc}", file=sys.stderr)
+        return 2
+    except (ValueError, OSError) as exc:
+        print(f"prr_bag: {exc}", file=sys.stderr)
+        return 1
+    print(f"prr_bag: played {n} messages from {args.bag}", flush=True)
+    return 0
+
+
+def animate_cmd(args) -> int:
+    """``prr_bag animate``: :func:`prr_sim.animate.animate`."""
+    from . import animate
+
+    out = Path(args.output or Path(args.bag) / "animation.gif")
+    given = {"fps": args.fps, "speed": args.speed, "max_frames": args.max_frames}
+    try:
+        n = animate.animate(
+            args.bag,
+            out,
+            args.scenario,
+            window=(args.start, args.end),
+            **{k: v for k, v in given.items() if v is not None},
+        )
+    except (RuntimeError, ValueError) as exc:
+        print(f"prr_bag: {exc}", file=sys.stderr)
+        return 1
+    print(f"wrote {out} ({n} frames, {out.stat().st_size / 1e6:.2f} MB)")
+    return 0
 
 
 if __name__ == "__main__":

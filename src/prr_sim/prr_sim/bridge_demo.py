@@ -213,6 +213,7 @@ def run_bridge(
         scenario,
         {
             "impedance_controller": {"sync": "latest", "setpoint_timeout": 0.5 * s},
+            "reactive_planner": {"sync": "latest", "classifier_timeout": 0.2 * s},
             "fts_evaluator": {"output_json": str(metrics)},
         },
         use_sim_time=False,

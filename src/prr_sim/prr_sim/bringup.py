@@ -2,7 +2,11 @@
 
 This machine has no ``ros2 launch``; this starts the same nodes with the same parameter
 files as ``launch/prr_graph.launch.py``, waits until the plant has simulated its duration,
-then stops the other nodes with SIGINT. Exit code: the plant's. The nodes listed under
+then stops the other nodes with SIGINT. Every scenario it passes on is loaded and checked
+(:func:`prr_sim.scenario.load_scenario`) before any process starts; a refused one ends
+bringup with code 2. Exit code: the plant's, or 1 when another process failed (ended with
+a non-zero code or by a signal) before the plant's normal end; bringup then stops the graph
+at once and names the process. The nodes listed under
 ``container`` in graph.yaml (the plant among them) run in one ``prr_container`` process
 (``--separate``: one process per node). ``--record BAG`` adds the bag recorder to the
 container: it gets every message from the first sample on.
@@ -70,29 +74,66 @@ def start(
     return proc
 
 
+def exit_status(code: int) -> int:
+    """A process's status as a shell shows it: ``128 + n`` for death by signal n."""
+    return 128 - code if code < 0 else code
+
+
+def describe_exit(code: int) -> str:
+    """``code`` of :meth:`subprocess.Popen.poll` in words (negative: killed by a signal)."""
+    if code >= 0:
+        return f"exited with code {code}"
+    try:
+        name = signal.Signals(-code).name
+    except ValueError:
+        name = f"signal {-code}"
+    return f"was killed by {name}"
+
+
 def run_graph(
     specs: list[NodeSpec | ContainerSpec],
     plant: str = "mujoco_plant",
     timeout: float | None = None,
     quiet=False,
 ) -> int:
-    """Start every node, wait for the plant to finish, stop the rest. Returns its code."""
+    """Start every node, wait for the plant to finish, stop the rest. Returns the plant's
+    code (``128 + n`` for its death by signal n), or 1 once another process has failed: it
+    ended with a non-zero code or by a signal while the plant still ran. A failure stops
+    the graph at once."""
     procs = {s.label: start(s, quiet) for s in specs}
     plant = process_of(specs, plant).label
+    failed: list[str] = []
+
+    def reap() -> None:
+        for n, p in list(procs.items()):
+            code = p.poll()
+            if n == plant or code is None:
+                continue
+            print(f"[bringup] {n} {describe_exit(code)}", flush=True)
+            if code != 0:
+                failed.append(n)
+            procs.pop(n)
+
     code = 1
     try:
         deadline = None if timeout is None else time.monotonic() + timeout
-        while procs[plant].poll() is None:
-            dead = [n for n, p in procs.items() if p.poll() is not None and n != plant]
-            for n in dead:
-                print(f"[bringup] {n} exited with code {procs[n].returncode}", flush=True)
-                procs.pop(n)
+        while procs[plant].poll() is None and not failed:
+            reap()
+            if failed:
+                break
             if deadline is not None and time.monotonic() > deadline:
                 print("[bringup] timeout: stopping the graph", flush=True)
                 break
             time.sleep(0.05)
-        code = procs[plant].poll()
-        code = 1 if code is None else code
+        reap()  # a process that failed as the plant ended failed before the normal end
+        plant_code = procs[plant].poll()
+        if plant_code is not None and plant_code != 0:
+            print(f"[bringup] {plant} {describe_exit(plant_code)}", flush=True)
+        if failed:
+            print(f"[bringup] failed: {', '.join(failed)}; stopping the graph", flush=True)
+            code = exit_status(plant_code) if plant_code else 1
+        else:
+            code = 1 if plant_code is None else exit_status(plant_code)
     except KeyboardInterrupt:
         pass
     finally:
@@ -105,6 +146,23 @@ def run_graph(
             except subprocess.TimeoutExpired:
                 p.kill()
     return code
+
+
+def check_scenarios(scenario: str | None, overrides: dict[str, dict]) -> str | None:
+    """Why a scenario that bringup would pass to a node is refused, or None.
+
+    ``scenario`` is ``--scenario``; ``overrides`` may set a node's ``scenario`` too.
+    """
+    from .scenario import ScenarioError, load_scenario
+
+    names = [scenario] if scenario else []
+    names += [str(v["scenario"]) for v in overrides.values() if v.get("scenario")]
+    for name in dict.fromkeys(names):
+        try:
+            load_scenario(name)
+        except ScenarioError as exc:
+            return str(exc)
+    return None
 
 
 def hardware_graph(
@@ -142,6 +200,11 @@ def main(argv=None) -> int:
     )
     ap.add_argument("--record", default=None, metavar="BAG", help="record every topic to BAG")
     ap.add_argument(
+        "--visualize",
+        action="store_true",
+        help="also start the visualizer (/prr/visualization for RViz and Foxglove)",
+    )
+    ap.add_argument(
         "--hardware",
         action="store_true",
         help="hardware_bridge instead of mujoco_plant: wall time, controller sync latest",
@@ -150,11 +213,23 @@ def main(argv=None) -> int:
     overrides = parse_overrides(a.set)
     if a.record and a.separate:
         ap.error("--record records inside the container; with --separate run prr_bag record")
+    refused = check_scenarios(a.scenario, overrides)
+    if refused is not None:
+        print(f"[bringup] refused, nothing started: {refused}", file=sys.stderr, flush=True)
+        return 2
     if not a.hardware:
-        specs = load_graph(a.scenario, overrides, a.graph, compose=not a.separate, record=a.record)
+        specs = load_graph(
+            a.scenario,
+            overrides,
+            a.graph,
+            compose=not a.separate,
+            record=a.record,
+            visualize=a.visualize,
+        )
         return run_graph(specs, timeout=a.timeout, quiet=a.quiet)
     bridge = overrides.pop("hardware_bridge", {})
     overrides.setdefault("impedance_controller", {}).setdefault("sync", "latest")
+    overrides.setdefault("reactive_planner", {}).setdefault("sync", "latest")
     specs = load_graph(
         a.scenario,
         overrides,

@@ -3,7 +3,8 @@
 Starts plant, observer, classifier, planner, controller (config/graph.yaml), the FTS
 evaluator and the bag recorder (as shipped: one container process); the platform moves toward a person's lower arm at
 0.25 m/s, collides, retracts along the estimated line of action and holds. Then it prints
-the contact metrics beside the paper's, and leaves the bag and a PNG plot under bags/.
+the contact metrics beside the paper's, and leaves the bag, a PNG plot and a GIF
+animation of it under bags/ (``bags/demo/``, ``bags/demo.png``, ``bags/demo.gif``).
 Exit code 0 only if the contact was detected and terminated.
 
     ros2 run prr_sim demo [--scenario platform_collision] [--duration 2.0] [--out bags/demo]
@@ -152,14 +153,9 @@ def main(argv=None) -> int:
     res = run_demo(a.scenario, a.duration, a.out, quiet=not a.verbose)
     print(report(res, strategy))
     if Path(res["bag"]).exists():
-        bag_main(
-            [
-                "plot",
-                res["bag"],
-                "-o",
-                str(Path(res["bag"]).parent / f"{Path(res['bag']).name}.png"),
-            ]
-        )
+        stem = Path(res["bag"]).parent / Path(res["bag"]).name
+        bag_main(["plot", res["bag"], "-o", f"{stem}.png"])
+        bag_main(["animate", res["bag"], "-o", f"{stem}.gif", "--scenario", a.scenario])
     c = res["contacts"][0] if res["contacts"] else None
     ok = (
         res["plant_code"] == 0

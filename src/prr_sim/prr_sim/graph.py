@@ -10,12 +10,15 @@ import yaml
 
 
 def _param_args(params: dict, node: str | None = None) -> list[str]:
-    """``-p [node:]key:=value`` for each parameter (booleans as ROS spells them)."""
+    """``-p [node:]key:=value`` for each parameter (booleans as ROS spells them, an empty
+    string quoted: a bare ``key:=`` is no value)."""
     prefix = f"{node}:" if node else ""
     out = []
     for k, v in params.items():
         if isinstance(v, bool):
             v = "true" if v else "false"
+        elif v == "":
+            v = '""'
         out += ["-p", f"{prefix}{k}:={v}"]
     return out
 
@@ -124,6 +127,7 @@ def load_graph(
     compose: bool = True,
     plant: bool = True,
     record: str | os.PathLike | None = None,
+    visualize: bool = False,
 ) -> list[NodeSpec | ContainerSpec]:
     """The graph's nodes with their parameter files, scenario and per-node overrides.
 
@@ -131,9 +135,12 @@ def load_graph(
     :class:`ContainerSpec`, in the place of the first of them; without, every node is its own
     process. ``plant`` False leaves ``mujoco_plant`` out (a hardware bridge takes its place).
     ``record``: a bag directory; the recorder joins the container (``compose`` only).
+    ``visualize``: also the nodes marked ``optional`` (the visualizer), each its own process.
     """
     path = Path(path) if path else share_dir("prr_sim") / "config" / "graph.yaml"
     raw = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
+    if not visualize:
+        raw["nodes"] = [n for n in raw["nodes"] if not n.get("optional")]
     if not plant:
         raw["nodes"] = [n for n in raw["nodes"] if n["executable"] != "mujoco_plant"]
     if record is not None:

@@ -9,8 +9,10 @@ partner's force-torque sensor), every message stamped with the sample it belongs
 Modes:
 - ``lockstep`` (default): after publishing sample k the plant waits for the command
   stamped k, then steps. The first sample is re-sent until a command answers it (so
-  discovery cannot lose it). A command that does not come within ``lockstep_timeout``
-  (wall s) is a counted miss: the plant then steps with zero torque and says so.
+  discovery cannot lose it). The plant waits for as long as the controller is alive by DDS
+  liveliness (:mod:`prr_msgs_py.liveness`), so a loaded host changes nothing; once the
+  controller has been gone for ``lockstep_timeout`` (wall s), a sample that waited that
+  long too is a counted miss: the plant steps with zero torque and says so.
 - ``realtime``: one step per ``sample_time`` of wall clock with the latest command; no
   valid command for ``command_timeout`` (wall s) means zero torque, logged. The plant
   measures the latency from publishing a joint state to receiving its command, and
@@ -35,6 +37,7 @@ from rclpy.node import Node
 
 from prr_model.params import load_params
 from prr_msgs_py import convert, stamps, topics, wire
+from prr_msgs_py.liveness import Liveliness
 from prr_msgs_py.node_tools import (
     FaultCounter,
     ParameterError,
@@ -43,6 +46,7 @@ from prr_msgs_py.node_tools import (
     ok,
     publisher,
     run_node,
+    source_guard,
     subscription,
 )
 
@@ -63,7 +67,7 @@ class PlantNode(Node):
             self,
             "lockstep_timeout",
             1.0,
-            "wall s to wait for a sample's command (lockstep)",
+            "wall s with the controller gone before zero torque (lockstep)",
             1e-4,
             60.0,
         )
@@ -131,7 +135,18 @@ class PlantNode(Node):
         self.pub_twist = publisher(self, topics.GT_PLATFORM_TWIST)
         self.pub_wrench = publisher(self, topics.GT_CONTACT_WRENCH)
         self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        self.sub_cmd = subscription(self, topics.JOINT_COMMAND, self._on_command, raw=True)
+        self.controller = Liveliness([topics.JOINT_COMMAND], time.monotonic())
+        self.cmd_guard = source_guard(
+            self, topics.JOINT_COMMAND, "expected_command_publisher", "impedance_controller"
+        )
+        self.sub_cmd = subscription(
+            self,
+            topics.JOINT_COMMAND,
+            self._on_command,
+            raw=True,
+            liveliness=self.controller,
+            guard=self.cmd_guard,
+        )
         # the current sample: the /clock message, and the serialized joint states and
         # ground truth that publish_sample(fill=False) re-sends (the first call fills)
         self._msgs: dict = {"clock": topics.TOPIC_TYPES[topics.CLOCK]()}
@@ -149,6 +164,8 @@ class PlantNode(Node):
         self.duplicates = 0
         self.zero_torque_steps = 0
         self._in_timeout = False
+        self._diag_wall = time.monotonic()
+        self._ignored = False  # a command was ignored while a stranger published
         self.executor_ = make_executor(self.context)
         self.executor_.add_node(self)
         self.get_logger().info(
@@ -167,6 +184,10 @@ class PlantNode(Node):
             stamp, tau = convert.torque_command_from_msg(wire.TORQUE_COMMAND.message(data))
         except convert.MessageError as exc:
             self.faults("rejected torque command", str(exc))
+            return
+        if self.cmd_guard.present:
+            self.faults("torque command ignored: a stranger publishes commands", f"{stamp} ns")
+            self._ignored = True  # the controller's may have been among them
             return
         if self.mode == "lockstep":
             if stamp == self.stamp_ns - self.dt_ns and self.steps > 0:
@@ -249,7 +270,8 @@ class PlantNode(Node):
             self.first_step_wall = now
         self.last_step_wall = now
         self.steps += 1
-        if self.steps % 1000 == 0:
+        if self.steps % 1000 == 0 or now - self._diag_wall > 1.0:
+            self._diag_wall = now
             self.publish_diagnostics()
 
     def publish_diagnostics(self) -> None:
@@ -269,10 +291,14 @@ class PlantNode(Node):
             if self.faults.total == 0 and self.misses == 0
             else DiagnosticStatus.WARN
         )
+        message = "running"
+        if self.cmd_guard.present:
+            level, message = DiagnosticStatus.ERROR, "a second publisher on the command topic"
+            values["stranger"] = self.cmd_guard.describe()
         st = DiagnosticStatus(
             level=level,
             name="prr_sim/mujoco_plant",
-            message="running",
+            message=message,
             values=[KeyValue(key=k, value=str(v)) for k, v in values.items()],
         )
         arr = DiagnosticArray(status=[st])
@@ -335,13 +361,24 @@ class PlantNode(Node):
         return True
 
     def _wait_command(self) -> np.ndarray | None:
-        deadline = time.monotonic() + self.lockstep_timeout
+        """The command of the current sample, or None (zero torque): after
+        ``lockstep_timeout`` with the controller gone, or with a stranger publishing
+        commands (whose may the one of this sample be?)."""
         ex = self.executor_
+        t0 = time.monotonic()
         while self.cmd is None and ok(self.context):
-            left = deadline - time.monotonic()
-            if left <= 0:
+            now = time.monotonic()
+            if self.cmd_guard.present and now - t0 > self.lockstep_timeout:
+                self.faults(
+                    "a stranger publishes commands: zero torque", f"sample {self.plant.sample}"
+                )
                 return None
-            ex.spin_once(timeout_sec=min(left, 0.1))
+            if min(self.controller.gone_for(now), now - t0) > self.lockstep_timeout:
+                return None
+            if self._ignored and not self.cmd_guard.present:
+                self._ignored = False  # the stranger left: ask the controller again
+                self.publish_sample(fill=False, ground_truth=False)
+            ex.spin_once(timeout_sec=0.01)
         tau, self.cmd = self.cmd, None
         return tau
 

@@ -10,7 +10,14 @@ A scenario YAML (see ``scenarios/*.yaml`` in this package) has the keys::
     reaction: {...}                             # read by the reactive planner
     duration: 2.0                               # s of simulated time
 
-Unknown keys are an error, so a typo never silently falls back to a default.
+Unknown keys are an error in every section (the ``reaction`` block is parsed by
+``prr_reaction.planner.reaction_from_dict``), so a typo never silently falls back to a
+default. The start pose, every waypoint and the path the task trajectory follows between
+them (``prr_reaction.trajectory``, sampled every :data:`PATH_STEP` m and
+:data:`PATH_TURN` rad) must lie inside the experiment workspace of the robot: translation
+and rotation, active joint limits, singularity margins and link distance
+(:meth:`prr_model.kinematics.Kinematics.inverse`). A scenario that breaks any of them is
+refused with the waypoint or the point of the path and the limit named.
 """
 
 from __future__ import annotations
@@ -19,6 +26,7 @@ import dataclasses
 import functools
 import math
 import os
+import types
 from pathlib import Path
 
 import numpy as np
@@ -41,6 +49,12 @@ _TOP_KEYS = {
     "duration",
     "seed",
 }
+_TASK_KEYS = {"speed", "waypoints", "angular_speed_deg", "acceleration", "jerk"}
+
+PATH_STEP = 0.001
+"""Largest translation (m) between two checked points of the task path."""
+PATH_TURN = math.radians(0.5)
+"""Largest rotation (rad) between two checked points of the task path."""
 
 
 class ScenarioError(ValueError):
@@ -122,13 +136,163 @@ def _kinematics() -> Kinematics:
     return Kinematics(load_params())
 
 
+def _shown(x: np.ndarray) -> str:
+    """A pose (m, m, rad) as ``(x, y, x_r deg)`` for messages."""
+    return f"({x[0]:.3f}, {x[1]:.3f}, {math.degrees(x[2]):.1f} deg)"
+
+
+def _violation(kin: Kinematics, x: np.ndarray, exc: WorkspaceError) -> str:
+    """What pose ``x`` (m, m, rad) breaks, in the limit's own units, from ``exc``."""
+    deg = math.degrees
+    if exc.limit == "max_translation":
+        return f"{exc.value:.3f} m from the workspace centre, limit {exc.bound:g} m"
+    if exc.limit == "max_rotation":
+        return f"turned {deg(exc.value):.1f} deg, limit +-{deg(exc.bound):.4g} deg"
+    if exc.limit in ("active_min", "active_max"):
+        qa = kin.inverse(x, check=False).qa
+        chain = int(np.argmin(qa) if exc.limit == "active_min" else np.argmax(qa))
+        return (
+            f"active joint {chain + 1} reaches {deg(exc.value):.1f} deg, "
+            f"limit {deg(exc.bound):.4g} deg"
+        )
+    if exc.limit == "type1_singularity":
+        return (
+            f"near a serial (type I) singularity: min |sin q_p| {exc.value:.3f}, "
+            f"limit {exc.bound:g}"
+        )
+    if exc.limit == "type2_singularity":
+        return (
+            f"near a parallel (type II) singularity: |det N| {exc.value:.3f}, limit {exc.bound:g}"
+        )
+    if exc.limit == "self_collision":
+        return f"links of two chains {exc.value:.3f} m apart, limit {exc.bound:g} m"
+    return str(exc)
+
+
+def pose_problem(kin: Kinematics, x: np.ndarray) -> str | None:
+    """Why the plant cannot be at pose ``x`` (m, m, rad), or None when it can.
+
+    The limits are those of :meth:`Kinematics.inverse` with ``check``: workspace radius and
+    rotation, active joint limits, singularity margins and link distance.
+    """
+    try:
+        kin.inverse(x, check=True)
+    except WorkspaceError as exc:
+        return _violation(kin, x, exc)
+    return None
+
+
 def _reachable(x: np.ndarray, where: str) -> None:
     """ScenarioError unless the plant can be reset to pose ``x`` (workspace, singularities)."""
+    problem = pose_problem(_kinematics(), x)
+    if problem is not None:
+        raise ScenarioError(f"{where} {_shown(x)} is outside the workspace: {problem}")
+
+
+def path_problem(kin: Kinematics, start_pose: np.ndarray, task: Task) -> str | None:
+    """The first pose of ``task`` from ``start_pose`` (m, m, rad) outside the workspace of
+    ``kin``, described, or None.
+
+    Checks every waypoint, then the path of each segment (start pose to waypoint 0, then
+    waypoint i - 1 to waypoint i) as the task trajectory of ``prr_reaction.trajectory``
+    follows it, sampled in time so that consecutive points are at most :data:`PATH_STEP`
+    m and :data:`PATH_TURN` rad apart.
+    """
+    from prr_reaction.trajectory import Segment, task_limits
+
+    for i, w in enumerate(task.waypoints):
+        problem = pose_problem(kin, w)
+        if problem is not None:
+            return f"task.waypoints[{i}] {_shown(w)} is outside the workspace: {problem}"
+    limits = task_limits(types.SimpleNamespace(task=task))
+    prev = np.asarray(start_pose, dtype=float)
+    for i, w in enumerate(task.waypoints):
+        try:
+            seg = Segment(prev, w, limits)
+        except ValueError as exc:
+            return f"task: no trajectory to task.waypoints[{i}]: {exc}"
+        for t, x in _path_points(seg, limits):
+            problem = pose_problem(kin, x)
+            if problem is not None:
+                frm = "start_pose" if i == 0 else f"task.waypoints[{i - 1}]"
+                along = float(np.linalg.norm(x[:2] - prev[:2]))
+                return (
+                    f"task: path from {frm} to task.waypoints[{i}], at {_shown(x)} "
+                    f"({along:.3f} m along it, t {t:.3f} s), is outside the workspace: {problem}"
+                )
+        prev = w
+    return None
+
+
+def _path_points(seg, limits) -> list[tuple[float, np.ndarray]]:
+    """Poses (m, m, rad) of a trajectory segment, with their times (s), at most
+    :data:`PATH_STEP` m and :data:`PATH_TURN` rad apart, both ends included.
+
+    The segment is evaluated on a time grid on which no step can exceed a quarter of
+    those bounds at the limits' speeds; of its points, those are kept that keep the
+    kept ones within the bounds of each other.
+    """
+    dt = 0.25 * min(PATH_STEP / limits.speed, PATH_TURN / limits.angular_speed)
+    times = np.linspace(0.0, seg.duration, max(2, math.ceil(seg.duration / dt) + 1))
+    poses = [seg.at(float(t))[0] for t in times]
+    kept = [(0.0, poses[0])]
+    for k in range(1, len(poses)):
+        last = kept[-1][1]
+        x = poses[k] if k + 1 == len(poses) else poses[k + 1]
+        if (
+            k + 1 == len(poses)
+            or np.linalg.norm(x[:2] - last[:2]) > PATH_STEP
+            or abs(x[2] - last[2]) > PATH_TURN
+        ):
+            kept.append((float(times[k]), poses[k]))
+    return kept
+
+
+def reaction_problem(raw: dict) -> str | None:
+    """Why the ``reaction`` mapping is refused by ``reaction_from_dict``, or None."""
+    from prr_reaction.planner import reaction_from_dict
+
     try:
-        _kinematics().inverse(x, check=True)
-    except WorkspaceError as exc:
-        shown = [round(float(x[0]), 4), round(float(x[1]), 4), round(math.degrees(x[2]), 3)]
-        raise ScenarioError(f"{where} {shown} is outside the workspace: {exc}") from None
+        reaction_from_dict(raw)
+    except (TypeError, ValueError) as exc:
+        msg = str(exc)
+        return msg if msg.startswith("reaction") else f"reaction: {msg}"
+    return None
+
+
+@functools.lru_cache(maxsize=32)
+def _installed_path_problem(start: tuple, waypoints: tuple, limits: tuple) -> str | None:
+    """:func:`path_problem` on the installed robot, memoised: the nodes of one container
+    load the same scenario each."""
+    wps = np.array(waypoints, dtype=float).reshape(-1, 3)
+    task = Task(wps, *limits)
+    return path_problem(_kinematics(), np.array(start, dtype=float), task)
+
+
+def check_scenario(s: Scenario, where: str = "") -> None:
+    """Raise :class:`ScenarioError` unless the reaction block parses and the start pose,
+    the waypoints and the path between them are inside the workspace. For scenarios built
+    in code (experiments, data sets), the checks :func:`load_scenario` makes."""
+    prefix = f"{where or s.source or s.name}: "
+    _reachable(s.start_pose, prefix + "start_pose")
+    problem = reaction_problem(s.reaction)
+    if problem is None:
+        t = s.task
+        problem = _installed_path_problem(
+            tuple(map(float, s.start_pose)),
+            tuple(tuple(map(float, w)) for w in t.waypoints),
+            (t.speed, t.angular_speed, t.acceleration, t.jerk),
+        )
+    if problem is not None:
+        raise ScenarioError(prefix + problem)
+
+
+def _section(raw: dict, key: str, where: str, default: dict) -> dict:
+    """The mapping ``raw[key]`` (``default`` if absent or empty); ScenarioError otherwise."""
+    v = raw.get(key) or default
+    if not isinstance(v, dict):
+        raise ScenarioError(f"{where}: {key} must be a mapping, got {v!r}")
+    return v
 
 
 def _kwargs(cls, raw: dict, where: str, drop=("type",)) -> dict:
@@ -150,13 +314,17 @@ def load_scenario(name_or_path: str | os.PathLike) -> Scenario:
         raw = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
     except yaml.YAMLError as exc:
         raise ScenarioError(f"{path}: not valid YAML: {exc}") from exc
-    where = str(path)
+    where = f"scenario {path}"
+    if not isinstance(raw, dict):
+        raise ScenarioError(f"{where}: expected a mapping of sections, got {raw!r}")
     unknown = set(raw) - _TOP_KEYS
     if unknown:
-        raise ScenarioError(f"{where}: unknown keys {sorted(unknown)}")
+        raise ScenarioError(f"{where}: unknown keys {sorted(unknown)} (known: {sorted(_TOP_KEYS)})")
     start = _pose(raw.get("start_pose", [0, 0, 0]), f"{where}: start_pose")
-    _reachable(start, f"{where}: start_pose")
-    t = raw.get("task", {}) or {}
+    t = _section(raw, "task", where, {})
+    for k in t:
+        if k not in _TASK_KEYS:
+            raise ScenarioError(f"{where}: task: unknown key '{k}' (known: {sorted(_TASK_KEYS)})")
     wps = [_pose(w, f"{where}: task.waypoints[{i}]") for i, w in enumerate(t.get("waypoints", []))]
     speed = float(t.get("speed", 0.25))
     if not 0 < speed <= 2.0:
@@ -168,10 +336,13 @@ def load_scenario(name_or_path: str | os.PathLike) -> Scenario:
         acceleration=_positive(t, "acceleration", 2.0, where, "task."),
         jerk=_positive(t, "jerk", 100.0, where, "task."),
     )
-    c = raw.get("contact", {"type": "none"}) or {"type": "none"}
+    c = _section(raw, "contact", where, {"type": "none"})
     kind = c.get("type", "none")
     try:
         if kind == "none":
+            extra = sorted(set(c) - {"type"})
+            if extra:
+                raise ScenarioError(f"{where}: contact: unknown keys {extra} for type none")
             partner = None
         elif kind == "obstacle":
             partner = Obstacle(**_kwargs(Obstacle, c, f"{where}: contact"))
@@ -183,7 +354,9 @@ def load_scenario(name_or_path: str | os.PathLike) -> Scenario:
             raise ScenarioError(
                 f"{where}: contact.type must be none, obstacle or clamp, got {kind!r}"
             )
-        realism = Realism(**_kwargs(Realism, raw.get("realism", {}) or {}, f"{where}: realism"))
+        realism = Realism(
+            **_kwargs(Realism, _section(raw, "realism", where, {}), f"{where}: realism")
+        )
     except (TypeError, ValueError) as exc:
         if isinstance(exc, ScenarioError):
             raise
@@ -191,16 +364,18 @@ def load_scenario(name_or_path: str | os.PathLike) -> Scenario:
     if "seed" in raw:
         realism = dataclasses.replace(realism, seed=int(raw["seed"]))
     duration = _positive(raw, "duration", 2.0, where)
-    return Scenario(
+    scenario = Scenario(
         name=str(raw.get("name", path.stem)),
         start_pose=start,
         task=task,
         partner=partner,
         realism=realism,
-        reaction=dict(raw.get("reaction", {}) or {}),
+        reaction=dict(_section(raw, "reaction", where, {})),
         duration=duration,
-        source=where,
+        source=str(path),
     )
+    check_scenario(scenario, where)
+    return scenario
 
 
 def scenario_to_dict(s: Scenario) -> dict:
