@@ -7,7 +7,7 @@ PKGS := $(wildcard src/*/package.xml)
 SRC := $(shell find src -type f -not -path '*/__pycache__/*')
 ROS_ENV := source $(VENV)/bin/activate && source install/setup.bash
 
-.PHONY: all setup build test lint demo bench experiments clean
+.PHONY: all setup build test test-fast lint demo bench experiments clean
 
 all: build
 
@@ -34,6 +34,9 @@ lint: $(STAMP)/venv
 
 test: build lint
 	$(ROS_ENV) && python -m pytest -q
+
+test-fast: build lint  # the unit tests: no processes, no graph, no closed loop
+	$(ROS_ENV) && python -m pytest -q -m "not integration"
 
 demo: build
 	$(ROS_ENV) && export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST && python -m prr_sim.demo

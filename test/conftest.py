@@ -17,3 +17,14 @@ def params():
     from prr_model.params import load_params
 
     return load_params()
+
+
+INTEGRATION = os.path.join(os.path.dirname(os.path.abspath(__file__)), "integration")
+
+
+def pytest_collection_modifyitems(config, items):
+    """Everything under test/integration/ (graph, process and closed-loop tests) is marked
+    ``integration``: ``make test-fast`` runs the rest, ``make test`` runs all."""
+    for item in items:
+        if str(item.path).startswith(INTEGRATION + os.sep):
+            item.add_marker(pytest.mark.integration)

@@ -20,3 +20,47 @@ def test_every_package_has_a_manifest():
     assert {p.parent.name for p in MANIFESTS} >= {
         "prr_control", "prr_estimation", "prr_model", "prr_msgs_py", "prr_reaction", "prr_sim"
     }  # fmt: skip
+
+
+ROSDEP = {
+    "numpy": "python3-numpy",
+    "scipy": "python3-scipy",
+    "yaml": "python3-yaml",
+    "numba": "python3-numba",
+    "matplotlib": "python3-matplotlib",
+    "mujoco": "python3-mujoco",
+    "rosbags": "python3-rosbags",
+    "tqdm": "python3-tqdm",
+    "torch": "python3-torch",
+    "PIL": "python3-pil",
+    "ruckig": "ruckig",
+}
+"""The manifest key of each third-party Python module (ROS packages go by their own name)."""
+
+LAYOUT_GAPS = {("prr_sim", "prr_reaction")}
+"""Imports against the package order that are not declared (they would make a cycle):
+prr_sim's scenario check calls the planner's parser and trajectory lazily, while
+prr_reaction still depends on prr_sim (issue 14's layout, open)."""
+
+
+def _imports(package_dir: Path) -> set[str]:
+    import ast
+    import sys
+
+    names: set[str] = set()
+    for f in package_dir.rglob("*.py"):
+        for n in ast.walk(ast.parse(f.read_text(encoding="utf-8"))):
+            if isinstance(n, ast.Import):
+                names |= {a.name.split(".")[0] for a in n.names}
+            elif isinstance(n, ast.ImportFrom) and n.level == 0 and n.module:
+                names.add(n.module.split(".")[0])
+    return {m for m in names if m not in sys.stdlib_module_names and m != package_dir.name}
+
+
+@pytest.mark.parametrize("path", MANIFESTS, ids=lambda p: p.parent.name)
+def test_manifest_declares_every_package_the_code_imports(path):
+    pkg = parse_package(str(path))
+    declared = {d.name for d in pkg.exec_depends + pkg.build_export_depends + pkg.build_depends}
+    used = {ROSDEP.get(m, m) for m in _imports(path.parent / pkg.name)}
+    missing = sorted(m for m in used - declared if (pkg.name, m) not in LAYOUT_GAPS)
+    assert not missing, f"{pkg.name} imports {missing} but package.xml does not declare them"

@@ -10,6 +10,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import rclpy
@@ -19,9 +20,9 @@ from rclpy.executors import SingleThreadedExecutor
 
 from prr_msgs_py import stamps, topics
 from prr_sim.bag import read_bag
-from prr_sim.graph import executable_path, share_dir
+from prr_sim.graph import executable_path
 
-BAG = share_dir("prr_sim").parents[3] / "bags" / "example"
+BAG = Path(__file__).resolve().parents[2] / "bags" / "example"
 
 
 def _play(*args: str, domain: int | None = None) -> subprocess.CompletedProcess:
@@ -76,6 +77,8 @@ def test_a_replay_into_another_domain_carries_the_recorded_stamps():
                 "5",
                 "--topics",
                 topics.JOINT_STATES,
+                "--wait",
+                "30",
             ],
             stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT,
@@ -89,6 +92,6 @@ def test_a_replay_into_another_domain_carries_the_recorded_stamps():
         rclpy.try_shutdown(context=ctx)
     assert proc.returncode == 0, out
     assert f"played {len(recorded)} messages" in out
-    # the listener matched the player before its first message at the latest after discovery
-    assert len(heard) > 0.9 * len(recorded)
+    # the player waits for this listener to match before its first message
+    assert len(heard) == len(recorded)
     assert set(heard) <= set(recorded) and heard == sorted(heard)

@@ -17,3 +17,4 @@ hardware_bridge:
     time_scale: 1.0              # wall s per target s: 1 for a real target (> 1: a slowed-down udp_device)
     min_subscribers: 0           # joint-state subscribers to wait for before publishing the first sample
     diagnostics_period: 1.0      # wall s between /diagnostics
+    expected_command_publisher: impedance_controller  # the only node commanding torques ("": any one)

@@ -47,6 +47,7 @@ from prr_msgs_py.node_tools import (
     declare,
     publisher,
     run_node,
+    source_guard,
     subscription,
 )
 
@@ -156,7 +157,10 @@ class BridgeNode(Node):
         self.pub_js = publisher(self, topics.JOINT_STATES)
         self.pub_wrench = publisher(self, topics.GT_CONTACT_WRENCH)
         self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        subscription(self, topics.JOINT_COMMAND, self.on_command, raw=True)
+        self.cmd_guard = source_guard(
+            self, topics.JOINT_COMMAND, "expected_command_publisher", "impedance_controller"
+        )
+        subscription(self, topics.JOINT_COMMAND, self.on_command, raw=True, guard=self.cmd_guard)
         self.create_service(Trigger, REARM_SERVICE, self.on_rearm)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(self.diag_period, self.publish_diagnostics, clock=steady)
@@ -264,6 +268,10 @@ class BridgeNode(Node):
         except convert.MessageError as exc:
             with self.lock:
                 self.faults("rejected torque command", str(exc))
+            return
+        if self.cmd_guard.present:  # none forwarded: the target's watchdog stops it safely
+            with self.lock:
+                self.faults("torque command dropped: a stranger publishes commands", f"{stamp} ns")
             return
         with self.lock:
             data = self.core.on_command(stamp, tau, t0)

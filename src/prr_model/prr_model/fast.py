@@ -2,8 +2,8 @@
 
 Numpy's per-call overhead dominates on 3-vectors, so the hot path (direct kinematics by
 Newton-Raphson, chain Jacobians and their derivatives, M_x, C_x, g_x, F_fr,x) is written
-as scalar loops and compiled by numba (about 70 us per sample in CPython, a few us
-compiled; ``NUMBA_DISABLE_JIT=1`` runs the same code in CPython). The compiled code is
+as scalar loops and compiled by numba (``bench/cores.py`` times both;
+``NUMBA_DISABLE_JIT=1`` runs the same code in CPython). The compiled code is
 cached next to this module. :mod:`prr_model.kinematics` and :mod:`prr_model.dynamics` are
 the reference implementation; the tests hold this module to them to 1e-12.
 Same conventions and units as those modules.

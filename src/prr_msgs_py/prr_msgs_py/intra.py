@@ -2,7 +2,7 @@
 
 rclpy has none: a message from one node to another node of the same process goes through
 the DDS participant (a copy into the reader's history, an executor event, a take, a
-Python dispatch), about 40-70 us per hop on this machine. In a process that enables a
+Python dispatch; ``docs/bench`` measures it). In a process that enables a
 :class:`Bus` (``prr_container`` does), a message published on a topic that has a
 publisher in the process still goes to DDS for every other process (the recorder,
 ``ros2 topic echo``) and is queued for that process's subscribers of the topic. One

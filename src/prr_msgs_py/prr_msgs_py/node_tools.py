@@ -329,9 +329,9 @@ def sample_gate(node: Node, faults: FaultCounter) -> NodeGate:
 def make_executor(context=None) -> Executor:
     """The executor every prr node spins: rclpy's C++ EventsExecutor by default.
 
-    The stock SingleThreadedExecutor rebuilds its wait set in Python on every wake (about
-    150-180 us on this machine); the EventsExecutor dispatches from rmw callbacks and
-    closes a 4-process ring about 2.5 times faster (``bench/ring.py``). ``PRR_EXECUTOR=single``
+    The stock SingleThreadedExecutor rebuilds its wait set in Python on every wake; the
+    EventsExecutor dispatches from rmw callbacks and closes a 4-process ring faster
+    (``bench/ring.py``, ``docs/bench``). ``PRR_EXECUTOR=single``
     selects the stock one.
     """
     kind = os.environ.get(EXECUTOR_ENV, "events")

@@ -1,8 +1,8 @@
 """Serialized (CDR) fast paths for the graph's fixed-layout messages.
 
 On the lockstep critical path rclpy's Python<->C message conversion costs more than the
-algorithms: about 30-130 us to deserialize a message into Python objects and 20-90 us to
-build and convert one for publishing. Every hot message of the graph has a fixed layout (fixed
+algorithms: deserializing a message into Python objects, and building and converting one for
+publishing (``bench/cores.py`` measures both). Every hot message of the graph has a fixed layout (fixed
 names, frame and array sizes), so its serialized bytes differ from sample to sample only in the
 stamp and the float64 values. A :class:`Layout` holds those bytes, serialized once by rclpy
 from a message that ``convert`` built, with every float64 located:

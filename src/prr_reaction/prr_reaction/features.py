@@ -20,6 +20,7 @@ import math
 import numba
 import numpy as np
 
+from prr_model import line_of_action
 from prr_model.fast import ModelState
 from prr_model.kinematics import Configuration, Kinematics
 
@@ -41,17 +42,12 @@ def lever_pinv(F) -> np.ndarray:
 
 def lever(F) -> np.ndarray:
     """r_mP,LoA (2,) in closed form: m_z (f_y, -f_x) / |f|^2 (equals :func:`lever_pinv`)."""
-    fx, fy, mz = float(F[0]), float(F[1]), float(F[2])
-    n2 = fx * fx + fy * fy
-    if n2 < MIN_FORCE**2:
-        return np.zeros(2)
-    return np.array([mz * fy / n2, -mz * fx / n2])
+    return line_of_action.lever(F, MIN_FORCE)
 
 
 def direction(F) -> np.ndarray:
     """n_f = f^ / |f^| (2,); zeros when there is no force."""
-    n = math.hypot(F[0], F[1])
-    return np.array([F[0] / n, F[1] / n]) if n >= MIN_FORCE else np.zeros(2)
+    return line_of_action.direction(F, MIN_FORCE)
 
 
 def line_point(F, lam: float) -> np.ndarray:

@@ -228,7 +228,7 @@ def make_recorder(
             self.pending = list(order)
             self.display = topics.display_topics()
             self.t0 = time.monotonic()
-            self._now = self.get_clock().handle.get_now  # 1.5 us; Clock.now() costs 6
+            self._now = self.get_clock().handle.get_now  # cheaper than Clock.now()
             self._subscribe_ready()
             if self.pending:  # steady clock: /clock only starts once we are subscribed
                 self.create_timer(0.02, self._subscribe_ready, clock=steady)
@@ -895,6 +895,12 @@ def main(argv=None) -> int:
     y.add_argument("--prefix", default="", help="prepended to every topic, e.g. /replay")
     y.add_argument("--rate", type=float, default=1.0, help="bag s per wall s")
     y.add_argument("--force", action="store_true", help="play into a domain with a live graph")
+    y.add_argument(
+        "--wait",
+        type=_positive_or_zero(float),
+        default=None,
+        help="s to wait for a subscriber (default: bag_play.DISCOVERY)",
+    )
     y.add_argument("--topics", nargs="+", default=None, help="topics (default: all in the bag)")
     a = ap.parse_args(argv)
     a.ros_args = ros_args
@@ -907,7 +913,10 @@ def play_cmd(args) -> int:
     from . import bag_play
 
     try:
-        n = bag_play.play(args.bag, args.domain, args.prefix, args.rate, args.force, args.topics)
+        wait = bag_play.DISCOVERY if args.wait is None else args.wait
+        n = bag_play.play(
+            args.bag, args.domain, args.prefix, args.rate, args.force, args.topics, wait
+        )
     except bag_play.RefusedError as exc:
         print(f"prr_bag: refused: {exc}", file=sys.stderr)
         return 2

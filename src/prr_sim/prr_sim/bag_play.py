@@ -17,7 +17,7 @@ from pathlib import Path
 LIVE_NODES = ("mujoco_plant", "hardware_bridge", "impedance_controller")
 """Nodes whose presence means a prr graph drives a robot on the domain."""
 
-DISCOVERY = 2.0
+DISCOVERY = 5.0
 """Wall s the player looks for a live graph before it starts."""
 
 
@@ -42,10 +42,15 @@ def play(
     rate: float = 1.0,
     force: bool = False,
     topic_names: list[str] | None = None,
+    wait: float = DISCOVERY,
 ) -> int:
     """Publish the bag's messages; returns how many. Raises :class:`RefusedError` (nothing
-    published) when a prr graph runs on the target domain under the same topic names."""
+    published) when a prr graph runs on the target domain under the same topic names.
+
+    Waits up to ``wait`` wall s for a subscriber to match before the first message (the
+    topics are volatile: what goes out before a reader matched is not delivered)."""
     import rclpy
+    from rclpy.duration import Duration
     from rclpy.qos import QoSProfile
     from rosbags.rosbag2 import Reader
     from tqdm import tqdm
@@ -74,6 +79,11 @@ def play(
                 cls = topics.TOPIC_TYPES.get(c.topic) or _message_class(c.msgtype)
                 qos = topics.TOPIC_QOS.get(c.topic, QoSProfile(depth=100))
                 pubs[c.id] = node.create_publisher(cls, prefix + c.topic, qos)
+            t0 = time.monotonic()
+            while time.monotonic() - t0 < wait and not any(
+                p.get_subscription_count() for p in pubs.values()
+            ):
+                time.sleep(0.01)
             total = sum(c.msgcount for c in conns)
             t_bag0 = t_wall0 = None
             n = 0
@@ -87,6 +97,8 @@ def play(
                     time.sleep(delay)
                 pubs[conn.id].publish(raw)
                 n += 1
+            for p in pubs.values():  # reliable: what is sent reaches the readers before exit
+                p.wait_for_all_acked(Duration(seconds=max(wait, 1.0)))
         return n
     finally:
         rclpy.try_shutdown(context=ctx)

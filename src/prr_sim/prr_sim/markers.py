@@ -21,6 +21,7 @@ import re
 
 import numpy as np
 
+from prr_model import line_of_action as loa
 from prr_model.kinematics import Configuration, Kinematics, WorkspaceError
 from prr_msgs_py.names import (
     FRAME_WORLD,
@@ -156,11 +157,10 @@ def line_of_action(F) -> tuple[np.ndarray, np.ndarray] | None:
     ``r_mP,LoA = m_z (f_y, -f_x) / |f|^2`` is the point of the line nearest the platform
     centre, relative to it (m); ``n_f = f / |f|``.
     """
-    fx, fy, mz = (float(v) for v in F)
-    n2 = fx * fx + fy * fy
-    if not n2 > 0.0:
+    n = loa.direction(F)
+    if not n.any():
         return None
-    return np.array([mz * fy, -mz * fx]) / n2, np.array([fx, fy]) / math.sqrt(n2)
+    return loa.lever(F), n
 
 
 _TARGET = re.compile(r" to \[([^\]]+)\]$")
