@@ -23,8 +23,9 @@ INTEGRATION = os.path.join(os.path.dirname(os.path.abspath(__file__)), "integrat
 
 
 def pytest_collection_modifyitems(config, items):
-    """Everything under test/integration/ (graph, process and closed-loop tests) is marked
-    ``integration``: ``make test-fast`` runs the rest, ``make test`` runs all."""
+    """Everything under test/integration/ (graph, process, closed-loop and the long fuzz and
+    rendering tests) is marked ``integration``: ``make test-fast`` runs the rest, ``make
+    test`` runs all."""
     for item in items:
         if str(item.path).startswith(INTEGRATION + os.sep):
             item.add_marker(pytest.mark.integration)

@@ -8,7 +8,7 @@ from PIL import Image, ImageChops
 
 from prr_sim import animate, bag
 
-ROOT = __import__("pathlib").Path(__file__).resolve().parents[2]
+ROOT = __import__("pathlib").Path(__file__).resolve().parents[3]
 
 
 @pytest.fixture(scope="module")
