@@ -79,6 +79,14 @@ class PlantNode(Node):
             0.0,
             3600.0,
         )
+        self.resend_interval = declare(
+            self,
+            "resend_interval",
+            0.25,
+            "wall s between re-sends of a sample still unanswered (lockstep)",
+            0.01,
+            60.0,
+        )
         self.command_timeout = declare(
             self,
             "command_timeout",
@@ -159,6 +167,7 @@ class PlantNode(Node):
         self.deadline_misses = 0
         self.steps = 0
         self.misses = 0
+        self.resends = 0
         self.first_step_wall: float | None = None
         self.last_step_wall = 0.0
         self.duplicates = 0
@@ -280,6 +289,7 @@ class PlantNode(Node):
             "sample": self.plant.sample,
             "steps": self.steps,
             "lockstep_misses": self.misses,
+            "resent_samples": self.resends,
             "zero_torque_steps": self.zero_torque_steps,
             "loop_error_m": f"{self.plant.loop_error():.3e}",
             "steps_per_wall_s": f"{self.wall_rate():.1f}",
@@ -320,7 +330,7 @@ class PlantNode(Node):
             return
         while ok(self.context) and self.cmd is None:  # start-up: re-send sample 0 until answered
             now = time.monotonic()
-            if now - last_send > 0.1:
+            if now - last_send > self.resend_interval:
                 self.publish_sample(fill=not filled)
                 filled = True
                 last_send = now
@@ -365,9 +375,15 @@ class PlantNode(Node):
         ``lockstep_timeout`` with the controller gone, or with a stranger publishing
         commands (whose may the one of this sample be?)."""
         ex = self.executor_
-        t0 = time.monotonic()
+        t0 = last_send = time.monotonic()
         while self.cmd is None and ok(self.context):
             now = time.monotonic()
+            if now - last_send > self.resend_interval and self.controller.alive():
+                # a live controller answers a re-sent sample from its cache; a lost joint
+                # state or command would otherwise stall the lockstep
+                self.publish_sample(fill=False, ground_truth=False)
+                self.resends += 1
+                last_send = now
             if self.cmd_guard.present and now - t0 > self.lockstep_timeout:
                 self.faults(
                     "a stranger publishes commands: zero torque", f"sample {self.plant.sample}"
@@ -456,7 +472,8 @@ class PlantNode(Node):
         line = (
             f"simulated {self.plant.time:.3f} s in {self.steps} steps, {self.wall_rate():.1f} steps per wall s; "
             f"lockstep misses {self.misses}, "
-            f"zero-torque steps {self.zero_torque_steps}, rejected {self.faults.counts or 0}"
+            f"zero-torque steps {self.zero_torque_steps}, rejected {self.faults.counts or 0}, "
+            f"re-sent samples {self.resends}"
         )
         if self.mode == "realtime":
             st = self.latency_stats()

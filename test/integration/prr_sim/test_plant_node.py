@@ -32,6 +32,7 @@ class Commander:
         self.nan_at = None
         self.delay_from = self.delay_until = None
         self.delay = 0.0
+        self.drop_once_at = None  # this sample's first delivery goes unanswered (a lost command)
         self.pub = node.create_publisher(
             topics.TOPIC_TYPES[topics.JOINT_COMMAND],
             topics.JOINT_COMMAND,
@@ -75,6 +76,10 @@ class Commander:
             bad.name = ["chain1_active", "chain2_active", "chain3_active"]
             bad.effort = [float("nan"), 0.0, 0.0]
             self.pub.publish(bad)
+        if k == self.drop_once_at:
+            self.drop_once_at = None
+            self.node.create_timer(0.05, self.pub.assert_liveliness)
+            return
         if self.delay_from is not None and self.delay_from <= k < self.delay_until:
             self._answer_later(stamp)
             return
@@ -113,7 +118,7 @@ def ros_node():
     rclpy.try_shutdown(context=ctx)
 
 
-def run_plant(ros_node, commander_setup, params):
+def run_plant(ros_node, commander_setup, params, exit_timeout=60.0):
     node, ex = ros_node
     cmd = Commander(node)
     commander_setup(cmd)
@@ -131,7 +136,7 @@ def run_plant(ros_node, commander_setup, params):
         )
         ros.wait_for(
             lambda: proc.poll() is not None,
-            60.0,
+            exit_timeout,
             lambda: ex.spin_once(timeout_sec=0.01),
             "plant exit",
         )
@@ -161,6 +166,29 @@ def test_lockstep_clock_stamps_and_states(ros_node):
     np.testing.assert_allclose(qd, 0.0, atol=1e-9)
     np.testing.assert_allclose(tau, 0.0, atol=0.0)
     assert "lockstep misses 0" in out
+
+
+def test_a_lost_command_is_asked_for_again(ros_node):
+    """Sample 50's command never comes while the commander stays alive: the plant re-sends
+    sample 50 after ``resend_interval`` and the run goes on with no miss."""
+
+    def setup(c):
+        c.torque = np.array([0.5, 0.5, 0.5])
+        c.drop_once_at = 50
+
+    cmd, code, out = run_plant(
+        ros_node,
+        setup,
+        {"scenario": "free_motion", "realism": False, "duration": 0.1, "resend_interval": 0.2},
+        exit_timeout=20.0,
+    )
+    assert code == 0, out
+    assert "lockstep misses 0" in out and "zero-torque steps 0" in out, out
+    received = [s[0] for s in cmd.states]
+    assert received.count(50_000_000) >= 2  # sent, then sent again
+    assert sorted(set(received)) == [k * 1_000_000 for k in range(101)]
+    resent = int(out.split("re-sent samples ")[1].split()[0])
+    assert resent >= 1
 
 
 def test_nan_command_rejected_and_missed_samples_counted(ros_node):
