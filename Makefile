@@ -23,7 +23,7 @@ setup: $(STAMP)/venv
 $(STAMP)/build: $(STAMP)/venv $(SRC)
 	source $(VENV)/bin/activate && python -m colcon build --base-paths src \
 	  --event-handlers console_cohesion- summary- 2>&1 | tail -n 3
-	$(ROS_ENV) && python -m prr_reaction.loop
+	$(ROS_ENV) && python -m prr_experiments.loop
 	@touch $@
 
 build: $(STAMP)/build
@@ -39,10 +39,10 @@ test-fast: build lint  # the unit tests: no processes, no graph, no closed loop
 	$(ROS_ENV) && python -m pytest -q -m "not integration"
 
 demo: build
-	$(ROS_ENV) && export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST && python -m prr_sim.demo
+	$(ROS_ENV) && export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST && python -m prr_experiments.demo
 
 experiments: build
-	$(ROS_ENV) && export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST && python -m prr_reaction.experiments --graph-check
+	$(ROS_ENV) && export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST && python -m prr_experiments.experiments --graph-check
 
 bench: build
 	$(ROS_ENV) && export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST && python bench/cores.py && python bench/plant_lockstep.py && python bench/graph_rate.py && python bench/realtime_latency.py

@@ -38,7 +38,7 @@ def udp_echo(port: int, peer_port: int) -> None:
     """Role: answer every state datagram with a zero-torque command."""
     import socket
 
-    from prr_control import udp_protocol as p
+    from prr_hardware import udp_protocol as p
 
     s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     s.bind(("127.0.0.1", port))
@@ -56,7 +56,7 @@ def ros_echo() -> None:
     import rclpy
 
     from prr_msgs_py import convert, topics
-    from prr_msgs_py.node_tools import publisher, spin_node, subscription
+    from prr_runtime.node_tools import publisher, spin_node, subscription
 
     rclpy.init()
     node = rclpy.create_node("bench_ros_echo")
@@ -83,7 +83,7 @@ def hold_setpoint(seconds: float) -> None:
     import rclpy
 
     from prr_msgs_py import convert, topics
-    from prr_msgs_py.node_tools import publisher
+    from prr_runtime.node_tools import publisher
     from prr_sim.scenario import load_scenario
 
     rclpy.init()
@@ -106,7 +106,7 @@ def hold_setpoint(seconds: float) -> None:
 def run(kind: str, seconds: float, tmp: Path, bridge_params: dict | None = None) -> dict:
     from helpers import ros
 
-    from prr_sim.bridge_demo import device_cmd, free_ports
+    from prr_experiments.bridge_demo import device_cmd, free_ports
 
     dev_port, br_port = free_ports(2)
     procs = []
@@ -115,7 +115,7 @@ def run(kind: str, seconds: float, tmp: Path, bridge_params: dict | None = None)
         procs.append(subprocess.Popen([*me, "--role", "udp", str(br_port), str(dev_port)]))
     else:
         bridge = ros.start(
-            "prr_control",
+            "prr_hardware",
             "hardware_bridge",
             {"port": br_port, "peer_port": dev_port, "min_subscribers": 1, **(bridge_params or {})},
             tmp,

@@ -2,7 +2,7 @@
 
     python bench/classification_at_detection.py [--out results/classification]
 
-Runs the classifier data set's contact cases (:func:`prr_reaction.dataset.make_cases`,
+Runs the classifier data set's contact cases (:func:`prr_experiments.dataset.make_cases`,
 training configurations 0-8, held-out 12-17) with the planner reacting (retraction), and
 keeps the features of the sample before detection (the class the planner uses at
 detection) and of the 40 ms after it, once from the 20 1/s estimate F^_ext and once from
@@ -21,11 +21,11 @@ from pathlib import Path
 
 import numpy as np
 
+from prr_experiments.dataset import make_cases
+from prr_experiments.loop import InProcessLoop
+from prr_experiments.train import balanced, train_net
 from prr_reaction.classifier import inputs_from_matrix
-from prr_reaction.dataset import make_cases
 from prr_reaction.features import features
-from prr_reaction.loop import InProcessLoop
-from prr_reaction.train import balanced, train_net
 
 WINDOW = 40  # samples after detection
 TRAIN, TEST = range(9), range(12, 18)

@@ -20,12 +20,12 @@ from machine import calibrate
 
 from prr_control.impedance import ImpedanceController
 from prr_estimation.observer import MomentumObserver
+from prr_experiments.loop import InProcessLoop
 from prr_model.fast import FastModel
 from prr_model.kinematics import Kinematics
 from prr_model.params import load_params
 from prr_reaction.classifier import ContactClassifier, inputs
 from prr_reaction.features import features
-from prr_reaction.loop import InProcessLoop
 from prr_sim.scenario import load_scenario
 
 

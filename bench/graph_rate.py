@@ -3,7 +3,7 @@
     source install/setup.bash && python bench/graph_rate.py [--seconds 20] [--repeats 3]
 
 - whole graph as shipped: its two ``prr_container`` processes (plant, controller, FTS
-  evaluator; observer, classifier, planner and the bag recorder; ``prr_sim.demo.run_demo``) on the demo
+  evaluator; observer, classifier, planner and the bag recorder; ``prr_experiments.demo.run_demo``) on the demo
   scenario for ``--seconds`` simulated seconds: real-time factor = simulated s per wall s of
   stepping (the plant's own count);
 - its floor: ``bench/ring.py --full`` in the same 2 processes (plant, controller and FTS
@@ -47,7 +47,7 @@ def graph_file(four: bool) -> str:
     """The graph description to run: the shipped one, or its 4 control-loop nodes."""
     import yaml
 
-    from prr_sim.graph import share_dir
+    from prr_bringup.graph import share_dir
 
     src = share_dir("prr_sim") / "config" / "graph.yaml"
     if not four:
@@ -65,7 +65,7 @@ def graph_rate(seconds: float, scenario: str, four: bool = True) -> float:
         [
             sys.executable,
             "-m",
-            "prr_sim.bringup",
+            "prr_bringup.bringup",
             "--graph",
             graph_file(four),
             "--scenario",
@@ -85,7 +85,7 @@ def graph_rate(seconds: float, scenario: str, four: bool = True) -> float:
 
 def full_graph_rate(seconds: float, scenario: str, compose: bool = True) -> float:
     """Steps per wall s of the whole graph with recorder (from the plant's log file)."""
-    from prr_sim.demo import run_demo
+    from prr_experiments.demo import run_demo
 
     log_dir = tempfile.mkdtemp(prefix="prr_bench_log_")
     os.environ["ROS_LOG_DIR"] = log_dir

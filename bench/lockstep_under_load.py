@@ -21,7 +21,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from prr_sim.demo import run_demo
+from prr_experiments.demo import run_demo
 
 
 def messages(bag: Path) -> dict[str, list[bytes]]:

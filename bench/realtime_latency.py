@@ -44,7 +44,7 @@ def edited_graph(fifo: int, loop_only: bool) -> str:
     and (``loop_only``) without the other containers and their nodes."""
     import yaml
 
-    from prr_sim.graph import share_dir
+    from prr_bringup.graph import share_dir
 
     g = yaml.safe_load((share_dir("prr_sim") / "config" / "graph.yaml").read_text())
     loop = next(c for c in g["containers"] if c["name"] == "prr_loop")
@@ -66,7 +66,7 @@ def run(seconds: float, scenario: str, fifo: int = 0, loop_only: bool = False) -
         [
             sys.executable,
             "-m",
-            "prr_sim.bringup",
+            "prr_bringup.bringup",
             *graph,
             "--scenario",
             scenario,

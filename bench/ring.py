@@ -9,7 +9,7 @@ raw) make the 7 processes of the whole graph. ``--executor`` picks rclpy's stock
 SingleThreadedExecutor or the EventsExecutor the prr nodes use. ``--role`` takes a
 comma-separated list: those roles are nodes of one process on one executor, as the graph's
 ``prr_container`` composes its nodes (the plant, if among them, drives the process), and
-``--intra`` gives them the graph's intra-process delivery (``prr_msgs_py.intra``).
+``--intra`` gives them the graph's intra-process delivery (``prr_runtime.intra``).
 
     python bench/ring.py --role plant --samples 5000    (and the other roles)
     python bench/ring.py --role observer,planner,controller
@@ -29,7 +29,7 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 Q = 100
-BUS = None  # prr_msgs_py.intra.Bus with --intra: roles of one process talk by direct calls
+BUS = None  # prr_runtime.intra.Bus with --intra: roles of one process talk by direct calls
 
 
 def _pub(node, kind, topic):
@@ -197,7 +197,7 @@ def main() -> None:
         ap.error(f"roles are {ROLES}")
     rclpy.init()
     if a.intra:
-        from prr_msgs_py import intra
+        from prr_runtime import intra
 
         global BUS
         BUS = intra.enable(rclpy.get_default_context())

@@ -234,8 +234,8 @@ def plant_summary(log: Path) -> dict:
 
 def soak(a: argparse.Namespace) -> dict:
     """Run the soak; returns the report."""
-    from prr_msgs_py.node_tools import UP_LINE
-    from prr_sim.graph import RECORDER, executable_path, load_graph, process_of
+    from prr_bringup.graph import RECORDER, executable_path, load_graph, process_of
+    from prr_runtime.node_tools import UP_LINE
 
     duration = round(a.minutes * 60.0, 3)
     n_samples = round(duration / 1e-3)

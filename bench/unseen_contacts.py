@@ -5,8 +5,8 @@
 Each case takes a random start pose of the experiment workspace (not one of the
 classifier's configurations), a random body (the platform, link 1 or link 2 of any chain)
 or a clamping of any chain, and a random direction of motion, with the contact geometry of
-:mod:`prr_reaction.dataset`. The run then starts 0.2 s before contact at a task speed of
-0.05-0.42 m/s (as the campaigns do, :func:`prr_reaction.experiments.derive`), with a
+:mod:`prr_experiments.dataset`. The run then starts 0.2 s before contact at a task speed of
+0.05-0.42 m/s (as the campaigns do, :func:`prr_experiments.experiments.derive`), with a
 partner of 75 N/mm (every other case) or 10-100 N/mm, and strategy retraction (collisions)
 or structure opening (clampings). Each row is checked against the campaign's targets.
 """
@@ -20,11 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
-from prr_model.kinematics import Kinematics
-from prr_model.params import load_params
-from prr_reaction.classifier import ContactClassifier
-from prr_reaction.dataset import BODIES, clamp_case, collision_case
-from prr_reaction.experiments import (
+from prr_experiments.dataset import BODIES, clamp_case, collision_case
+from prr_experiments.experiments import (
     END_AFTER_DETECTION,
     END_AFTER_START,
     Run,
@@ -33,6 +30,9 @@ from prr_reaction.experiments import (
     execute,
     peak_limit,
 )
+from prr_model.kinematics import Kinematics
+from prr_model.params import load_params
+from prr_reaction.classifier import ContactClassifier
 from prr_sim.contact import ClampObject
 
 

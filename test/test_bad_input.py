@@ -25,13 +25,13 @@ from rclpy.serialization import serialize_message
 
 from prr_control.controller_node import ControllerNode
 from prr_estimation.observer_node import ObserverNode
+from prr_fts.fts_node import FtsNode
 from prr_model.kinematics import Kinematics
 from prr_model.params import load_params
 from prr_msgs_py import convert, status, topics
 from prr_msgs_py.names import ACTIVE_JOINT_NAMES, JOINT_NAMES
 from prr_reaction.classifier_node import ClassifierNode
 from prr_reaction.planner_node import PlannerNode
-from prr_sim.fts_node import FtsNode
 from prr_sim.plant_node import PlantNode
 
 MS = 1_000_000

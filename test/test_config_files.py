@@ -6,12 +6,12 @@ import pytest
 import yaml
 from helpers.ros import InProcessNode
 
+from prr_bringup.graph import RECORDER, ContainerSpec, load_graph, process_of, share_dir
 from prr_control.controller_node import ControllerNode
 from prr_estimation.observer_node import ObserverNode
+from prr_fts.fts_node import FtsNode
 from prr_reaction.classifier_node import ClassifierNode
 from prr_reaction.planner_node import PlannerNode
-from prr_sim.fts_node import FtsNode
-from prr_sim.graph import RECORDER, ContainerSpec, load_graph, process_of, share_dir
 from prr_sim.plant_node import PlantNode
 
 NODES = {
@@ -20,8 +20,13 @@ NODES = {
     ("prr_control", "impedance_controller"): ControllerNode,
     ("prr_reaction", "reactive_planner"): PlannerNode,
     ("prr_reaction", "clamping_classifier"): ClassifierNode,
-    ("prr_sim", "fts_evaluator"): FtsNode,
+    ("prr_fts", "fts_evaluator"): FtsNode,
 }
+
+
+UNLISTED = {"reactive_planner": {"start_pose", "waypoints"}}
+"""Parameters a node's YAML only names in a comment: the default start pose is the robot's
+home pose (robot.yaml), and the default task has no waypoints (an unset array)."""
 
 
 @pytest.mark.parametrize("pkg, name", sorted(NODES))
@@ -29,13 +34,14 @@ def test_yaml_matches_declared_defaults(pkg, name):
     raw = yaml.safe_load((share_dir(pkg) / "config" / f"{name}.yaml").read_text())
     values = raw[name]["ros__parameters"]
     with InProcessNode(NODES[(pkg, name)]) as n:
-        declared = {p: n.node.get_parameter(p).value for p in n.node._parameters}
+        declared = {p: v.value for p, v in n.node._parameters.items()}  # None: not set
     for key, value in values.items():
         assert key in declared, f"{name}.yaml sets unknown parameter {key}"
         if key == "use_sim_time":
             continue
         assert declared[key] == value, f"{name}.yaml: {key} = {value}, node default {declared[key]}"
     missing = set(declared) - set(values) - {"use_sim_time", "start_type_description_service"}
+    missing -= UNLISTED.get(name, set())
     assert not missing, f"{name}.yaml does not list {sorted(missing)}"
 
 
@@ -77,7 +83,8 @@ def test_composed_graph_gives_each_node_its_own_file_and_overrides():
         assert [Path(f).stem for f in files] == [m.executable for m in box.members]
     args = est.ros_args()
     assert "momentum_observer:gain:=[30.0, 30.0, 30.0]" in args
-    assert "reactive_planner:scenario:=platform_collision" in args
+    assert "reactive_planner:speed:=0.25" in args  # the task from the scenario
+    assert any(a.startswith("reactive_planner:waypoints:=[") for a in args)
     assert "momentum_observer:use_sim_time:=true" in args
     assert "mujoco_plant:duration:=1.0" in loop.ros_args()
 
@@ -87,7 +94,7 @@ def test_recording_puts_the_recorder_into_the_estimation_container(tmp_path):
     est = process_of(specs, RECORDER)
     assert est.label == "prr_estimation" and est.names[-1] == RECORDER
     assert f"{RECORDER}:output:={tmp_path / 'bag'}" in est.ros_args()
-    assert "prr_sim.bag:RecorderNode" in est.ros_args()
+    assert "prr_bag.bag:RecorderNode" in est.ros_args()
     with pytest.raises(ValueError, match="composed"):
         load_graph("platform_collision", record=tmp_path / "bag", compose=False)
 
@@ -98,7 +105,7 @@ def test_separate_graph_is_one_process_per_node():
 
 
 def test_hardware_graph_puts_the_bridge_in_the_plants_place():
-    from prr_sim.bringup import hardware_graph
+    from prr_bringup.bringup import hardware_graph
 
     specs = hardware_graph(
         load_graph(
@@ -114,7 +121,7 @@ def test_hardware_graph_puts_the_bridge_in_the_plants_place():
     loop = process_of(specs, "impedance_controller")
     assert loop.names == ["impedance_controller", "fts_evaluator"]  # no plant
     bridge = specs[0]
-    assert bridge.package == "prr_control" and bridge.params == {"peer_address": "127.0.0.1"}
+    assert bridge.package == "prr_hardware" and bridge.params == {"peer_address": "127.0.0.1"}
     assert bridge.params_file.name == "hardware_bridge.yaml"
     args = specs[1].ros_args() + specs[2].ros_args()
     assert "impedance_controller:sync:=latest" in args

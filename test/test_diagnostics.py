@@ -8,16 +8,16 @@ from rclpy.executors import SingleThreadedExecutor
 
 from prr_control.controller_node import ControllerNode
 from prr_estimation.observer_node import ObserverNode
+from prr_fts.fts_node import FtsNode
 from prr_reaction.classifier_node import ClassifierNode
 from prr_reaction.planner_node import PlannerNode
-from prr_sim.fts_node import FtsNode
 
 EXPECTED = {
     "prr_estimation/momentum_observer": "samples",
     "prr_control/impedance_controller": "safe_state_commands",
     "prr_reaction/reactive_planner": "phase",
     "prr_reaction/clamping_classifier": "last_stamp_ns",
-    "prr_sim/fts_evaluator": "contacts",
+    "prr_fts/fts_evaluator": "contacts",
 }
 
 

@@ -9,8 +9,8 @@ from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 
 from prr_control.controller_node import ControllerNode
-from prr_control.impedance import Impedance, Mode
 from prr_estimation.observer_node import ObserverNode
+from prr_msgs_py.commands import Impedance, Mode
 from prr_reaction.planner_node import PlannerNode
 
 

@@ -37,11 +37,6 @@ ROSDEP = {
 }
 """The manifest key of each third-party Python module (ROS packages go by their own name)."""
 
-LAYOUT_GAPS = {("prr_sim", "prr_reaction")}
-"""Imports against the package order that are not declared (they would make a cycle):
-prr_sim's scenario check calls the planner's parser and trajectory lazily, while
-prr_reaction still depends on prr_sim (issue 14's layout, open)."""
-
 
 def _imports(package_dir: Path) -> set[str]:
     import ast
@@ -62,5 +57,5 @@ def test_manifest_declares_every_package_the_code_imports(path):
     pkg = parse_package(str(path))
     declared = {d.name for d in pkg.exec_depends + pkg.build_export_depends + pkg.build_depends}
     used = {ROSDEP.get(m, m) for m in _imports(path.parent / pkg.name)}
-    missing = sorted(m for m in used - declared if (pkg.name, m) not in LAYOUT_GAPS)
+    missing = sorted(used - declared)
     assert not missing, f"{pkg.name} imports {missing} but package.xml does not declare them"

@@ -8,10 +8,10 @@ import pytest
 ROBOT_SIDE = (
     "prr_estimation.observer_node",
     "prr_control.controller_node",
-    "prr_control.bridge_node",
+    "prr_hardware.bridge_node",
     "prr_reaction.planner_node",
     "prr_reaction.classifier_node",
-    "prr_sim.fts_node",
+    "prr_fts.fts_node",
 )
 HEAVY = ("mujoco", "torch", "matplotlib")
 

@@ -3,20 +3,17 @@
 <package format="3">
   <name>prr_control</name>
   <version>0.1.0</version>
-  <description>Cartesian impedance controller in operational space; UDP hardware bridge.</description>
+  <description>Cartesian impedance controller in operational space.</description>
   <maintainer email="prr@example.org">prr developers</maintainer>
   <license>Apache-2.0</license>
 
-  <exec_depend>rclpy</exec_depend>
   <exec_depend>prr_model</exec_depend>
   <exec_depend>prr_msgs_py</exec_depend>
-  <exec_depend>sensor_msgs</exec_depend>
-  <exec_depend>geometry_msgs</exec_depend>
-  <exec_depend>diagnostic_msgs</exec_depend>
-  <exec_depend>std_srvs</exec_depend>
-  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>prr_runtime</exec_depend>
   <exec_depend>python3-numba</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>rclpy</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>

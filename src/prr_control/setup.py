@@ -17,12 +17,11 @@ setup(
     zip_safe=True,
     maintainer="prr developers",
     maintainer_email="prr@example.org",
-    description="Cartesian impedance controller in operational space; UDP hardware bridge.",
+    description="Cartesian impedance controller in operational space.",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
             "impedance_controller = prr_control.controller_node:main",
-            "hardware_bridge = prr_control.bridge_node:main",
         ]
     },
 )

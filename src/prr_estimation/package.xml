@@ -7,12 +7,13 @@
   <maintainer email="prr@example.org">prr developers</maintainer>
   <license>Apache-2.0</license>
 
-  <exec_depend>rclpy</exec_depend>
   <exec_depend>prr_model</exec_depend>
   <exec_depend>prr_msgs_py</exec_depend>
-  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>prr_runtime</exec_depend>
   <exec_depend>python3-numba</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>rclpy</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -7,19 +7,13 @@
   <maintainer email="prr@example.org">prr developers</maintainer>
   <license>Apache-2.0</license>
 
-  <exec_depend>rclpy</exec_depend>
   <exec_depend>prr_model</exec_depend>
   <exec_depend>prr_msgs_py</exec_depend>
-  <exec_depend>prr_sim</exec_depend>
-  <exec_depend>prr_estimation</exec_depend>
-  <exec_depend>prr_control</exec_depend>
-  <exec_depend>python3-torch</exec_depend>
-  <exec_depend>ruckig</exec_depend>
-  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>prr_runtime</exec_depend>
   <exec_depend>python3-numba</exec_depend>
-  <exec_depend>python3-yaml</exec_depend>
-  <exec_depend>python3-matplotlib</exec_depend>
-  <exec_depend>python3-tqdm</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>ruckig</exec_depend>
   <exec_depend>std_srvs</exec_depend>
 
   <test_depend>python3-pytest</test_depend>

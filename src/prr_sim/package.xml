@@ -3,28 +3,21 @@
 <package format="3">
   <name>prr_sim</name>
   <version>0.1.0</version>
-  <description>MuJoCo plant of the planar 3-RRR robot: MJCF generated from prr_model, lockstep and real-time ROS node.</description>
+  <description>MuJoCo plant of the planar 3-RRR robot (MJCF generated from prr_model; lockstep and real-time node), contact partners, scenarios, and the simulated UDP target.</description>
   <maintainer email="prr@example.org">prr developers</maintainer>
   <license>Apache-2.0</license>
 
-  <exec_depend>rclpy</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>prr_fts</exec_depend>
+  <exec_depend>prr_hardware</exec_depend>
   <exec_depend>prr_model</exec_depend>
   <exec_depend>prr_msgs_py</exec_depend>
-  <exec_depend>prr_control</exec_depend>
-  <exec_depend>rosgraph_msgs</exec_depend>
-  <exec_depend>sensor_msgs</exec_depend>
-  <exec_depend>geometry_msgs</exec_depend>
-  <exec_depend>visualization_msgs</exec_depend>
+  <exec_depend>prr_reaction</exec_depend>
+  <exec_depend>prr_runtime</exec_depend>
+  <exec_depend>python3-mujoco</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <exec_depend>python3-mujoco</exec_depend>
-  <exec_depend>python3-matplotlib</exec_depend>
-  <exec_depend>python3-rosbags</exec_depend>
-  <exec_depend>python3-tqdm</exec_depend>
-  <exec_depend>python3-pil</exec_depend>
-  <exec_depend>diagnostic_msgs</exec_depend>
-  <exec_depend>std_msgs</exec_depend>
-  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>rclpy</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -18,9 +18,9 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 
 from helpers import ros
+from prr_bringup.graph import executable_path, load_graph
 from prr_msgs_py import convert, topics, wire
-from prr_msgs_py.node_tools import UP_LINE
-from prr_sim.graph import executable_path, load_graph
+from prr_runtime.node_tools import UP_LINE
 
 
 class SeparateGraph:

@@ -25,3 +25,10 @@ def variant(
     if start is not None:
         kw["start_pose"] = np.asarray(start, dtype=float)
     return dataclasses.replace(s, **kw)
+
+
+def planner_params(name: str, **overrides) -> dict:
+    """The reactive planner's parameters for a shipped scenario, as bring-up sets them."""
+    from prr_bringup.expand import node_parameters
+
+    return {**node_parameters(name, "reactive_planner"), **overrides}

@@ -4,7 +4,7 @@ The graph runs in lockstep on sim time, every node in its own process. This test
 publishes copies of a real joint state stamped (a) with the wall clock, as ``ros2 topic
 pub`` with ``stamp: now`` does, and (b) 5 s of sim time ahead. Every node must reject them
 before they change any state. While this second publisher exists the controller commands
-the safe state (it cannot tell whose samples it gets, see ``prr_msgs_py.sources``); once
+the safe state (it cannot tell whose samples it gets, see ``prr_runtime.sources``); once
 it is gone the loop runs on with real commands, none of them the safe state, and the
 controller and the observer say what they ignored. Before the gate, the first message
 made every later real sample look stale, and the loop stopped for good.

@@ -31,11 +31,11 @@ import yaml
 from helpers import ros
 from rclpy.executors import SingleThreadedExecutor
 
+from prr_bringup.graph import executable_path, load_graph, share_dir
 from prr_model.params import load_params
 from prr_msgs_py import convert, status, topics, wire
-from prr_msgs_py.node_tools import UP_LINE
 from prr_msgs_py.qos import LEASE
-from prr_sim.graph import executable_path, load_graph, share_dir
+from prr_runtime.node_tools import UP_LINE
 
 SAMPLE_NS = round(load_params().sample_time * 1e9)
 SETPOINT_TIMEOUT = yaml.safe_load(

@@ -18,10 +18,10 @@ import numpy as np
 from helpers import ros
 from helpers.graph import SeparateGraph
 
+from prr_experiments.loop import InProcessLoop
 from prr_model.kinematics import Kinematics
 from prr_model.params import load_params
 from prr_reaction.classifier import MODEL_DIR, ContactClassifier
-from prr_reaction.loop import InProcessLoop
 from prr_sim.scenario import load_scenario
 
 SCENARIO = "clamp_chain2_open"

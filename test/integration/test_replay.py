@@ -18,9 +18,9 @@ from helpers import ros
 from helpers.graph import SeparateGraph
 from rclpy.executors import SingleThreadedExecutor
 
+from prr_bag.bag import read_bag
+from prr_bringup.graph import executable_path
 from prr_msgs_py import stamps, topics
-from prr_sim.bag import read_bag
-from prr_sim.graph import executable_path
 
 BAG = Path(__file__).resolve().parents[2] / "bags" / "example"
 
@@ -29,7 +29,7 @@ def _play(*args: str, domain: int | None = None) -> subprocess.CompletedProcess:
     env = dict(os.environ)
     if domain is not None:
         env["ROS_DOMAIN_ID"] = str(domain)
-    cmd = [sys.executable, str(executable_path("prr_sim", "prr_bag")), "play", *args]
+    cmd = [sys.executable, str(executable_path("prr_bag", "prr_bag")), "play", *args]
     return subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=120)
 
 
@@ -68,7 +68,7 @@ def test_a_replay_into_another_domain_carries_the_recorded_stamps():
         proc = subprocess.Popen(
             [
                 sys.executable,
-                str(executable_path("prr_sim", "prr_bag")),
+                str(executable_path("prr_bag", "prr_bag")),
                 "play",
                 str(BAG),
                 "--domain",

@@ -8,10 +8,11 @@ import pytest
 from helpers.ros import InProcessNode
 
 from prr_control.controller_node import ControllerNode
-from prr_control.impedance import Impedance, ImpedanceController
+from prr_control.impedance import ImpedanceController
 from prr_model.kinematics import Kinematics
 from prr_msgs_py import convert, topics
-from prr_msgs_py.node_tools import ParameterError
+from prr_msgs_py.commands import Impedance
+from prr_runtime.node_tools import ParameterError
 
 MS = 1_000_000
 
@@ -131,8 +132,8 @@ def test_a_malformed_joint_state_does_not_make_the_next_one_stale(params):
 def test_missing_setpoint_times_out_to_safe_state(params):
     with InProcessNode(ControllerNode, startup_timeout=0.01) as n:
         n.node.on_joint_state(js(params, 0))
-        s, q, qd, t = n.node.pending
-        n.node.pending = (s, q, qd, t - 1.0)
+        s, q, qd, t = n.node.pairing.pending
+        n.node.pairing.pending = (s, q, qd, t - 1.0)
         n.node.check_timeout()
         ((_, tau),) = commands(n)
         assert np.all(tau == 0.0)
@@ -163,11 +164,11 @@ def _lose_the_planner_at_sample_1(n, params, waited: float = 1.0) -> None:
     n.node.on_setpoint(sp(0))
     n.node.on_joint_state(js(params, 0))
     n.node.on_joint_state(js(params, 1))
-    s, q, qd, t = n.node.pending
-    n.node.pending = (s, q, qd, t - waited)
+    s, q, qd, t = n.node.pairing.pending
+    n.node.pairing.pending = (s, q, qd, t - waited)
     _planner_gone(n, since=t - waited)
     n.node.check_timeout()
-    assert n.node.planner_lost
+    assert n.node.pairing.planner_lost
 
 
 def _planner_gone(n, since: float) -> None:
@@ -185,19 +186,19 @@ def test_lockstep_waits_for_a_slow_planner_that_is_alive(params):
         n.node.on_joint_state(js(params, 0))
         n.node.planner_live.changed(topics.DESIRED_TRAJECTORY, 1, time.monotonic())
         n.node.on_joint_state(js(params, 1))
-        s, q, qd, t = n.node.pending
-        n.node.pending = (s, q, qd, t - 10.0)
+        s, q, qd, t = n.node.pairing.pending
+        n.node.pairing.pending = (s, q, qd, t - 10.0)
         n.node.check_timeout()
-        assert n.node.pending is not None and not n.node.planner_lost
+        assert n.node.pairing.pending is not None and not n.node.pairing.planner_lost
         n.node.on_setpoint(sp(1))
         assert [s for s, _ in commands(n)] == [0, MS]
         assert n.node.safe_count == 0
         _planner_gone(n, since=time.monotonic() - 0.6)  # now it dies while sample 2 waits
         n.node.on_joint_state(js(params, 2))
-        s, q, qd, t = n.node.pending
-        n.node.pending = (s, q, qd, t - 0.6)
+        s, q, qd, t = n.node.pairing.pending
+        n.node.pairing.pending = (s, q, qd, t - 0.6)
         n.node.check_timeout()
-        assert n.node.planner_lost and np.all(commands(n)[-1][1] == 0.0)
+        assert n.node.pairing.planner_lost and np.all(commands(n)[-1][1] == 0.0)
 
 
 def test_lockstep_waits_again_for_a_planner_that_was_late(params):
@@ -209,7 +210,7 @@ def test_lockstep_waits_again_for_a_planner_that_was_late(params):
         assert [s for s, _ in commands(n)] == [0, MS, 2 * MS]
         n.node.on_setpoint(sp(1))  # the planner is back, a sample behind
         assert n.node.faults.counts["stale set-point ignored"] == 1
-        assert not n.node.planner_lost
+        assert not n.node.pairing.planner_lost
         n.node.on_joint_state(js(params, 3))
         assert len(commands(n)) == 3  # waits for set-point 3 again
         n.node.on_setpoint(sp(2))
@@ -224,7 +225,7 @@ def test_lockstep_waits_again_for_a_planner_just_one_sample_late(params):
     with InProcessNode(ControllerNode) as n:
         _lose_the_planner_at_sample_1(n, params)
         n.node.on_setpoint(sp(1))  # sample 1 went safe a moment ago
-        assert not n.node.planner_lost
+        assert not n.node.pairing.planner_lost
         assert n.node.faults.counts.get("stale set-point ignored", 0) == 0
         n.node.on_joint_state(js(params, 2))
         assert len(commands(n)) == 2  # waits for set-point 2

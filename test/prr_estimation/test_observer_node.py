@@ -7,7 +7,7 @@ from helpers.ros import InProcessNode
 from prr_estimation.observer_node import ObserverNode
 from prr_model.kinematics import Kinematics
 from prr_msgs_py import convert, topics
-from prr_msgs_py.node_tools import ParameterError
+from prr_runtime.node_tools import ParameterError
 
 
 def js(params, k, x=(0.0, 0.0, 0.0), nan=False):

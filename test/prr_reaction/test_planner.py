@@ -70,7 +70,7 @@ def test_per_axis_force_over_eps_r_after_a_reaction_gets_more_reaction():
 
 
 def test_structure_opening_at_a_zero_gradient_pose_adds_the_retraction():
-    from prr_reaction.planner import Classification
+    from prr_reaction.classification import Classification
 
     p = _planner("structure_opening")
     x = np.zeros(3)  # home: dq_p1/dx_r ~ 0
@@ -90,7 +90,7 @@ def test_structure_opening_at_a_zero_gradient_pose_adds_the_retraction():
 
 
 def test_structure_opening_where_it_acts_rotates_and_goes_back_to_the_onset():
-    from prr_reaction.planner import Classification
+    from prr_reaction.classification import Classification
 
     p = _planner("structure_opening")
     x0 = np.array([0.061, 0.043, np.radians(-23.7)])  # dq_p2/dx_r = 0.12

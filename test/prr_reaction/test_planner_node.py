@@ -4,6 +4,7 @@ import time
 
 import numpy as np
 from helpers.ros import InProcessNode
+from helpers.scenarios import planner_params
 
 from prr_msgs_py import convert, topics
 from prr_reaction.planner_node import PlannerNode
@@ -26,7 +27,7 @@ def feed(node, k, x=(0.0, 0.0, 0.0), F=(0.0, 0.0, 0.0)):
 
 def test_plans_the_next_sample_and_starts_with_the_current_one():
     start = load_scenario("free_motion").start_pose
-    with InProcessNode(PlannerNode, scenario="free_motion") as n:
+    with InProcessNode(PlannerNode, **planner_params("free_motion")) as n:
         feed(n.node, 0, x=start)  # the task's lead on the measured pose is limited
         feed(n.node, 1, x=start)
         sent = [convert.setpoint_from_msg(m) for m in n.sent[topics.DESIRED_TRAJECTORY]]
@@ -79,15 +80,15 @@ def test_missing_classifier_degrades_to_retraction_with_a_log_line(caplog):
     from prr_msgs_py import status
 
     with InProcessNode(
-        PlannerNode, scenario="clamp_chain1", strategy="structure_opening", sync="latest"
+        PlannerNode, **planner_params("clamp_chain1", strategy="structure_opening"), sync="latest"
     ) as n:
         feed_all(n.node, 0)
         feed_all(n.node, 1, F=(0.0, 25.0, 0.0))  # a reaction that needs the class of sample 0
-        assert len(n.sent[topics.DESIRED_TRAJECTORY]) == 2 and n.node.waiting is not None
-        k, est, t = n.node.waiting
-        n.node.waiting = (k, est, t - 1.0)
+        assert len(n.sent[topics.DESIRED_TRAJECTORY]) == 2 and n.node.cls.waiting is not None
+        k, est, t = n.node.cls.waiting
+        n.node.cls.waiting = (k, est, t - 1.0)
         n.node.check_classifier()
-        assert n.node.classifier_up is False
+        assert n.node.cls.up is False
         kinds = [status.event_from_msg(m)[1] for m in n.sent[topics.PLANNER_EVENTS]]
         assert kinds == ["detection", "degraded", "reaction_start"]
         sp = convert.setpoint_from_msg(n.sent[topics.DESIRED_TRAJECTORY][-1])
@@ -100,19 +101,21 @@ def test_lockstep_waits_for_a_live_classifier_and_degrades_once_it_is_gone():
     planner degrades to retraction only."""
     from prr_msgs_py import status
 
-    with InProcessNode(PlannerNode, scenario="clamp_chain1", strategy="structure_opening") as n:
+    with InProcessNode(
+        PlannerNode, **planner_params("clamp_chain1", strategy="structure_opening")
+    ) as n:
         node = n.node
         node.classifier_live.changed(topics.CLASSIFICATION, 1, time.monotonic())
         feed_all(node, 0)
         feed_all(node, 1, F=(0.0, 25.0, 0.0))
-        k, est, t = node.waiting
-        node.waiting = (k, est, t - 60.0)  # a minute: still alive, still waited for
+        k, est, t = node.cls.waiting
+        node.cls.waiting = (k, est, t - 60.0)  # a minute: still alive, still waited for
         node.check_classifier()
-        assert node.waiting is not None and node.classifier_up
+        assert node.cls.waiting is not None and node.cls.up
         now = time.monotonic()
         node.classifier_live.changed(topics.CLASSIFICATION, 0, now - node.cls_timeout - 0.01)
         node.check_classifier()
-        assert node.waiting is None and node.classifier_up is False
+        assert node.cls.waiting is None and node.cls.up is False
         kinds = [status.event_from_msg(m)[1] for m in n.sent[topics.PLANNER_EVENTS]]
         assert kinds == ["detection", "degraded", "reaction_start"]
 
@@ -120,12 +123,14 @@ def test_lockstep_waits_for_a_live_classifier_and_degrades_once_it_is_gone():
 def test_reaction_waits_for_the_classification_and_uses_it():
     from prr_msgs_py import status
 
-    with InProcessNode(PlannerNode, scenario="clamp_chain1", strategy="structure_opening") as n:
+    with InProcessNode(
+        PlannerNode, **planner_params("clamp_chain1", strategy="structure_opening")
+    ) as n:
         feed_all(n.node, 0)
         feed_all(n.node, 1, F=(0.0, 25.0, 0.0))
-        assert n.node.waiting is not None
+        assert n.node.cls.waiting is not None
         n.node.on_classification(status.classification_to_msg(0, True, 0.9, 0, (0.95, 0.03, 0.02)))
-        assert n.node.waiting is None
+        assert n.node.cls.waiting is None
         ev = [status.event_from_msg(m) for m in n.sent[topics.PLANNER_EVENTS]]
         assert ev[-1][1] == "reaction_start"
         # clamp_chain1 starts at the home pose, where opening chain 1 cannot act: the class
@@ -138,7 +143,7 @@ def test_silent_classifier_is_declared_lost_only_while_estimates_flow():
     from prr_msgs_py import status
 
     with InProcessNode(
-        PlannerNode, scenario="clamp_chain1", strategy="structure_opening", sync="latest"
+        PlannerNode, **planner_params("clamp_chain1", strategy="structure_opening"), sync="latest"
     ) as n:
         node = n.node
         feed_all(node, 0)
@@ -147,15 +152,15 @@ def test_silent_classifier_is_declared_lost_only_while_estimates_flow():
         node.watch.last_wall -= 1.0
         node.cls_watch.last_wall -= 1.0
         node.check_classifier()
-        assert node.classifier_up and not node.cls_watch.lost
+        assert node.cls.up and not node.cls_watch.lost
         # estimates keep coming, classifications do not: lost, and a contact does not wait
         feed_all(node, 1)
         node.cls_watch.last_wall -= 1.0
         node.check_classifier()
-        assert node.cls_watch.lost and node.classifier_up is False
+        assert node.cls_watch.lost and node.cls.up is False
         feed_all(node, 2, F=(0.0, 25.0, 0.0))  # needs the class: plans at once, degraded
-        assert node.waiting is None
+        assert node.cls.waiting is None
         kinds = [status.event_from_msg(m)[1] for m in n.sent[topics.PLANNER_EVENTS]]
         assert kinds == ["detection", "degraded", "reaction_start"]
         node.on_classification(status.classification_to_msg(2 * MS, True, 0.9, 0, (1, 0, 0)))
-        assert node.classifier_up and not node.cls_watch.lost
+        assert node.cls.up and not node.cls_watch.lost

@@ -6,7 +6,7 @@ acceleration, mode and stiffness) stamped k that the planner sent one sample ahe
 
 ``sync``:
 - ``lockstep``: wait for the set-point of sample k (deterministic; the plant waits too),
-  for as long as the planner is alive by DDS liveliness (:mod:`prr_msgs_py.liveness`): a
+  for as long as the planner is alive by DDS liveliness (:mod:`prr_runtime.liveness`): a
   slow planner on a loaded host is waited for. Once the planner has been gone for
   ``setpoint_timeout`` wall seconds: command the safe state, and answer the following
   samples with it at once, until a set-point comes. One that is
@@ -30,32 +30,28 @@ import yaml
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
+from prr_control.impedance import Compensation, ImpedanceController
+from prr_control.setpoint_sync import Command, SetpointSync
 from prr_model.dynamics import COULOMB_EPS
 from prr_model.kinematics import WorkspaceError
 from prr_model.params import load_params
 from prr_msgs_py import convert, stamps, topics, wire
-from prr_msgs_py.gate import Admit
-from prr_msgs_py.liveness import Liveliness
+from prr_msgs_py.commands import MAX_STIFFNESS, CommandError, Impedance
 from prr_msgs_py.names import FRAME_WORLD
-from prr_msgs_py.node_tools import (
+from prr_runtime.gate import Admit
+from prr_runtime.liveness import Liveliness
+from prr_runtime.node_tools import (
     FaultCounter,
     ParameterError,
     assert_while,
     declare,
     diagnostics,
+    log_sink,
     publisher,
     run_node,
     sample_gate,
     source_guard,
     subscription,
-)
-
-from .impedance import (
-    MAX_STIFFNESS,
-    CommandError,
-    Compensation,
-    Impedance,
-    ImpedanceController,
 )
 
 
@@ -128,18 +124,21 @@ class ControllerNode(Node):
             lambda: {
                 "last_joint_state_ns": self.last_js,
                 "safe_state_commands": self.safe_count,
-                "planner_lost": self.planner_lost,
+                "planner_lost": self.pairing.planner_lost,
                 "torque_limit": self.ctl.torque_limit,
             },
         )
-        self.setpoints: dict[int, tuple | None] = {}  # stamp -> (x, xd, xdd, Impedance) or None
-        self.pending: tuple | None = None  # (stamp, q, qd, wall time) waiting for its set-point
+        # set-point entries: (x, xd, xdd, Impedance), or None for an invalid one
+        self.pairing = SetpointSync(
+            self.sync,
+            self.timeout,
+            self.startup_timeout,
+            fault=self.faults,
+            log=log_sink(self),
+        )
         self.js_gate = sample_gate(self, self.faults)
         self.sp_gate = sample_gate(self, self.faults)
         self.safe_count = 0
-        self.commanded = False
-        self.planner_lost = False
-        self.setpoint_wall = -float("inf")
         self._imp_key: tuple | None = None
         self._imp: Impedance | None = None
         self.planner_live = Liveliness([topics.DESIRED_TRAJECTORY], time.monotonic())
@@ -188,19 +187,7 @@ class ControllerNode(Node):
         if self.sp_guard.present:
             self.faults("set-point ignored: a stranger publishes set-points", f"stamp {stamp} ns")
             return
-        waiting = self.pending is not None and self.pending[0] == stamp
-        if self.sync == "lockstep" and stamp <= self.last_js and not waiting:
-            if self.planner_lost:  # alive but behind: wait for it again, so it can catch up
-                self.planner_lost = False
-                self.get_logger().info(
-                    f"set-points back, {(self.last_js - stamp) / 1e6:.0f} ms of samples behind "
-                    f"(stamp {stamp} ns): waiting for them again"
-                )
-            if stamp == self.last_js:
-                return  # the planner answering a re-sent sample again: already commanded
-            self.faults(
-                "stale set-point ignored", f"stamp {stamp} ns, sample {self.last_js} ns done"
-            )
+        if not self.pairing.wants(stamp, self.last_js):
             return
         try:
             _, x, xd, xdd, imp = convert.setpoint_from_msg(msg, frame_id=FRAME_WORLD)
@@ -208,15 +195,7 @@ class ControllerNode(Node):
         except (convert.MessageError, CommandError) as exc:
             self.faults("rejected set-point", str(exc))
             entry = None
-        self.setpoints[stamp] = entry
-        self.setpoint_wall = time.monotonic()
-        if self.planner_lost:
-            self.planner_lost = False
-            self.get_logger().info(f"set-points back at sample stamp {stamp} ns")
-        if self.pending is not None and self.pending[0] == stamp:
-            s, q, qd, _ = self.pending
-            self.pending = None
-            self.command(s, q, qd, entry)
+        self.command(self.pairing.store(stamp, entry, time.monotonic()))
 
     def _set_max_stiffness(self, value) -> None:
         """A new stiffness limit applies to the next set-point, also to one already in use."""
@@ -251,7 +230,7 @@ class ControllerNode(Node):
             self.publish(stamp, None)
             return
         if verdict is Admit.RESENT:  # the start-up handshake re-sends sample 0: answer again
-            if self.pending is None and self._cmd is not None:
+            if self.pairing.pending is None and self._cmd is not None:
                 self.pub.publish(self._cmd)
             return
         if verdict is not Admit.NEW:
@@ -263,67 +242,25 @@ class ControllerNode(Node):
             self.publish(stamp, None)
             return
         self.js_gate.accept(stamp)
-        if self.sync == "lockstep":
-            if stamp in self.setpoints:
-                self.command(stamp, q, qd, self.setpoints[stamp])
-            elif self.planner_lost:  # do not wait a timeout per sample for a dead planner
-                self.publish(stamp, None)
-            else:
-                self.pending = (stamp, q, qd, time.monotonic())
-            self._prune(stamp)
-            return
-        older = [s for s in self.setpoints if s <= stamp]
-        age = time.monotonic() - self.setpoint_wall
-        if older and self.commanded and age > self.timeout:  # the planner stopped
-            if not self.planner_lost:
-                self.planner_lost = True
-                self.get_logger().warning(
-                    f"lost the planner's set-points: none for {age:.3f} s at sample stamp "
-                    f"{stamp} ns; safe state (zero-g) until they are back"
-                )
-            self.publish(stamp, None)
-            return
-        self.command(stamp, q, qd, self.setpoints[max(older)] if older else None)
-        self._prune(max(older) if older else stamp)
-
-    def _prune(self, stamp: int) -> None:
-        for s in [s for s in self.setpoints if s < stamp]:
-            del self.setpoints[s]
+        self.command(self.pairing.joint_state(stamp, q, qd, time.monotonic()))
 
     def check_timeout(self) -> None:
         """Safe state for a sample whose set-point has not come in time."""
-        if self.pending is None:
-            return
         now = time.monotonic()
-        if self.commanded and self.sync == "lockstep":  # slow is not gone
-            limit, waited = (
-                self.timeout,
-                min(self.planner_live.gone_for(now), now - self.pending[3]),
-            )
-        else:
-            limit = self.timeout if self.commanded else self.startup_timeout
-            waited = now - self.pending[3]
-        if waited > limit:
-            stamp = self.pending[0]
-            self.pending = None
-            self.faults("no set-point in time: safe state", f"sample {stamp} ns")
-            if self.commanded and not self.planner_lost:
-                self.planner_lost = True
-                self.get_logger().warning(
-                    f"lost the planner's set-points: none for {waited:.3f} s at sample stamp "
-                    f"{stamp} ns; safe state (zero-g) until they are back"
-                )
-            self.publish(stamp, None)
+        self.command(self.pairing.check(now, self.planner_live.gone_for(now)))
 
     # ------------------------------------------------------------------ output
-    def command(self, stamp: int, q, qd, setpoint) -> None:
+    def command(self, cmd: Command | None) -> None:
         """Compute and publish the torque of one sample (safe state if it cannot)."""
-        if setpoint is None:
+        if cmd is None:
+            return
+        stamp = cmd.stamp
+        if cmd.setpoint is None:
             self.publish(stamp, None)
             return
-        x, xd, xdd, imp = setpoint
+        x, xd, xdd, imp = cmd.setpoint
         try:
-            out = self.ctl.command(q, qd, x, xd, xdd, imp)
+            out = self.ctl.command(cmd.q, cmd.qd, x, xd, xdd, imp)
         except (ValueError, WorkspaceError, np.linalg.LinAlgError) as exc:
             self.faults("controller cannot compute: safe state", str(exc))
             self.publish(stamp, None)
@@ -337,7 +274,7 @@ class ControllerNode(Node):
         if tau is None or not np.all(np.isfinite(tau)):
             tau = self.ctl.safe_command()
             self.safe_count += 1
-        self.commanded = True
+        self.pairing.commanded = True
         self._cmd = wire.torque_command_to_raw(stamp, tau)
         self.pub.publish(self._cmd)
 

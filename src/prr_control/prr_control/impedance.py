@@ -13,62 +13,16 @@ compensation term can be switched off. Units: N/m and N m/rad for stiffness, pos
 from __future__ import annotations
 
 import dataclasses
-import enum
 import math
 
 import numba
 import numpy as np
 
 from prr_model.dynamics import COULOMB_EPS, Dynamics
-from prr_model.fast import FastModel, ModelState, _solve3
+from prr_model.fast import FastModel, ModelState, solve3_scalars
 from prr_model.kinematics import Kinematics
 from prr_model.params import RobotParams
-
-NOMINAL_STIFFNESS = (2000.0, 2000.0, 85.0)  # the paper's K_d
-MAX_STIFFNESS = (20000.0, 20000.0, 1000.0)
-
-
-class Mode(enum.IntEnum):
-    """Controller modes (the integer is the wire value in the trajectory message)."""
-
-    NORMAL = 0
-    REDUCED = 1
-    ZERO_G = 2
-
-
-class CommandError(ValueError):
-    """A mode or stiffness command the controller refuses; the text gives the reason."""
-
-
-@dataclasses.dataclass(frozen=True)
-class Impedance:
-    """Mode, stiffness (3,) and modal damping ratios D_xi (3,) for one sample."""
-
-    mode: Mode = Mode.NORMAL
-    stiffness: tuple[float, float, float] = NOMINAL_STIFFNESS
-    damping_ratio: tuple[float, float, float] = (1.0, 1.0, 1.0)
-
-    def validated(self, max_stiffness=MAX_STIFFNESS) -> Impedance:
-        """This command if it is valid, else :class:`CommandError` with the reason."""
-        try:
-            mode = Mode(int(self.mode))
-        except (ValueError, TypeError) as exc:
-            raise CommandError(
-                f"unknown controller mode {self.mode!r} (0 normal, 1 reduced, 2 zero-g)"
-            ) from exc
-        K = np.asarray(self.stiffness, dtype=float)
-        D = np.asarray(self.damping_ratio, dtype=float)
-        if K.shape != (3,) or not np.all(np.isfinite(K)):
-            raise CommandError(f"stiffness must be 3 finite numbers, got {self.stiffness!r}")
-        if np.any(K < 0):
-            raise CommandError(f"stiffness must be >= 0, got {K.tolist()}")
-        if np.any(K > np.asarray(max_stiffness)):
-            raise CommandError(f"stiffness {K.tolist()} above the limit {list(max_stiffness)}")
-        if D.shape != (3,) or not np.all(np.isfinite(D)) or np.any(D <= 0) or np.any(D > 10):
-            raise CommandError(
-                f"damping ratio must be 3 numbers in (0, 10], got {self.damping_ratio!r}"
-            )
-        return Impedance(mode, tuple(K.tolist()), tuple(D.tolist()))
+from prr_msgs_py.commands import MAX_STIFFNESS, Impedance, Mode
 
 
 @dataclasses.dataclass
@@ -214,7 +168,7 @@ def _wrench_torques(
         e = x_d - x
         e[2] = (e[2] + np.pi) % (2 * np.pi) - np.pi
         F += K * e + _damping(M, K, Dxi) @ (xd_d - xd)
-    ok, t0, t1, t2 = _solve3(
+    ok, t0, t1, t2 = solve3_scalars(
         J[0, 0, 0], J[1, 0, 0], J[2, 0, 0], J[0, 0, 1], J[1, 0, 1], J[2, 0, 1],
         J[0, 0, 2], J[1, 0, 2], J[2, 0, 2], F[0], F[1], F[2],
     )  # fmt: skip

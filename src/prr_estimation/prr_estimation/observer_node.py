@@ -15,12 +15,18 @@ import numpy as np
 import yaml
 from rclpy.node import Node
 
+from prr_estimation.observer import (
+    DEFAULT_DETECTION_FILTER,
+    DEFAULT_DETECTION_GAIN,
+    DEFAULT_GAIN,
+    MomentumObserver,
+)
 from prr_model.dynamics import COULOMB_EPS
 from prr_model.kinematics import WorkspaceError
 from prr_model.params import load_params
 from prr_msgs_py import convert, topics, wire
-from prr_msgs_py.gate import Admit
-from prr_msgs_py.node_tools import (
+from prr_runtime.gate import Admit
+from prr_runtime.node_tools import (
     FaultCounter,
     ParameterError,
     declare,
@@ -30,13 +36,6 @@ from prr_msgs_py.node_tools import (
     sample_gate,
     source_guard,
     subscription,
-)
-
-from .observer import (
-    DEFAULT_DETECTION_FILTER,
-    DEFAULT_DETECTION_GAIN,
-    DEFAULT_GAIN,
-    MomentumObserver,
 )
 
 

@@ -9,8 +9,8 @@ import argparse
 
 import numpy as np
 
-from .kinematics import Kinematics
-from .params import RobotParams, load_params
+from prr_model.kinematics import Kinematics
+from prr_model.params import RobotParams, load_params
 
 
 def draw_robot(ax, params: RobotParams, x, obstacles=(), annotate: bool = True, alpha: float = 1.0):

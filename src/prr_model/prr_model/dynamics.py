@@ -17,8 +17,8 @@ import dataclasses
 
 import numpy as np
 
-from .kinematics import Configuration, Kinematics, cross2, perp
-from .params import RobotParams
+from prr_model.kinematics import Configuration, Kinematics, cross2, perp
+from prr_model.params import RobotParams
 
 COULOMB_EPS = 0.01  # rad/s: sgn(qdot) ~ tanh(qdot / COULOMB_EPS) in the friction model
 

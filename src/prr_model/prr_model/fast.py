@@ -17,9 +17,9 @@ import math
 import numba
 import numpy as np
 
-from .dynamics import COULOMB_EPS
-from .kinematics import WorkspaceError
-from .params import RobotParams
+from prr_model.dynamics import COULOMB_EPS
+from prr_model.kinematics import WorkspaceError
+from prr_model.params import RobotParams
 
 TWO_PI = 2.0 * math.pi
 
@@ -78,7 +78,7 @@ _OK, _SINGULAR, _NO_CONVERGENCE, _ASSEMBLY_MODE, _SINGULAR_JACOBIAN = range(5)
 
 
 @numba.njit(cache=True)
-def _solve3(a, b_, c, d, e, f, g, h, i, r0, r1, r2):
+def solve3_scalars(a, b_, c, d, e, f, g, h, i, r0, r1, r2):
     """Cramer's rule on scalars; ok = False if singular."""
     co0, co1, co2 = e * i - f * h, f * g - d * i, d * h - e * g
     det = a * co0 + b_ * co1 + c * co2
@@ -110,7 +110,7 @@ def _forward(qa, x0, ch, r, tol, max_iter):
             ux, uy = X + rx - Bx[i], Y + ry - By[i]
             res[i] = -(ux * ux + uy * uy - ch[i, _L2] ** 2)
             J[i, 0], J[i, 1], J[i, 2] = 2.0 * ux, 2.0 * uy, 2.0 * (rx * uy - ry * ux)
-        ok, d0, d1, d2 = _solve3(
+        ok, d0, d1, d2 = solve3_scalars(
             J[0, 0], J[0, 1], J[0, 2], J[1, 0], J[1, 1], J[1, 2], J[2, 0], J[2, 1], J[2, 2],
             res[0], res[1], res[2],
         )  # fmt: skip
@@ -155,7 +155,7 @@ def _evaluate(qa, qad, x0, qpm, check_mode, mode_tol, ch, sc, tol, max_iter):
         g = geo[i]
         g[0], g[1], g[2], g[3], g[4], g[5] = c1, s1, Bx - ch[i, _AX], By - ch[i, _AY], rx, ry
         g[6], g[7], g[8], g[9], g[10] = ax, ay, bx, by, det
-    ok, vx, vy, w = _solve3(
+    ok, vx, vy, w = solve3_scalars(
         J[0, 0, 0], J[0, 0, 1], J[0, 0, 2], J[1, 0, 0], J[1, 0, 1], J[1, 0, 2],
         J[2, 0, 0], J[2, 0, 1], J[2, 0, 2], qad[0], qad[1], qad[2],
     )  # fmt: skip
@@ -244,7 +244,7 @@ class FastModel:
         )
         self.g_plane = np.asarray(p.gravity, dtype=float)[:2]
         if np.any(self.g_plane):
-            from .dynamics import Dynamics  # rare: in-plane gravity goes the reference way
+            from prr_model.dynamics import Dynamics  # rare: in-plane gravity goes the reference way
 
             self._ref = Dynamics(p, coulomb_eps=coulomb_eps, friction=friction)
         else:

@@ -18,7 +18,7 @@ import dataclasses
 
 import numpy as np
 
-from .params import RobotParams
+from prr_model.params import RobotParams
 
 TWO_PI = 2.0 * np.pi
 

@@ -22,6 +22,8 @@ for the same sample). ``MODE_*`` are the controller modes as sent on the wire;
 ``CONTROLLER_MODES`` lists all of them.
 """
 
+from prr_msgs_py.commands import Mode
+
 ACTIVE_JOINT_NAMES: tuple[str, str, str] = ("chain1_active", "chain2_active", "chain3_active")
 ELBOW_JOINT_NAMES: tuple[str, str, str] = ("chain1_elbow", "chain2_elbow", "chain3_elbow")
 JOINT_NAMES: tuple[str, ...] = ACTIVE_JOINT_NAMES + ELBOW_JOINT_NAMES
@@ -29,12 +31,8 @@ JOINT_NAMES: tuple[str, ...] = ACTIVE_JOINT_NAMES + ELBOW_JOINT_NAMES
 PLATFORM_JOINT_NAME: str = "platform"
 IMPEDANCE_JOINT_NAME: str = "impedance"
 
-MODE_NORMAL: int = 0
-"""Normal impedance control with the nominal stiffness."""
-MODE_REDUCED: int = 1
-"""Impedance control with the reaction's lower stiffness."""
-MODE_ZERO_G: int = 2
-"""Zero-g: the motor wrench only compensates gravity, ``F_m = g_x``; the pose is held."""
+MODE_NORMAL, MODE_REDUCED, MODE_ZERO_G = (int(m) for m in Mode)
+"""The controller modes (:class:`prr_msgs_py.commands.Mode`) as sent on the wire."""
 CONTROLLER_MODES: tuple[int, int, int] = (MODE_NORMAL, MODE_REDUCED, MODE_ZERO_G)
 """All controller modes, in wire-value order."""
 

@@ -24,7 +24,7 @@ stalled on a loaded machine (``test/prr_sim/test_bag_kill.py``)."""
 
 LEASE = 1.0
 """s of DDS liveliness lease on the sample streams: a writer whose process is killed or
-stopped, or that stops asserting (:mod:`prr_msgs_py.liveness`), counts as gone this long
+stopped, or that stops asserting (:mod:`prr_runtime.liveness`), counts as gone this long
 after its last assertion. A reader asks for the same lease, so a writer that offers none
 (a tool publishing with default QoS) does not match it."""
 

@@ -18,8 +18,8 @@ import math
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
-from .convert import MessageError
-from .stamps import ns_to_stamp, stamp_to_ns
+from prr_msgs_py.convert import MessageError
+from prr_msgs_py.stamps import ns_to_stamp, stamp_to_ns
 
 CLASSIFICATION_NAME = "prr/contact_classification"
 EVENT_NAME = "prr/planner_event"

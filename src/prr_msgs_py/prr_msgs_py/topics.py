@@ -96,7 +96,7 @@ TOPIC_QOS: dict[str, QoSProfile] = {
 VISUALIZATION = "/prr/visualization"
 """visualization_msgs/MarkerArray in ``FRAME_WORLD`` from the visualizer (``prr_sim``): the
 robot, the partner, the line of action and the force, the classified chain, the planner's
-phase, the desired pose and the reaction target (``prr_sim.markers``), at its ``rate``
+phase, the desired pose and the reaction target (``prr_viz.markers``), at its ``rate``
 parameter. No node of the graph consumes it, so it is not among ``TOPIC_TYPES``: the
 recorder's default set and the recorder's wait for publishers stay those of the graph."""
 VISUALIZATION_QOS = QoSProfile(

@@ -1,10 +1,16 @@
 # ros2 run prr_reaction reactive_planner --ros-args --params-file <this file>
-# The scenario's `reaction:` block overrides the reaction parameters below.
+# `bringup --scenario NAME` sets the task and the reaction parameters from the scenario
+# (prr_reaction.task.planner_parameters); a scenario's `reaction:` keys are these names.
 reactive_planner:
   ros__parameters:
     use_sim_time: true
-    scenario: free_motion              # start pose, task and reaction come from the scenario
-    strategy: ""                       # "" = the scenario's; none | zero_g | retraction |
+    # the task: start_pose [x m, y m, x_r deg] (default: the robot's home pose) and
+    # waypoints [x, y, x_r deg, ...] flat in threes (none: hold the start pose)
+    speed: 0.25                        # m/s
+    angular_speed_deg: 60.0            # deg/s
+    acceleration: 2.0                  # m/s^2
+    jerk: 100.0                        # m/s^3
+    strategy: retraction               # none | zero_g | retraction |
                                        # structure_opening | retraction_opening | retraction_measured
     stiffness: [2000.0, 2000.0, 85.0]  # nominal K_d (N/m, N/m, N m/rad), the paper's
     damping_ratio: [1.0, 1.0, 1.0]     # D_xi

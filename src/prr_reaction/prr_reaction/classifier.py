@@ -2,7 +2,7 @@
 
 FNN 1 tells a collision from a clamping, FNN 2 names the clamping chain. The trained
 weights and feature scaling ship with this package (``models/*.npz``, written by
-:mod:`prr_reaction.train`); inference is a numpy forward pass (tanh hidden layers,
+:mod:`prr_experiments.train`); inference is a numpy forward pass (tanh hidden layers,
 softmax output), cheaper per sample than torch.
 """
 
@@ -16,9 +16,8 @@ import numba
 import numpy as np
 
 from prr_model.kinematics import Kinematics
-
-from .features import FastFeatures, Features, ours_features, ours_row
-from .planner import Classification
+from prr_reaction.classification import Classification
+from prr_reaction.features import FastFeatures, Features, ours_features, ours_row
 
 MODEL_DIR = Path(__file__).resolve().parent / "models"
 

@@ -15,8 +15,9 @@ from rclpy.node import Node
 from prr_model.kinematics import Kinematics
 from prr_model.params import load_params
 from prr_msgs_py import status, topics, wire
-from prr_msgs_py.gate import Admit
-from prr_msgs_py.node_tools import (
+from prr_reaction.classifier import MODEL_DIR, ContactClassifier
+from prr_runtime.gate import Admit
+from prr_runtime.node_tools import (
     FaultCounter,
     ParameterError,
     StampSync,
@@ -29,8 +30,6 @@ from prr_msgs_py.node_tools import (
     source_guard,
     subscription,
 )
-
-from .classifier import MODEL_DIR, ContactClassifier
 
 
 class ClassifierNode(Node):

@@ -21,7 +21,7 @@ Two modes:
 
 The base thresholds are 1.5 times the largest residual of free-motion task runs with
 realism on, and accel_gain keeps reaction-like moves (50 mm at 10 m/s^2 and 2000 m/s^3,
-5 deg turns) below 0.8 of the thresholds; ``python -m prr_reaction.calibrate`` measures
+5 deg turns) below 0.8 of the thresholds; ``python -m prr_experiments.calibrate`` measures
 both and counts false detections on other runs.
 """
 

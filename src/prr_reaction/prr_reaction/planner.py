@@ -51,13 +51,13 @@ import math
 
 import numpy as np
 
-from prr_control.impedance import NOMINAL_STIFFNESS, Impedance, Mode
 from prr_model.kinematics import Kinematics
-
-from . import features
-from .detection import ContactDetector, Detection, DetectionConfig
-from .features import direction
-from .trajectory import Limits, Segment, TaskTrajectory
+from prr_msgs_py.commands import NOMINAL_STIFFNESS, Impedance, Mode
+from prr_reaction import features
+from prr_reaction.classification import Classification
+from prr_reaction.detection import ContactDetector, Detection, DetectionConfig
+from prr_reaction.features import direction
+from prr_reaction.trajectory import Limits, Segment, TaskTrajectory
 
 STRATEGIES = (
     "none",
@@ -198,17 +198,6 @@ def detection_from_dict(raw: dict | None) -> DetectionConfig:
         k: tuple(float(a) for a in v) if isinstance(v, list | tuple) else v for k, v in raw.items()
     }
     return DetectionConfig(**kw)
-
-
-@dataclasses.dataclass
-class Classification:
-    """The classifier's verdict on one sample: clamping or not, and which chain (0-2)."""
-
-    stamp_sample: int
-    clamping: bool
-    p_clamping: float
-    chain: int
-    p_chain: tuple[float, float, float]
 
 
 @dataclasses.dataclass

@@ -10,7 +10,7 @@ The classification it uses is the classifier's for sample k - 1. It waits for it
 when the estimate starts a reaction that needs it (structure opening). ``sync``:
 
 - ``lockstep``: it waits for as long as the classifier is alive by DDS liveliness
-  (:mod:`prr_msgs_py.liveness`), so a loaded host changes no result; a classifier gone for
+  (:mod:`prr_runtime.liveness`), so a loaded host changes no result; a classifier gone for
   ``classifier_timeout`` wall s is declared lost, and the planner plans a retraction only
   and says so once, until the classifier is back. Its own set-point writer stays alive
   only while the observer is, so the controller waiting on it sees a dead observer too;
@@ -18,8 +18,11 @@ when the estimate starts a reaction that needs it (structure opening). ``sync``:
   for longer than that while estimates flow is declared lost at once. Decisions go out on ``PLANNER_EVENTS``; the service
 ``RESUME_SERVICE`` (std_srvs/Trigger) continues the task after a reaction.
 
-The scenario's ``reaction`` block sets the strategy and its parameters; the node's own
-parameters are the defaults it starts from, and ``strategy`` overrides the scenario's.
+The task is the node's own: ``start_pose`` and ``waypoints`` ([x m, y m, x_r deg], the
+waypoints flat in threes; none: hold the start pose) and the trajectory limits ``speed``,
+``angular_speed_deg``, ``acceleration`` and ``jerk``; the default start pose is the
+robot's home pose. The reaction is its reaction parameters. Bring-up sets both from a
+scenario (:func:`prr_reaction.task.planner_parameters`).
 """
 
 from __future__ import annotations
@@ -32,39 +35,50 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from std_srvs.srv import Trigger
 
-from prr_control.impedance import NOMINAL_STIFFNESS
 from prr_model.kinematics import Kinematics
 from prr_model.params import load_params
 from prr_msgs_py import convert, status, topics, wire
-from prr_msgs_py.gate import Admit
-from prr_msgs_py.liveness import Liveliness
-from prr_msgs_py.node_tools import (
+from prr_msgs_py.commands import NOMINAL_STIFFNESS
+from prr_reaction.classification import Classification
+from prr_reaction.classifier_gate import ClassifierGate
+from prr_reaction.detection import DETECTION_MODES
+from prr_reaction.planner import (
+    STRATEGIES,
+    ReactionConfig,
+    ReactivePlanner,
+    Setpoint,
+    reaction_from_dict,
+)
+from prr_reaction.task import (
+    DEFAULT_ACCELERATION,
+    DEFAULT_ANGULAR_SPEED_DEG,
+    DEFAULT_JERK,
+    DEFAULT_SPEED,
+    MAX_SPEED,
+    pose_from_deg,
+    pose_to_deg,
+    task_from_values,
+)
+from prr_reaction.trajectory import task_limits
+from prr_runtime.gate import Admit
+from prr_runtime.liveness import Liveliness
+from prr_runtime.node_tools import (
     FaultCounter,
     InputWatch,
     ParameterError,
     StampSync,
     assert_while,
     declare,
+    declare_flat,
     diagnostics,
     input_watch,
+    log_sink,
     publisher,
     run_node,
     sample_gate,
     source_guard,
     subscription,
 )
-from prr_sim.scenario import ScenarioError, load_scenario
-
-from .detection import DETECTION_MODES
-from .planner import (
-    STRATEGIES,
-    Classification,
-    ReactionConfig,
-    ReactivePlanner,
-    Setpoint,
-    reaction_from_dict,
-)
-from .trajectory import task_limits
 
 D = ReactionConfig()
 
@@ -102,18 +116,37 @@ class PlannerNode(Node):
     def __init__(self, **kwargs):
         super().__init__("reactive_planner", **kwargs)
         self._staged: dict = {}  # live parameters of the set being applied
-        name = declare(
+        params = load_params()
+        start_deg = declare(
             self,
-            "scenario",
-            "free_motion",
-            "scenario name or YAML path (start pose, task, reaction)",
+            "start_pose",
+            pose_to_deg(params.home_pose),
+            "start pose [x m, y m, x_r deg] (default: the robot's home pose)",
+            -180.0,
+            180.0,
         )
+        waypoints = declare_flat(
+            self, "waypoints", 3, "task waypoints [x m, y m, x_r deg, ...] (none: hold)"
+        )
+        speed = declare(self, "speed", DEFAULT_SPEED, "task speed (m/s)", 1e-4, MAX_SPEED)
+        angular_speed = declare(
+            self,
+            "angular_speed_deg",
+            DEFAULT_ANGULAR_SPEED_DEG,
+            "task rotation speed (deg/s)",
+            1e-3,
+            1e4,
+        )
+        acceleration = declare(
+            self, "acceleration", DEFAULT_ACCELERATION, "task acceleration limit (m/s^2)", 1e-3, 1e3
+        )
+        jerk = declare(self, "jerk", DEFAULT_JERK, "task jerk limit (m/s^3)", 1e-3, 1e6)
         strategy = declare(
             self,
             "strategy",
-            "",
-            "reaction strategy ('' = the scenario's)",
-            choices=("", *STRATEGIES),
+            D.strategy,
+            "reaction strategy",
+            choices=STRATEGIES,
         )
         stiffness = declare(
             self, "stiffness", list(NOMINAL_STIFFNESS), "nominal K_d (N/m, N/m, N m/rad)", 0.0, 1e5
@@ -316,25 +349,25 @@ class PlannerNode(Node):
             == "lockstep"
         )
         try:
-            sc = load_scenario(name)
-            merged = {**base, **sc.reaction}
-            merged["detection"] = {**detection, **(sc.reaction.get("detection") or {})}
-            if strategy:
-                merged["strategy"] = strategy
-            reaction = reaction_from_dict(merged)
-        except (ScenarioError, FileNotFoundError) as exc:
-            raise ParameterError(f"parameter 'scenario': {exc}") from exc
+            start = pose_from_deg(start_deg, "start_pose")
+            task = task_from_values(
+                waypoints or start_deg, speed, angular_speed, acceleration, jerk, where="task"
+            )
+        except ValueError as exc:
+            raise ParameterError(f"parameter {exc}") from exc
+        try:
+            reaction = reaction_from_dict({**base, "detection": detection, "strategy": strategy})
         except ValueError as exc:
             raise ParameterError(f"reaction parameters: {exc}") from exc
         self.planner = ReactivePlanner(
-            sc.start_pose,
-            sc.task.waypoints,
-            task_limits(sc),
+            start,
+            task.waypoints,
+            task_limits(task),
             self.dt_ns * 1e-9,
             stiffness,
             damping,
             reaction=reaction,
-            kinematics=Kinematics(load_params()),
+            kinematics=Kinematics(params),
         )
         self.faults = FaultCounter(self.get_logger())
         diagnostics(
@@ -350,15 +383,17 @@ class PlannerNode(Node):
                     if self.planner.last_detection is not None
                     else ""
                 ),
-                "classifier_up": self.classifier_up,
+                "classifier_up": self.cls.up,
             },
         )
         self.sync = StampSync(("pose", "twist", "wrench", "wrench_fast", "tau_fast"))
         self.gate = sample_gate(self, self.faults)
         self.cls_gate = sample_gate(self, self.faults)
-        self.classes: dict[int, Classification] = {}
-        self.classifier_up = True
-        self.waiting: tuple | None = None  # (k, estimate, wall time): needs class k-1
+        self.cls = ClassifierGate(
+            self.lockstep,
+            self.cls_timeout,
+            log=log_sink(self),
+        )
         self.last = -1
         self.started = False
         self.sent: list[Setpoint] = []
@@ -405,8 +440,8 @@ class PlannerNode(Node):
             self, "the observer's estimates", "no set-points: the controller goes to its safe state"
         )
         self.get_logger().info(
-            f"scenario '{sc.name}', strategy {reaction.strategy}, eps_r {list(reaction.eps_r)}, "
-            f"eps_g {list(reaction.eps_g)}: task of {self.planner.task.duration:.3f} s; delay 1 sample, "
+            f"task of {len(task.waypoints)} waypoints, strategy {reaction.strategy}, eps_r {list(reaction.eps_r)}, "
+            f"eps_g {list(reaction.eps_g)}: {self.planner.task.duration:.3f} s; delay 1 sample, "
             "classification 1 sample older"
         )
 
@@ -433,57 +468,21 @@ class PlannerNode(Node):
             return
         k = stamp // self.dt_ns
         self.cls_watch.seen(stamp)
-        self.classes[k] = Classification(k, clamping, p, chain, p_chain)
-        for old in [s for s in self.classes if s < k - 10]:
-            del self.classes[old]
-        if not self.classifier_up:
-            self.classifier_up = True
-            self.get_logger().info("classifier is back: structure opening available again")
-        if self.waiting is not None and self.waiting[0] - 1 == k:
-            k_w, est, _ = self.waiting
-            self.waiting = None
-            self.plan(k_w, est, self.classes.get(k))
+        self.plan_all(self.cls.classification(Classification(k, clamping, p, chain, p_chain)))
 
     def check_classifier(self) -> None:
         """A needed classification that does not come in time: plan without it (and say
         when the estimates stop)."""
         self.watch.check()
+        now = time.monotonic()
         if self.lockstep:
-            self._check_classifier_alive()
-            return
-        last_estimate = self.watch.last_wall
-        estimates_flow = (
-            last_estimate is not None and time.monotonic() - last_estimate < self.cls_timeout
-        )  # a stopped graph is not a lost classifier
-        if estimates_flow and self.waiting is None and self.cls_watch.check():
-            self.classifier_up = False
-        if self.waiting is not None and time.monotonic() - self.waiting[2] > self.cls_timeout:
-            k, est, _ = self.waiting
-            self.waiting = None
-            self.classifier_up = False
-            self.get_logger().warning(
-                f"no classification for sample {k - 1} within {self.cls_timeout} s: "
-                "classifier down, degrading to retraction only"
-            )
-            self.plan(k, est, None)
-
-    def _check_classifier_alive(self) -> None:
-        """Lockstep: the classifier is lost once it has been gone for the timeout."""
-        gone = self.classifier_live.gone_for(time.monotonic())
-        if self.started and self.classifier_up and gone > self.cls_timeout:
-            self.classifier_up = False
-            self.get_logger().warning(
-                f"lost the classifier's classifications: gone for {gone:.3f} s; structure "
-                "opening unavailable: retraction only until they are back"
-            )
-        if self.waiting is not None and not self.classifier_up:
-            k, est, _ = self.waiting
-            self.waiting = None
-            self.get_logger().warning(
-                f"no classification for sample {k - 1}: classifier down, degrading to "
-                "retraction only"
-            )
-            self.plan(k, est, None)
+            plans = self.cls.check(now, self.started, gone_for=self.classifier_live.gone_for(now))
+        else:
+            last_estimate = self.watch.last_wall
+            flow = last_estimate is not None and now - last_estimate < self.cls_timeout
+            silent = flow and self.cls.waiting is None and self.cls_watch.check()
+            plans = self.cls.check(now, self.started, estimates_flow=flow, silent=silent)
+        self.plan_all(plans)
 
     def _live(self, name: str):
         """The setter of a reaction parameter while the node runs: it stages the value;
@@ -526,26 +525,20 @@ class PlannerNode(Node):
             for sp in self.sent:
                 self.publish(sp)
             return
-        if stamp < self.last or (
-            self.waiting is not None and stamp <= self.waiting[0] * self.dt_ns
-        ):
+        k = stamp // self.dt_ns
+        if stamp < self.last or self.cls.is_stale(k):
             self.faults("stale estimate ignored", f"stamp {stamp} ns after {self.last} ns")
             return
-        k = stamp // self.dt_ns
-        if self.waiting is not None:  # a newer sample overtook one still waiting
-            k_w, est_w, _ = self.waiting
-            self.waiting = None
-            self.plan(k_w, est_w, self.classes.get(k_w - 1))
-        cls = self.classes.get(k - 1)
-        if (
-            cls is None
-            and self.classifier_up
-            and self.started
-            and self.planner.needs_classification(est[0], est[2], est[3], est[4])
-        ):
-            self.waiting = (k, est, time.monotonic())
-            return
-        self.plan(k, est, cls)
+
+        def needs() -> bool:
+            return self.planner.needs_classification(est[0], est[2], est[3], est[4])
+
+        self.plan_all(self.cls.sample(k, est, needs, self.started, time.monotonic()))
+
+    def plan_all(self, plans) -> None:
+        """Plan the samples the classifier gate releases, in order."""
+        for k, est, cls in plans:
+            self.plan(k, est, cls)
 
     def plan(self, k: int, est: tuple, cls) -> None:
         """Run Alg. 1 on sample k and publish the set-point of k + 1."""

@@ -31,10 +31,9 @@ class Limits:
                 raise ValueError(f"trajectory limit {f.name} must be positive, got {v}")
 
 
-def task_limits(scenario) -> Limits:
-    """Trajectory limits of a scenario's task (``scenario.task``: speed m/s, acceleration
-    m/s^2, jerk m/s^3, angular_speed rad/s)."""
-    t = scenario.task
+def task_limits(t) -> Limits:
+    """Trajectory limits of a task (:class:`prr_reaction.task.Task`: speed m/s,
+    acceleration m/s^2, jerk m/s^3, angular_speed rad/s)."""
     return Limits(
         speed=t.speed, acceleration=t.acceleration, jerk=t.jerk, angular_speed=t.angular_speed
     )

@@ -14,15 +14,8 @@ import math
 
 import numpy as np
 
+from prr_fts.iso import ISO_BODY_REGIONS
 from prr_model.kinematics import cross2, perp, unit
-
-# ISO/TS 15066 effective spring constants (N/m) and transient force limits (N) of the
-# body regions used by the scenarios (Annex A, Table A.2: transient = 2 x quasi-static).
-ISO_BODY_REGIONS = {
-    "hand": {"stiffness": 75e3, "quasi_static": 140.0, "transient": 280.0},
-    "lower_arm": {"stiffness": 40e3, "quasi_static": 160.0, "transient": 320.0},
-    "upper_arm": {"stiffness": 30e3, "quasi_static": 150.0, "transient": 300.0},
-}
 
 LINK_BODIES = tuple(f"chain{i + 1}_link{j}" for i in range(3) for j in (1, 2))
 ROBOT_BODIES = ("platform", *LINK_BODIES)

@@ -15,8 +15,7 @@ import numpy as np
 
 from prr_model.kinematics import BodyPoint, Kinematics, cross2
 from prr_model.params import RobotParams
-
-from .contact import (
+from prr_sim.contact import (
     ClampObject,
     ContactForce,
     Obstacle,
@@ -28,8 +27,8 @@ from .contact import (
     obstacle_near,
     sensor_reading,
 )
-from .mjcf import PlantModelOptions, build_mjcf, tree_indices
-from .realism import Realism
+from prr_sim.mjcf import PlantModelOptions, build_mjcf, tree_indices
+from prr_sim.realism import Realism
 
 
 @dataclasses.dataclass

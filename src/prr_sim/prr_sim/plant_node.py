@@ -10,7 +10,7 @@ Modes:
 - ``lockstep`` (default): after publishing sample k the plant waits for the command
   stamped k, then steps. The first sample is re-sent until a command answers it (so
   discovery cannot lose it). The plant waits for as long as the controller is alive by DDS
-  liveliness (:mod:`prr_msgs_py.liveness`), so a loaded host changes nothing; once the
+  liveliness (:mod:`prr_runtime.liveness`), so a loaded host changes nothing; once the
   controller has been gone for ``lockstep_timeout`` (wall s), a sample that waited that
   long too is a counted miss: the plant steps with zero torque and says so.
 - ``realtime``: one step per ``sample_time`` of wall clock with the latest command; no
@@ -37,8 +37,8 @@ from rclpy.node import Node
 
 from prr_model.params import load_params
 from prr_msgs_py import convert, stamps, topics, wire
-from prr_msgs_py.liveness import Liveliness
-from prr_msgs_py.node_tools import (
+from prr_runtime.liveness import Liveliness
+from prr_runtime.node_tools import (
     FaultCounter,
     ParameterError,
     declare,
@@ -49,9 +49,8 @@ from prr_msgs_py.node_tools import (
     source_guard,
     subscription,
 )
-
-from .plant import Plant, Realism
-from .scenario import ScenarioError, load_scenario
+from prr_sim.plant import Plant, Realism
+from prr_sim.scenario import ScenarioError, load_scenario
 
 
 class PlantNode(Node):

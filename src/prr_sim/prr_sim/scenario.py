@@ -26,7 +26,6 @@ import dataclasses
 import functools
 import math
 import os
-import types
 from pathlib import Path
 
 import numpy as np
@@ -34,9 +33,16 @@ import yaml
 
 from prr_model.kinematics import Kinematics, WorkspaceError
 from prr_model.params import load_params
-
-from .contact import ClampObject, Obstacle
-from .realism import Realism
+from prr_reaction.task import (
+    DEFAULT_ACCELERATION,
+    DEFAULT_ANGULAR_SPEED_DEG,
+    DEFAULT_JERK,
+    DEFAULT_SPEED,
+    Task,
+    task_from_values,
+)
+from prr_sim.contact import ClampObject, Obstacle
+from prr_sim.realism import Realism
 
 _TOP_KEYS = {
     "name",
@@ -59,17 +65,6 @@ PATH_TURN = math.radians(0.5)
 
 class ScenarioError(ValueError):
     """A scenario file that cannot be used; the message names the file and the key."""
-
-
-@dataclasses.dataclass(frozen=True)
-class Task:
-    """Task trajectory: waypoints (n, 3) in (m, m, rad), translational speed (m/s)."""
-
-    waypoints: np.ndarray
-    speed: float
-    angular_speed: float  # rad/s
-    acceleration: float  # m/s^2
-    jerk: float  # m/s^3
 
 
 @dataclasses.dataclass(frozen=True)
@@ -204,7 +199,7 @@ def path_problem(kin: Kinematics, start_pose: np.ndarray, task: Task) -> str | N
         problem = pose_problem(kin, w)
         if problem is not None:
             return f"task.waypoints[{i}] {_shown(w)} is outside the workspace: {problem}"
-    limits = task_limits(types.SimpleNamespace(task=task))
+    limits = task_limits(task)
     prev = np.asarray(start_pose, dtype=float)
     for i, w in enumerate(task.waypoints):
         try:
@@ -325,17 +320,17 @@ def load_scenario(name_or_path: str | os.PathLike) -> Scenario:
     for k in t:
         if k not in _TASK_KEYS:
             raise ScenarioError(f"{where}: task: unknown key '{k}' (known: {sorted(_TASK_KEYS)})")
-    wps = [_pose(w, f"{where}: task.waypoints[{i}]") for i, w in enumerate(t.get("waypoints", []))]
-    speed = float(t.get("speed", 0.25))
-    if not 0 < speed <= 2.0:
-        raise ScenarioError(f"{where}: task.speed must be in (0, 2] m/s, got {speed}")
-    task = Task(
-        waypoints=np.array(wps).reshape(-1, 3),
-        speed=speed,
-        angular_speed=np.deg2rad(_positive(t, "angular_speed_deg", 60.0, where, "task.")),
-        acceleration=_positive(t, "acceleration", 2.0, where, "task."),
-        jerk=_positive(t, "jerk", 100.0, where, "task."),
-    )
+    try:
+        task = task_from_values(
+            t.get("waypoints", []),
+            speed=t.get("speed", DEFAULT_SPEED),
+            angular_speed_deg=t.get("angular_speed_deg", DEFAULT_ANGULAR_SPEED_DEG),
+            acceleration=t.get("acceleration", DEFAULT_ACCELERATION),
+            jerk=t.get("jerk", DEFAULT_JERK),
+            where=f"{where}: task",
+        )
+    except ValueError as exc:
+        raise ScenarioError(str(exc)) from None
     c = _section(raw, "contact", where, {"type": "none"})
     kind = c.get("type", "none")
     try:

@@ -5,7 +5,7 @@ plant (``prr_sim.plant.Plant``, from a scenario like ``mujoco_plant``) as the ro
 
 - steps at 1 kHz on the wall clock (absolute deadlines, never a burst to catch up: after
   falling 0.1 s behind it resynchronises and counts an overrun);
-- sends one ``STATE`` datagram per sample (``prr_control.udp_protocol``) to its peer, the
+- sends one ``STATE`` datagram per sample (``prr_hardware.udp_protocol``) to its peer, the
   ``hardware_bridge``: joint positions, velocities, measured torques, the force-torque
   sensor wrench, status flags;
 - applies the newest valid ``COMMAND`` (by the sample it answers; duplicates, older
@@ -49,12 +49,11 @@ from pathlib import Path
 
 import numpy as np
 
-from prr_control import udp_protocol as proto
-from prr_control.bridge import DUPLICATE, OLD, SequenceTracker
+from prr_hardware import udp_protocol as proto
+from prr_hardware.udp_protocol import DUPLICATE, OLD, SequenceTracker
 from prr_model.params import load_params
-
-from .plant import Plant, Realism
-from .scenario import ScenarioError, load_scenario
+from prr_sim.plant import Plant, Realism
+from prr_sim.scenario import ScenarioError, load_scenario
 
 DEFAULT_PORT = 47110
 """UDP port of the target."""

@@ -4,16 +4,11 @@ import numpy as np
 import pytest
 from helpers.scenarios import variant
 
-from prr_control.impedance import (
-    CommandError,
-    Compensation,
-    Impedance,
-    ImpedanceController,
-    Mode,
-)
+from prr_control.impedance import Compensation, ImpedanceController
+from prr_experiments.loop import InProcessLoop, task_limits
 from prr_model.dynamics import Dynamics
 from prr_model.kinematics import Kinematics
-from prr_reaction.loop import InProcessLoop, task_limits
+from prr_msgs_py.commands import CommandError, Impedance, Mode
 from prr_reaction.planner import ReactivePlanner, Setpoint
 from prr_sim.plant import BodyForce, Realism
 
@@ -86,7 +81,7 @@ class ZeroG(ReactivePlanner):
 @pytest.mark.parametrize("friction_comp", [False, True])
 def test_zero_g_push_moves_the_platform(params, friction_comp):
     s = variant(waypoints=[], start=[0.0, 0.0, 0.0], reaction={"strategy": "none"})
-    planner = ZeroG(s.start_pose, s.task.waypoints, task_limits(s), 1e-3)
+    planner = ZeroG(s.start_pose, s.task.waypoints, task_limits(s.task), 1e-3)
     loop = InProcessLoop(
         s,
         params,

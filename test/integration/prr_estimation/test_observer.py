@@ -6,8 +6,8 @@ from helpers.scenarios import variant
 
 from prr_control.impedance import ImpedanceController
 from prr_estimation.observer import MomentumObserver
+from prr_experiments.loop import InProcessLoop
 from prr_model.kinematics import BodyPoint, Kinematics
-from prr_reaction.loop import InProcessLoop
 from prr_sim.plant import BodyForce, Realism
 
 F0 = 20.0 * np.array([np.cos(0.5), np.sin(0.5)])  # a 20 N push

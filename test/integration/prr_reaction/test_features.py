@@ -6,6 +6,7 @@ from helpers.scenarios import variant
 
 from prr_control.impedance import ImpedanceController
 from prr_estimation.observer import MomentumObserver
+from prr_experiments.loop import InProcessLoop
 from prr_model.kinematics import BodyPoint, Kinematics
 from prr_reaction.features import (
     clamp_angles,
@@ -18,7 +19,6 @@ from prr_reaction.features import (
     line_distance,
     line_point,
 )
-from prr_reaction.loop import InProcessLoop
 from prr_sim.contact import ClampObject
 from prr_sim.plant import BodyForce, Realism
 
@@ -111,7 +111,7 @@ def test_link_force_line_of_action_passes_through_the_coupling_joint(params, lin
 
 @pytest.mark.parametrize("chain", [0, 1, 2])
 def test_clamping_distance_smallest_at_the_clamped_chain(params, chain):
-    from prr_reaction.dataset import clamp_case
+    from prr_experiments.dataset import clamp_case
 
     kin = Kinematics(params)
     case = clamp_case(kin, np.zeros(3), chain, np.random.default_rng(chain), 0, 0)

@@ -5,12 +5,12 @@ import dataclasses
 import numpy as np
 import pytest
 
-from prr_control.impedance import Mode
+from prr_experiments.dataset import clamp_case
+from prr_experiments.loop import InProcessLoop
 from prr_model.kinematics import Kinematics
 from prr_model.params import load_params
+from prr_msgs_py.commands import Mode
 from prr_reaction.classifier import ContactClassifier
-from prr_reaction.dataset import clamp_case
-from prr_reaction.loop import InProcessLoop
 from prr_reaction.planner import Phase
 from prr_sim.scenario import load_scenario
 
@@ -169,7 +169,7 @@ def test_nan_estimate_is_refused():
 
 
 def _clamp_run(base, strategy, speed, k=2.0):
-    from prr_reaction.experiments import derive
+    from prr_experiments.experiments import derive
 
     params = load_params()
     sc = derive(params, load_scenario(base), "t", speed, strategy, k, 0.2)

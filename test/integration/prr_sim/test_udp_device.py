@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from prr_control import udp_protocol as p
+from prr_hardware import udp_protocol as p
 from prr_sim.plant import Plant, Realism
 from prr_sim.scenario import load_scenario
 from prr_sim.udp_device import DeviceConfig, DeviceCore, LinkEmulator, build_plant, parse_args

@@ -1,0 +1,1 @@
+"""Bring-up of the prr graph: the graph description, the launch file, the bringup tool and the component container."""

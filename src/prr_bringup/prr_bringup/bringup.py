@@ -1,0 +1,280 @@
+"""``ros2 run prr_bringup bringup``: start the whole graph of config/graph.yaml here.
+
+This machine has no ``ros2 launch``; this starts the same nodes with the same parameter
+files as ``launch/prr_graph.launch.py``, waits until the plant has simulated its duration,
+then stops the other nodes with SIGINT. Every scenario it passes on is loaded and checked
+(:func:`prr_sim.scenario.load_scenario`) before any process starts; a refused one ends
+bringup with code 2. Exit code: the plant's, or 1 when another process failed (ended with
+a non-zero code or by a signal) before the plant's normal end; bringup then stops the graph
+at once and names the process. The nodes listed under
+``container`` in graph.yaml (the plant among them) run in one ``prr_container`` process
+(``--separate``: one process per node). ``--record BAG`` adds the bag recorder to the
+container: it gets every message from the first sample on.
+
+    ros2 run prr_bringup bringup --scenario platform_collision \\
+        --set mujoco_plant.duration=2.0 --set momentum_observer.gain=[30.0,30.0,30.0]
+
+With ``--hardware`` the plant is ``hardware_bridge`` (prr_control) talking to the real-time
+target over UDP: every node on wall time, the controller in ``sync: latest``; the graph runs
+until Ctrl-C (or ``--timeout``). ``--set hardware_bridge.peer_address=...`` and friends go
+to the bridge.
+"""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import yaml
+
+from prr_bringup.graph import (
+    ContainerSpec,
+    NodeSpec,
+    bridge_spec,
+    executable_path,
+    load_graph,
+    process_of,
+)
+
+
+def parse_overrides(items: list[str]) -> dict[str, dict]:
+    """``node.param=value`` strings (YAML values) to {node: {param: value}}."""
+    out: dict[str, dict] = {}
+    for it in items:
+        key, _, val = it.partition("=")
+        node, _, param = key.partition(".")
+        if not node or not param or not _:
+            raise SystemExit(f"bad --set {it!r}: expected node.param=value")
+        out.setdefault(node, {})[param] = yaml.safe_load(val)
+    return out
+
+
+def _pump(proc: subprocess.Popen, name: str, quiet: bool) -> None:
+    from prr_runtime.node_tools import UP_LINE
+
+    for line in proc.stdout:
+        if UP_LINE in line:
+            proc.up.set()
+        if not quiet:
+            sys.stdout.write(f"[{name}] {line}")
+            sys.stdout.flush()
+    proc.up.set()  # ended: nobody should wait for it any longer
+
+
+def start(
+    spec: NodeSpec | ContainerSpec, quiet: bool = False, args: list[str] | None = None
+) -> subprocess.Popen:
+    """Start one node process with its ROS arguments; its output is prefixed with its name.
+
+    ``args`` go before the ROS arguments. ``proc.up`` (threading.Event) is set once the
+    process has built its nodes (``node_tools.UP_LINE``) or ended.
+    """
+    exe = str(executable_path(spec.package, spec.executable))
+    cmd = [sys.executable, exe, *(args or []), *spec.ros_args()]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    proc.up = threading.Event()  # type: ignore[attr-defined]
+    threading.Thread(target=_pump, args=(proc, spec.label, quiet), daemon=True).start()
+    return proc
+
+
+def exit_status(code: int) -> int:
+    """A process's status as a shell shows it: ``128 + n`` for death by signal n."""
+    return 128 - code if code < 0 else code
+
+
+def describe_exit(code: int) -> str:
+    """``code`` of :meth:`subprocess.Popen.poll` in words (negative: killed by a signal)."""
+    if code >= 0:
+        return f"exited with code {code}"
+    try:
+        name = signal.Signals(-code).name
+    except ValueError:
+        name = f"signal {-code}"
+    return f"was killed by {name}"
+
+
+def run_graph(
+    specs: list[NodeSpec | ContainerSpec],
+    plant: str = "mujoco_plant",
+    timeout: float | None = None,
+    quiet=False,
+) -> int:
+    """Start every node, wait for the plant to finish, stop the rest. Returns the plant's
+    code (``128 + n`` for its death by signal n), or 1 once another process has failed: it
+    ended with a non-zero code or by a signal while the plant still ran. A failure stops
+    the graph at once."""
+    procs = {s.label: start(s, quiet) for s in specs}
+    plant = process_of(specs, plant).label
+    failed: list[str] = []
+
+    def reap() -> None:
+        for n, p in list(procs.items()):
+            code = p.poll()
+            if n == plant or code is None:
+                continue
+            print(f"[bringup] {n} {describe_exit(code)}", flush=True)
+            if code != 0:
+                failed.append(n)
+            procs.pop(n)
+
+    code = 1
+    try:
+        deadline = None if timeout is None else time.monotonic() + timeout
+        while procs[plant].poll() is None and not failed:
+            reap()
+            if failed:
+                break
+            if deadline is not None and time.monotonic() > deadline:
+                print("[bringup] timeout: stopping the graph", flush=True)
+                break
+            time.sleep(0.05)
+        reap()  # a process that failed as the plant ended failed before the normal end
+        plant_code = procs[plant].poll()
+        if plant_code is not None and plant_code != 0:
+            print(f"[bringup] {plant} {describe_exit(plant_code)}", flush=True)
+        if failed:
+            print(f"[bringup] failed: {', '.join(failed)}; stopping the graph", flush=True)
+            code = exit_status(plant_code) if plant_code else 1
+        else:
+            code = 1 if plant_code is None else exit_status(plant_code)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        for p in procs.values():
+            if p.poll() is None:
+                p.send_signal(signal.SIGINT)
+        for p in procs.values():
+            try:
+                p.wait(10)
+            except subprocess.TimeoutExpired:
+                p.kill()
+    return code
+
+
+def check_scenarios(scenario: str | None, overrides: dict[str, dict]) -> str | None:
+    """Why a scenario that bringup would pass to a node is refused, or None.
+
+    ``scenario`` is ``--scenario``; ``overrides`` may set a node's ``scenario`` too.
+    """
+    from prr_sim.scenario import ScenarioError, load_scenario
+
+    names = [scenario] if scenario else []
+    names += [str(v["scenario"]) for v in overrides.values() if v.get("scenario")]
+    for name in dict.fromkeys(names):
+        try:
+            load_scenario(name)
+        except ScenarioError as exc:
+            return str(exc)
+    return None
+
+
+def hardware_graph(
+    specs: list[NodeSpec | ContainerSpec], bridge_params: dict
+) -> list[NodeSpec | ContainerSpec]:
+    """``specs`` (loaded on wall time, without the plant) and ``hardware_bridge``, its own
+    process, in the plant's place."""
+
+    return [bridge_spec(bridge_params), *specs]
+
+
+def dump_params(specs: list[NodeSpec], directory: str | Path) -> list[Path]:
+    """Each node's parameters, the ones bring-up gives it on the command line, as a
+    ``--params-file`` YAML ``DIR/<node>.yaml`` (its package's file still comes first)."""
+    out = Path(directory)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for spec in specs:
+        path = out / f"{spec.executable}.yaml"
+        doc = {spec.executable: {"ros__parameters": dict(spec.params)}}
+        path.write_text(yaml.safe_dump(doc, sort_keys=False), encoding="utf-8")
+        paths.append(path)
+    return paths
+
+
+def main(argv=None) -> int:
+    """Entry point of ``ros2 run prr_bringup bringup``."""
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument(
+        "--scenario", default=None, help="scenario name or YAML path for every node that takes one"
+    )
+    ap.add_argument(
+        "--set", action="append", default=[], metavar="NODE.PARAM=VALUE", help="parameter override"
+    )
+    ap.add_argument(
+        "--graph", default=None, help="graph description (default: prr_bringup's config/graph.yaml)"
+    )
+    ap.add_argument(
+        "--timeout", type=float, default=None, help="wall s before the graph is stopped"
+    )
+    ap.add_argument("--quiet", action="store_true", help="do not echo node output")
+    ap.add_argument(
+        "--separate",
+        action="store_true",
+        help="every node in its own process (default: the graph's container composes some)",
+    )
+    ap.add_argument("--record", default=None, metavar="BAG", help="record every topic to BAG")
+    ap.add_argument(
+        "--visualize",
+        action="store_true",
+        help="also start the visualizer (/prr/visualization for RViz and Foxglove)",
+    )
+    ap.add_argument(
+        "--hardware",
+        action="store_true",
+        help="hardware_bridge instead of mujoco_plant: wall time, controller sync latest",
+    )
+    ap.add_argument(
+        "--dump-params",
+        default=None,
+        metavar="DIR",
+        help="write each node's parameters (the scenario's and --set) to DIR/<node>.yaml and "
+        "start nothing: for starting the nodes by hand with --params-file",
+    )
+    a = ap.parse_args(argv)
+    overrides = parse_overrides(a.set)
+    if a.record and a.separate:
+        ap.error("--record records inside the container; with --separate run prr_bag record")
+    refused = check_scenarios(a.scenario, overrides)
+    if refused is not None:
+        print(f"[bringup] refused, nothing started: {refused}", file=sys.stderr, flush=True)
+        return 2
+    if a.dump_params:
+        specs = load_graph(a.scenario, overrides, a.graph, compose=False, visualize=True)
+        for path in dump_params(specs, a.dump_params):
+            print(path)
+        return 0
+    if not a.hardware:
+        specs = load_graph(
+            a.scenario,
+            overrides,
+            a.graph,
+            compose=not a.separate,
+            record=a.record,
+            visualize=a.visualize,
+        )
+        return run_graph(specs, timeout=a.timeout, quiet=a.quiet)
+    bridge = overrides.pop("hardware_bridge", {})
+    overrides.setdefault("impedance_controller", {}).setdefault("sync", "latest")
+    overrides.setdefault("reactive_planner", {}).setdefault("sync", "latest")
+    specs = load_graph(
+        a.scenario,
+        overrides,
+        a.graph,
+        use_sim_time=False,
+        compose=not a.separate,
+        plant=False,
+        record=a.record,
+    )
+    specs = hardware_graph(specs, bridge)
+    return run_graph(specs, plant="hardware_bridge", timeout=a.timeout, quiet=a.quiet)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,203 @@
+"""The node graph as data (config/graph.yaml), shared by ``bringup`` and the launch file."""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from pathlib import Path
+
+import yaml
+
+from prr_bringup.expand import node_parameters
+
+
+def _param_args(params: dict, node: str | None = None) -> list[str]:
+    """``-p [node:]key:=value`` for each parameter (booleans as ROS spells them, an empty
+    string quoted: a bare ``key:=`` is no value)."""
+    prefix = f"{node}:" if node else ""
+    out = []
+    for k, v in params.items():
+        if isinstance(v, bool):
+            v = "true" if v else "false"
+        elif v == "":
+            v = '""'
+        out += ["-p", f"{prefix}{k}:={v}"]
+    return out
+
+
+@dataclasses.dataclass
+class NodeSpec:
+    """One node of the graph: what to start and with which parameters."""
+
+    package: str
+    executable: str
+    params_file: Path | None
+    params: dict
+
+    @property
+    def label(self) -> str:
+        """The process's name in logs and process tables."""
+        return self.executable
+
+    def ros_args(self) -> list[str]:
+        """``--ros-args`` for this node (parameter file, then single overrides)."""
+        args = ["--ros-args"]
+        if self.params_file is not None:
+            args += ["--params-file", str(self.params_file)]
+        return args + _param_args(self.params)
+
+
+@dataclasses.dataclass
+class ContainerSpec:
+    """Nodes composed into one ``prr_container`` process (see ``prr_bringup.container``)."""
+
+    name: str
+    members: list[NodeSpec]
+    plugins: list[str]
+    package: str = "prr_bringup"
+    executable: str = "prr_container"
+    nice: int = 0
+    fifo: int = 0  # SCHED_FIFO priority, 0 for the ordinary scheduler
+
+    @property
+    def label(self) -> str:
+        """The process's name in logs and process tables."""
+        return self.name
+
+    @property
+    def names(self) -> list[str]:
+        """The executables (node names) composed here."""
+        return [m.executable for m in self.members]
+
+    def ros_args(self) -> list[str]:
+        """Node classes, then ``--ros-args``: every member's file and its own overrides."""
+        args = ["--nice", str(self.nice)] if self.nice else []
+        if self.fifo:
+            args += ["--fifo", str(self.fifo)]
+        args += [*self.plugins, "--ros-args"]
+        for m in self.members:
+            if m.params_file is not None:
+                args += ["--params-file", str(m.params_file)]
+        for m in self.members:
+            args += _param_args(m.params, m.executable)
+        return args
+
+
+def prefixes() -> list[Path]:
+    """Install prefixes on AMENT_PREFIX_PATH."""
+    return [Path(p) for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
+
+
+def share_dir(package: str) -> Path:
+    """The installed share directory of a package, or its source directory."""
+    for p in prefixes():
+        d = p / "share" / package
+        if d.is_dir():
+            return d
+    src = Path(__file__).resolve().parents[2] / package
+    if src.is_dir():
+        return src
+    raise FileNotFoundError(f"package {package} not found on AMENT_PREFIX_PATH")
+
+
+def executable_path(package: str, executable: str) -> Path:
+    """``<prefix>/lib/<package>/<executable>``, where ``ros2 run`` finds it."""
+    for p in prefixes():
+        exe = p / "lib" / package / executable
+        if exe.is_file():
+            return exe
+    raise FileNotFoundError(f"executable {package}/{executable} not installed (colcon build first)")
+
+
+RECORDER = "prr_bag_recorder"
+"""Node name of the composed bag recorder (``prr_bag.bag:RecorderNode``)."""
+
+
+def process_of(specs: list[NodeSpec | ContainerSpec], executable: str) -> NodeSpec | ContainerSpec:
+    """The process (node or container) that runs ``executable``."""
+    for s in specs:
+        if s.label == executable or (isinstance(s, ContainerSpec) and executable in s.names):
+            return s
+    raise KeyError(f"{executable} is not in the graph")
+
+
+def load_graph(
+    scenario: str | None = None,
+    overrides: dict[str, dict] | None = None,
+    path: str | os.PathLike | None = None,
+    use_sim_time: bool = True,
+    compose: bool = True,
+    plant: bool = True,
+    record: str | os.PathLike | None = None,
+    visualize: bool = False,
+) -> list[NodeSpec | ContainerSpec]:
+    """The graph's nodes with their parameter files, scenario and per-node overrides.
+
+    With ``compose`` the nodes of each of the file's ``containers`` are one
+    :class:`ContainerSpec`, in the place of the first of them; without, every node is its own
+    process. ``plant`` False leaves ``mujoco_plant`` out (a hardware bridge takes its place).
+    ``record``: a bag directory; the recorder joins the container (``compose`` only).
+    ``visualize``: also the nodes marked ``optional`` (the visualizer), each its own process.
+    """
+    path = Path(path) if path else share_dir("prr_bringup") / "config" / "graph.yaml"
+    raw = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
+    if not visualize:
+        raw["nodes"] = [n for n in raw["nodes"] if not n.get("optional")]
+    if not plant:
+        raw["nodes"] = [n for n in raw["nodes"] if n["executable"] != "mujoco_plant"]
+    if record is not None:
+        box = next((b for b in raw.get("containers") or [] if b.get("record")), None)
+        if not compose or box is None:
+            raise ValueError("record= needs the composed graph (start prr_bag record otherwise)")
+        raw["nodes"].append(
+            {"package": "prr_bag", "executable": RECORDER, "plugin": "prr_bag.bag:RecorderNode"}
+        )
+        box["nodes"] = [*box["nodes"], RECORDER]
+    overrides = dict(overrides or {})
+    if record is not None:
+        overrides[RECORDER] = {"output": str(record), **overrides.get(RECORDER, {})}
+    out = []
+    for n in raw["nodes"]:
+        pkg, exe = n["package"], n["executable"]
+        params_file = share_dir(pkg) / "config" / f"{exe}.yaml"
+        params = {}
+        if exe != "mujoco_plant":
+            params["use_sim_time"] = use_sim_time
+        if scenario and n.get("scenario"):
+            params.update(node_parameters(scenario, exe))
+        params.update(overrides.get(exe, {}))
+        out.append(NodeSpec(pkg, exe, params_file if params_file.is_file() else None, params))
+    unknown = set(overrides) - {s.executable for s in out}
+    if unknown:
+        raise ValueError(f"overrides for nodes not in the graph: {sorted(unknown)}")
+    boxes = raw.get("containers") or []
+    if not compose or not boxes:
+        return out
+    plugins = {n["executable"]: n.get("plugin") for n in raw["nodes"]}
+    for box in boxes:
+        members = [s for s in out if s.executable in box["nodes"]]
+        if not members:
+            continue  # e.g. the plant's container on hardware
+        members.sort(key=lambda s: box["nodes"].index(s.executable))  # the container's order
+        missing = sorted(set(box["nodes"]) - {s.executable for s in members} - {"mujoco_plant"})
+        if missing or any(not plugins[s.executable] for s in members):
+            raise ValueError(
+                f"container nodes not in the graph or without a plugin: {box['nodes']}"
+            )
+        first = out.index(members[0])
+        rest = [s for s in out if s not in members]
+        spec = ContainerSpec(
+            box["name"],
+            members,
+            [plugins[s.executable] for s in members],
+            nice=box.get("nice", 0),
+            fifo=box.get("fifo", 0),
+        )
+        out = rest[:first] + [spec] + rest[first:]
+    return out
+
+
+def bridge_spec(params: dict) -> NodeSpec:
+    """The ``hardware_bridge`` node with its parameter file and overrides."""
+    cfg = share_dir("prr_hardware") / "config" / "hardware_bridge.yaml"
+    return NodeSpec("prr_hardware", "hardware_bridge", cfg if cfg.is_file() else None, params)

@@ -1,0 +1,31 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>prr_experiments</name>
+  <version>0.1.0</version>
+  <description>The paper's experiments offline: the in-process loop, the classifier data set and training, the campaigns, calibration, and the demos.</description>
+  <maintainer email="prr@example.org">prr developers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>prr_bag</exec_depend>
+  <exec_depend>prr_bringup</exec_depend>
+  <exec_depend>prr_control</exec_depend>
+  <exec_depend>prr_estimation</exec_depend>
+  <exec_depend>prr_fts</exec_depend>
+  <exec_depend>prr_model</exec_depend>
+  <exec_depend>prr_msgs_py</exec_depend>
+  <exec_depend>prr_reaction</exec_depend>
+  <exec_depend>prr_sim</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-torch</exec_depend>
+  <exec_depend>python3-tqdm</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

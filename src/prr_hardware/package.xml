@@ -1,0 +1,23 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>prr_hardware</name>
+  <version>0.1.0</version>
+  <description>Hardware interface of the robot: the UDP protocol to the real-time target and the hardware_bridge node in the plant's place.</description>
+  <maintainer email="prr@example.org">prr developers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>prr_model</exec_depend>
+  <exec_depend>prr_msgs_py</exec_depend>
+  <exec_depend>prr_runtime</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

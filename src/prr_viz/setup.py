@@ -1,0 +1,27 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE = "prr_viz"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
+        ("share/" + PACKAGE, ["package.xml"]),
+        ("share/" + PACKAGE + "/config", glob("config/*.yaml")),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="prr developers",
+    maintainer_email="prr@example.org",
+    description="Watching a run: RViz/Foxglove markers of the robot, the partner, the line of action and the reaction (the visualizer node).",
+    license="Apache-2.0",
+    entry_points={
+        "console_scripts": [
+            "visualizer = prr_viz.visualizer_node:main",
+        ]
+    },
+)

@@ -1,0 +1,71 @@
+"""The demo scenario through udp_device + hardware_bridge vs the simulated plant.
+
+Reference: the in-process loop, which the lockstep graph reproduces bit for bit
+(test_graph_lockstep), with the FTS evaluator's core. Bridge run: the graph on wall time
+(observer, controller sync latest, classifier, planner, FTS evaluator) around
+hardware_bridge + udp_device, ``prr_experiments.bridge_demo.run_bridge``. Every contact metric
+within 5 % of the reference, or within one sample.
+
+At 1 kHz real time the whole graph does not keep up on this 2-core machine today (see
+the README); that run is skipped unless ``PRR_BRIDGE_REALTIME=1``. The same path runs here
+with the target 10 times slower than real time, where every sample's command is back
+before the target's next step.
+"""
+
+import json
+import os
+
+import pytest
+
+from prr_experiments.bridge_demo import compare, run_bridge, table
+from prr_experiments.loop import InProcessLoop
+from prr_fts.fts import evaluate
+from prr_sim.scenario import load_scenario
+
+SCENARIO = "platform_collision"
+DURATION = 1.0  # s simulated: the contact is over at about 0.83 s
+
+
+@pytest.fixture(scope="module")
+def reference():
+    sc = load_scenario(SCENARIO)
+    loop = InProcessLoop(sc)
+    t, f = [], []
+    for _ in range(round(DURATION / loop.plant.dt)):
+        gt = loop.plant.ground_truth()
+        t.append(loop.plant.time)
+        f.append(gt.sensor.magnitude)
+        loop.step()
+    events = [(e.sample * loop.plant.dt, e.kind) for e in loop.planner.events]
+    contacts = evaluate(t, f, events, loop.plant.dt, sc.partner.body_region)
+    return {"contacts": [c.as_dict() for c in contacts], "epoch_s": 0.0}
+
+
+def check(reference, got, label):
+    rows = compare(reference, got, 0.05)
+    print(f"\n{label}\n{table(rows)}\ndevice: {json.dumps(got['device'])}\n{got['bridge']}")
+    assert got["code"] == 0
+    assert len(got["contacts"]) == 1, got["contacts"]
+    bad = [r for r in rows if not r["ok"]]
+    assert not bad, bad
+
+
+def test_demo_through_the_bridge_slowed_down(reference, tmp_path):
+    # a watchdog of 1 s: a loaded host that stalls the bridge for a few samples must not
+    # trip (and latch) the slowed-down run; this test is about what reaches the graph
+    got = run_bridge(SCENARIO, DURATION, tmp_path, time_scale=10.0, timeout=1.0)
+    check(reference, got, "time scale 10 (a sample every 10 ms of wall time)")
+    assert got["device"]["zero_torque_steps"] == 0
+    # 99 % of the commands back within their sample (10 ms) or the next: on a shared host
+    # (2026-12-15) p99 was 1 sample once, with every metric still within 5 %
+    assert got["device"]["command_age_p99"] <= 1
+
+
+@pytest.mark.skipif(
+    os.environ.get("PRR_BRIDGE_REALTIME") != "1",
+    reason="the whole graph does not keep 1 kHz real time on this machine yet "
+    "(set PRR_BRIDGE_REALTIME=1 to run)",
+)
+def test_demo_through_the_bridge_real_time(reference, tmp_path):
+    got = run_bridge(SCENARIO, DURATION, tmp_path, time_scale=1.0)
+    check(reference, got, "real time (1 kHz)")

@@ -1,0 +1,105 @@
+"""The demo graph with FTS evaluator and recorder: contact metrics, a complete bag."""
+
+import json
+
+import pytest
+
+from prr_bag import bag
+from prr_experiments.demo import run_demo
+from prr_msgs_py import topics
+
+DURATION = 1.2
+
+
+@pytest.fixture(scope="module")
+def demo(tmp_path_factory):
+    out = tmp_path_factory.mktemp("demo") / "bag"
+    return run_demo("platform_collision", DURATION, out)
+
+
+def test_contact_detected_terminated_and_evaluated(demo):
+    assert demo["plant_code"] == 0
+    (c,) = demo["contacts"]
+    print(json.dumps(c, indent=1))
+    assert c["detection_delay"] < 0.020
+    assert c["end"] is not None and c["end_after_detection"] < 0.080
+    assert c["reaction_start"] == pytest.approx(c["detection"] + 0.001)
+    assert c["below_iso"] and c["iso_transient_limit"] == 320.0
+
+
+def test_bag_holds_every_sample_the_plant_published(demo):
+    msgs = bag.read_bag(demo["bag"])  # every message of every topic deserializes
+    for topic in (topics.JOINT_COMMAND, topics.DESIRED_TRAJECTORY, topics.GT_PLATFORM_POSE):
+        assert len(msgs[topic]) > 1000, topic  # serialized publishers (prr_msgs_py.wire) too
+    n = round(DURATION / 1e-3) + 1  # samples 0..N
+    for topic in (topics.JOINT_STATES, topics.GT_CONTACT_WRENCH, topics.CLOCK):
+        stamp = (lambda m: m.clock) if topic == topics.CLOCK else (lambda m: m.header.stamp)
+        st = sorted({stamp(m).sec * 10**9 + stamp(m).nanosec for _, m in msgs[topic]})
+        every = 10 if topic == topics.CLOCK else 1  # the plant's clock_period
+        assert st == [k * 1_000_000 for k in range(0, n, every)], topic
+    est = {
+        m.header.stamp.nanosec + m.header.stamp.sec * 10**9
+        for _, m in msgs[topics.EST_EXTERNAL_WRENCH]
+    }
+    assert len(est) == n
+
+
+def test_info_and_plot(demo, capsys, tmp_path):
+    assert bag.main(["info", demo["bag"]]) == 0
+    out = capsys.readouterr().out
+    assert "mcap" in out and topics.JOINT_STATES in out and "sensor_msgs/msg/JointState" in out
+    png = tmp_path / "plot.png"
+    assert bag.main(["plot", demo["bag"], "-o", str(png)]) == 0
+    assert png.stat().st_size > 10_000
+
+
+def test_qos_is_in_the_metadata(demo):
+    import yaml
+
+    meta = yaml.safe_load(open(f"{demo['bag']}/metadata.yaml"))["rosbag2_bagfile_information"]
+    assert meta["storage_identifier"] == "mcap"
+    js = next(
+        t
+        for t in meta["topics_with_message_count"]
+        if t["topic_metadata"]["name"] == topics.JOINT_STATES
+    )
+    (qos,) = js["topic_metadata"]["offered_qos_profiles"]
+    assert (qos["reliability"], qos["durability"], qos["history"], qos["depth"]) == (
+        "reliable",
+        "volatile",
+        "keep_last",
+        2000,  # prr_msgs_py.qos.DEPTH
+    )
+    assert js["message_count"] >= round(DURATION / 1e-3) + 1
+
+
+@pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
+def test_recorder_closes_the_bag_on_signal(tmp_path, sig):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from prr_bringup.graph import executable_path
+
+    out = tmp_path / "bag"
+    p = subprocess.Popen(
+        [
+            sys.executable,
+            str(executable_path("prr_bag", "prr_bag")),
+            "record",
+            "-o",
+            str(out),
+            "--wait",
+            "0.2",
+        ]
+    )
+    deadline = time.monotonic() + 30
+    opened = (out / f"{out.name}.mcap", out / "metadata.yaml")  # provisional metadata at open
+    while not all(f.exists() for f in opened) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    time.sleep(0.5)
+    p.send_signal(getattr(signal, sig))
+    assert p.wait(20) == 0
+    assert (out / "metadata.yaml").is_file()
+    assert bag.main(["info", str(out)]) == 0

@@ -1,0 +1,288 @@
+"""hardware_bridge + udp_device + impedance_controller (sync latest) at 1 kHz, wall time.
+
+The test process is the planner: it publishes set-points of a 4 cm, 0.5 Hz cosine (200 Hz, each
+stamped 50 ms behind the wall clock, so the controller's "newest set-point not after
+sample k" always exists). The device logs its true platform pose per sample; tracking
+error = true pose - the set-point the controller used for that sample.
+
+Stable means: no watchdog trip while the target runs, no zero-torque step at the target
+(its command timeout never fires), commands at most a few samples old (p99), and a
+bounded tracking error close to the undisturbed run's.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import rclpy
+from helpers import ros
+from rclpy.executors import SingleThreadedExecutor
+
+from prr_bringup.graph import executable_path
+from prr_experiments.bridge_demo import free_ports
+from prr_msgs_py import convert, topics
+from prr_runtime.node_tools import publisher
+from prr_sim.scenario import load_scenario
+
+AMPLITUDE = 0.04  # m, peak to peak along x
+FREQ = 0.5  # Hz
+LAG_NS = 50_000_000  # set-points stamped this far behind the wall clock
+PERIOD = 0.005  # s between set-points
+DT_NS = 1_000_000
+
+
+def desired(t: float, x0: np.ndarray):
+    """x0 + A (1 - cos wt) / 2 along x from t = 0 (at rest before): pose, twist, acceleration."""
+    w = 2 * math.pi * FREQ
+    if t <= 0:
+        return x0.copy(), np.zeros(3), np.zeros(3)
+    x = x0 + np.array([0.5 * AMPLITUDE * (1 - math.cos(w * t)), 0.0, 0.0])
+    xd = np.array([0.5 * AMPLITUDE * w * math.sin(w * t), 0.0, 0.0])
+    xdd = np.array([0.5 * AMPLITUDE * w * w * math.cos(w * t), 0.0, 0.0])
+    return x, xd, xdd
+
+
+def device(tmp: Path, dev_port: int, br_port: int, duration: float, **opts):
+    cmd = [
+        sys.executable,
+        str(executable_path("prr_sim", "udp_device")),
+        "--scenario",
+        "free_motion",
+        "--port",
+        str(dev_port),
+        "--peer-port",
+        str(br_port),
+        "--duration",
+        str(duration),
+        "--start-on-command",
+        "--log",
+        str(tmp / "device.npz"),
+        "--summary",
+        str(tmp / "device.json"),
+    ]
+    for k, v in opts.items():
+        flag = f"--{k.replace('_', '-')}"
+        cmd += [flag] if v is True else [flag, str(v)]
+    out = open(tmp / "udp_device.out", "w")
+    return subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT)
+
+
+def run_loop(tmp: Path, duration: float = 3.0, record: bool = False, **device_opts) -> dict:
+    """Run the loop once; returns the device summary and log, the bridge output, set-points
+    and (``record``) the joint states received here as (monotonic s, stamp ns, wall ns)."""
+    tmp.mkdir(parents=True, exist_ok=True)
+    os.environ["ROS_LOG_DIR"] = str(tmp)
+    dev_port, br_port = free_ports(2)
+    x0 = load_scenario("free_motion").start_pose
+    bridge = ros.start(
+        "prr_hardware",
+        "hardware_bridge",
+        {"port": br_port, "peer_port": dev_port, "min_subscribers": 1},
+        tmp,
+    )
+    ctl = ros.start(
+        "prr_control", "impedance_controller", {"sync": "latest", "use_sim_time": False}, tmp
+    )
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    node = rclpy.create_node("setpoint_source", context=ctx)
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(node)
+    pub = publisher(node, topics.DESIRED_TRAJECTORY)
+    sent: list[tuple[int, np.ndarray]] = []
+    received: list[tuple[float, int, int]] = []
+    t_start = [time.time_ns() + 10**12]  # the motion starts when the device does
+    if record:
+        node.create_subscription(
+            topics.TOPIC_TYPES[topics.JOINT_STATES],
+            topics.JOINT_STATES,
+            lambda m: received.append(
+                (
+                    time.monotonic(),
+                    m.header.stamp.sec * 10**9 + m.header.stamp.nanosec,
+                    time.time_ns(),
+                )
+            ),
+            topics.TOPIC_QOS[topics.JOINT_STATES],
+        )
+
+    def publish_setpoint():
+        stamp = ((time.time_ns() - LAG_NS) // DT_NS) * DT_NS
+        x, xd, xdd = desired((stamp - t_start[0]) * 1e-9, x0)
+        pub.publish(convert.trajectory_to_msg(stamp, x, xd, xdd))
+        sent.append((stamp, x))
+
+    dev = None
+    try:
+        ros.wait_for(
+            lambda: (
+                node.count_subscribers(topics.JOINT_STATES) >= 1
+                and node.count_subscribers(topics.JOINT_COMMAND) >= 1
+                and pub.get_subscription_count() >= 1
+            ),
+            30.0,
+            lambda: ex.spin_once(timeout_sec=0.01),
+            "bridge and controller",
+        )
+        for _ in range(10):  # the controller has set-points before the loop starts
+            publish_setpoint()
+            ex.spin_once(timeout_sec=0.005)
+        node.create_timer(PERIOD, publish_setpoint)
+        t_start[0] = time.time_ns() + LAG_NS + 200_000_000  # 0.2 s at rest first
+        dev = device(tmp, dev_port, br_port, duration, **device_opts)
+        ros.wait_for(
+            lambda: dev.poll() is not None,
+            60.0 + 3 * duration,
+            lambda: ex.spin_once(timeout_sec=0.01),
+            "the device to finish",
+        )
+    finally:
+        if dev is not None and dev.poll() is None:
+            dev.kill()
+        ros.stop(ctl)
+        ros.stop(bridge)
+        node.destroy_node()
+        ex.shutdown()
+        rclpy.try_shutdown(context=ctx)
+    summary = json.loads((tmp / "device.json").read_text())
+    log = dict(np.load(tmp / "device.npz"))
+    text = ros.output(bridge)
+    epoch = int(re.search(r"stamp epoch (\d+) ns", text).group(1))
+    return {
+        "summary": summary,
+        "log": log,
+        "bridge": text,
+        "epoch": epoch,
+        "sent": sent,
+        "received": received,
+    }
+
+
+def tracking_error(res: dict) -> np.ndarray:
+    """|x_true - x_d| (m) per sample, x_d the newest set-point not after the sample."""
+    st = np.array([s for s, _ in res["sent"]])
+    xs = np.array([x for _, x in res["sent"]])
+    log = res["log"]
+    stamp = res["epoch"] + log["sample"] * DT_NS
+    i = np.searchsorted(st, stamp, side="right") - 1
+    ok = i >= 0
+    return np.linalg.norm(log["x_true"][ok, :2] - xs[i[ok], :2], axis=1)
+
+
+def trips_while_running(res: dict) -> list[int]:
+    """Samples after which the bridge tripped while the device was still running."""
+    last = res["summary"]["steps"]
+    after = [int(m) for m in re.findall(r"watchdog: .* after sample (\d+)", res["bridge"])]
+    return [s for s in after if s < last - 1]
+
+
+def report(name: str, res: dict, err: np.ndarray) -> str:
+    s = res["summary"]
+    line = next((ln for ln in res["bridge"].splitlines() if ln.startswith("hardware_bridge: ")), "")
+    return (
+        f"{name}: {s['steps']} steps, {s['steps_per_wall_s']:.0f} per wall s, overruns "
+        f"{s['overruns']}, zero-torque steps {s['zero_torque_steps']}, command age p50 "
+        f"{s['command_age_p50']} p99 {s['command_age_p99']} samples, links {s['link_out']} "
+        f"{s['link_in']}; tracking error rms {np.sqrt(np.mean(err**2)) * 1e3:.2f} mm, max "
+        f"{err.max() * 1e3:.2f} mm; trips while running {trips_while_running(res)}\n  {line}"
+    )
+
+
+AGE_P99 = 8
+"""Samples: the oldest command (p99) a stable loop applies, the lossy one included."""
+JITTER_S = 0.002
+"""The lossy run's delay jitter on each link (s)."""
+LOSSY_AGE = 2 * round(JITTER_S * 1e9 / DT_NS) + 1
+"""Samples the lossy links add to a command's age: the jitter each way, and one drop."""
+
+
+def host_keeps_real_time(res: dict) -> str:
+    """Why the undisturbed run shows the host cannot close a 1 kHz loop with room for the
+    lossy links ('' if it can)."""
+    s = res["summary"]
+    if s["overruns"] or s["command_age_p99"] is None or s["command_age_p99"] > AGE_P99 - LOSSY_AGE:
+        return (
+            f"host too loaded for a 1 kHz real-time test: undisturbed run had overruns "
+            f"{s['overruns']}, command age p99 {s['command_age_p99']} samples, round trip p50 "
+            f"{s['round_trip_us']['p50']:.0f} us"
+        )
+    return ""
+
+
+def test_drop_and_jitter_keep_the_loop_stable(tmp_path):
+    clean = run_loop(tmp_path / "clean", 3.0)
+    e_clean = tracking_error(clean)
+    print("\n" + report("clean", clean, e_clean))
+    why = host_keeps_real_time(clean)
+    if why:  # the control run failed: this host cannot tell a stable loop from a starved one
+        pytest.skip(why)
+    lossy = run_loop(tmp_path / "lossy", 3.0, drop=0.05, jitter=JITTER_S, seed=1)
+    e_lossy = tracking_error(lossy)
+    print(report("5% drop, 2 ms jitter", lossy, e_lossy))
+    s = lossy["summary"]
+    for link in (s["link_out"], s["link_in"]):
+        assert 0.03 < link["dropped"] / (link["passed"] + link["dropped"]) < 0.07
+    for res, err in ((clean, e_clean), (lossy, e_lossy)):
+        s = res["summary"]
+        assert s["steps"] == 3000 and s["overruns"] == 0
+        assert trips_while_running(res) == []
+        assert s["zero_torque_steps"] == 0, "the target's command timeout fired"
+        assert s["command_age_p99"] <= AGE_P99
+        assert err.size > 2900 and err.max() < 0.005
+    assert e_lossy.max() < e_clean.max() + 0.002
+    assert np.sqrt(np.mean(e_lossy**2)) < 2 * np.sqrt(np.mean(e_clean**2)) + 0.0005
+
+
+def test_silence_trips_the_watchdog_and_the_target_gets_the_safe_stop(tmp_path):
+    res = run_loop(tmp_path, 1.5, record=True, silence_at=0.8, silence_for=0.1)
+    s = res["summary"]
+    lo, hi = s["silence_samples"]
+    early = [k for k in trips_while_running(res) if k < lo - 1]
+    if early:  # the loop broke down before the silence: the host cannot run this test now
+        pytest.skip(f"host too loaded: the bridge tripped at sample {early[0]}, before the silence")
+    (trip,) = re.findall(r"watchdog: no valid datagram for ([\d.]+) ms", res["bridge"])[:1]
+    print(
+        f"\nsilence of 100 ms at 0.8 s: bridge tripped after {trip} ms; at the target the safe "
+        f"stop was applied {s['safe_stop_after_silence_s'] * 1e3:.1f} ms and zero torque "
+        f"{s['zero_torque_after_silence_s'] * 1e3:.1f} ms after its first withheld datagram"
+    )
+    assert 20.0 <= float(trip) < 35.0
+    # 20 ms after the last datagram the bridge received; that one can arrive late on a
+    # loaded host, so measured from the target's first withheld one it can be less (14.7 ms
+    # seen in CI). The safe stop then travels like any command: allow this run's own
+    # command age p99 on top (44.7 ms seen on a shared host with the bridge tripping at 20.1)
+    age = (s["command_age_p99"] or 0) * DT_NS * 1e-9
+    assert 0.010 <= s["safe_stop_after_silence_s"] < 0.040 + age
+    assert s["zero_torque_after_silence_s"] < 0.040
+    log = res["log"]
+    during = (log["sample"] >= lo + 35) & (log["sample"] < hi)
+    assert during.sum() > 50 and np.all(log["flags"][during] & 2)  # TORQUE_OFF while silent
+    # latched: the safe stop stays after the target is back (no rearm in this test)
+    assert np.all(log["flags"][log["sample"] >= hi + 5] & 2)
+    # nothing stale: after the last sample before the silence, the next one published is
+    # from after it, and nothing came in between
+    rx = np.array(res["received"], dtype=object)
+    k = np.array([(stamp - res["epoch"]) // DT_NS for stamp in rx[:, 1]])
+    before = np.flatnonzero(k < lo)
+    # the last one or two samples before the silence can still be in flight on a loaded host
+    assert lo - 3 <= k[before[-1]] <= lo - 1
+    assert np.all(np.diff(k) > 0)  # each sample published once: nothing stale repeated
+    # the target's own clock decides where its silence ends: its first datagram after it
+    # may carry the last sample of the window (899 of [800, 900) seen in CI)
+    assert np.all(k[before[-1] + 1 :] >= hi - 1)
+    gap = rx[before[-1] + 1, 0] - rx[before[-1], 0]
+    # the 100 ms of silence: nothing published, as this listener heard it; when it heard the
+    # last sample before the silence late (by tens of ms on a loaded 2-core host, 80 ms
+    # seen), that gap shrinks by as much, and only the stamps above say it
+    late = (rx[before[-1], 2] - rx[before[-1], 1]) * 1e-9
+    if late < 0.02:
+        assert gap > 0.03

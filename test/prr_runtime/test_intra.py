@@ -1,0 +1,156 @@
+"""Intra-process delivery: local subscribers get what DDS would have given them, in order,
+and other processes still get every message through DDS."""
+
+import numpy as np
+import pytest
+import rclpy
+from helpers import ros
+from rclpy.experimental import EventsExecutor
+
+from prr_msgs_py import convert, qos, status, topics, wire
+from prr_runtime import intra
+from prr_runtime.node_tools import publisher, subscription
+
+
+@pytest.fixture
+def two_processes():
+    """A context with a bus (the container) and a plain one (another process)."""
+    inside, outside = rclpy.Context(), rclpy.Context()
+    rclpy.init(context=inside)
+    rclpy.init(context=outside)
+    bus = intra.enable(inside)
+    ex_in, ex_out = EventsExecutor(context=inside), EventsExecutor(context=outside)
+    made = []
+
+    def node(name, ctx):
+        n = rclpy.create_node(name, context=ctx)
+        (ex_in if ctx is inside else ex_out).add_node(n)
+        made.append((n, ex_in if ctx is inside else ex_out))
+        return n
+
+    def spin():
+        ex_in.spin_once(timeout_sec=0.005)
+        ex_out.spin_once(timeout_sec=0.005)
+
+    yield bus, node, inside, outside, ex_in, spin
+    for n, ex in made:
+        ex.remove_node(n)
+        n.destroy_node()
+    intra.disable(inside)
+    rclpy.try_shutdown(context=inside)
+    rclpy.try_shutdown(context=outside)
+
+
+def dds_reader(node, topic: str, into: list) -> None:
+    """A plain rclpy subscription (raw bytes) of another process."""
+    node.create_subscription(topics.TOPIC_TYPES[topic], topic, into.append, qos.STATE_QOS, raw=True)
+
+
+def test_local_and_remote_subscribers_get_the_same_message(two_processes):
+    bus, node, inside, outside, ex_in, spin = two_processes
+    a, b, c = node("a", inside), node("b", inside), node("c", inside)
+    remote = node("remote", outside)
+    pub = publisher(a, topics.EST_EXTERNAL_WRENCH)
+    got_raw, got_msg, got_remote = [], [], []
+    subscription(b, topics.EST_EXTERNAL_WRENCH, got_raw.append, raw=True)
+    subscription(c, topics.EST_EXTERNAL_WRENCH, got_msg.append)
+    dds_reader(remote, topics.EST_EXTERNAL_WRENCH, got_remote)
+    bus.link()
+    bus.attach(ex_in)
+    assert bus.local_topics() == [topics.EST_EXTERNAL_WRENCH]
+    ros.wait_for(lambda: pub.get_subscription_count() == 3, 10.0, spin, "the remote reader")
+    assert remote.count_subscribers(topics.EST_EXTERNAL_WRENCH) == 1  # b, c are not DDS
+    data = [wire.wrench_to_raw(k * 1_000_000, [k, 2.0, 3.0]) for k in range(5)]
+    for d in data:
+        pub.publish(d)
+    ros.wait_for(lambda: len(got_remote) == 5 and len(got_msg) == 5, 10.0, spin, "5 messages")
+    assert got_raw == data  # the published bytes, in order
+    assert got_remote == data
+    stamps = [convert.wrench_from_msg(m)[0] for m in got_msg]
+    assert stamps == [k * 1_000_000 for k in range(5)]
+    np.testing.assert_array_equal(convert.wrench_from_msg(got_msg[3])[1], [3.0, 2.0, 3.0])
+    assert bus.delivered == 10
+
+
+def test_a_message_object_reaches_raw_readers_as_dds_bytes(two_processes):
+    bus, node, inside, outside, ex_in, spin = two_processes
+    a, rec = node("a", inside), node("rec", inside)
+    remote = node("remote", outside)
+    pub = publisher(a, topics.CLASSIFICATION)
+    local, far = [], []
+    subscription(rec, topics.CLASSIFICATION, local.append, raw=True)
+    dds_reader(remote, topics.CLASSIFICATION, far)
+    bus.link()
+    bus.attach(ex_in)
+    ros.wait_for(lambda: pub.get_subscription_count() == 2, 10.0, spin, "the remote reader")
+    msg = status.classification_to_msg(7_000_000, True, 0.9, 2, [0.05, 0.9, 0.05])
+    pub.publish(msg)
+    ros.wait_for(lambda: far and local, 10.0, spin, "the classification")
+    assert local == far == [wire.serialize(msg)]
+    assert status.classification_from_msg(msg)[0] == 7_000_000
+
+
+def test_without_remote_readers_nothing_goes_to_dds_but_local_delivery_goes_on(two_processes):
+    bus, node, inside, _outside, ex_in, spin = two_processes
+    a, b = node("a", inside), node("b", inside)
+    pub = publisher(a, topics.EST_PLATFORM_POSE)
+    got = []
+    subscription(b, topics.EST_PLATFORM_POSE, got.append, raw=True)
+    bus.link()
+    bus.attach(ex_in)
+    sent = []
+    pub._pub.publish = sent.append  # the DDS writer: must not be used with no reader
+    pub.publish(wire.pose_to_raw(0, [0.1, 0.2, 0.3]))
+    ros.wait_for(lambda: got, 5.0, spin, "local delivery")
+    assert sent == [] and pub.get_subscription_count() == 1
+
+
+def test_a_second_publisher_in_another_process_is_named_once(two_processes):
+    bus, node, inside, outside, _ex_in, spin = two_processes
+    a, b = node("a", inside), node("b", inside)
+    publisher(a, topics.DESIRED_TRAJECTORY)
+    subscription(b, topics.DESIRED_TRAJECTORY, lambda m: None, raw=True)
+    bus.link()
+    assert bus.check_publishers() == []
+    publisher(node("intruder", outside), topics.DESIRED_TRAJECTORY)
+    ros.wait_for(
+        lambda: bus.check_publishers() == [topics.DESIRED_TRAJECTORY], 10.0, spin, "discovery"
+    )
+    assert bus.check_publishers() == [topics.DESIRED_TRAJECTORY]  # said once, still listed
+    assert bus._warned == {topics.DESIRED_TRAJECTORY}
+
+
+def test_deliveries_run_after_what_the_executor_already_queued(two_processes):
+    bus, node, inside, _outside, ex_in, spin = two_processes
+    a, b = node("a", inside), node("b", inside)
+    pub = publisher(a, topics.EST_PLATFORM_TWIST)
+    order = []
+    subscription(b, topics.EST_PLATFORM_TWIST, lambda m: order.append("local"), raw=True)
+    bus.link()
+    bus.attach(ex_in)
+
+    def first():  # e.g. the controller's copy of a joint state, queued before the drain
+        ex_in.create_task(lambda: order.append("queued before"))
+        pub.publish(wire.twist_to_raw(0, [0.0, 0.0, 0.0]))
+        order.append("publisher")
+
+    ex_in.create_task(first)
+    ros.wait_for(lambda: len(order) == 3, 5.0, spin, "both")
+    assert order == ["publisher", "queued before", "local"]
+
+
+def test_a_message_object_changed_after_publishing_is_delivered_as_published(two_processes):
+    bus, node, inside, _outside, ex_in, spin = two_processes
+    a, b = node("a", inside), node("b", inside)
+    pub = publisher(a, topics.PLANNER_EVENTS)
+    got = []
+    subscription(b, topics.PLANNER_EVENTS, got.append)
+    bus.link()
+    bus.attach(ex_in)
+    msg = status.event_to_msg(1_000_000, "detection", "first")
+    pub.publish(msg)
+    msg.header.stamp.nanosec = 2_000_000  # the same object, refilled before delivery
+    pub.publish(msg)
+    ros.wait_for(lambda: len(got) == 2, 5.0, spin, "two events")
+    assert [m.header.stamp.nanosec for m in got] == [1_000_000, 2_000_000]
+    assert got[0] is not msg and got[1] is not msg

@@ -1,0 +1,61 @@
+"""node_tools.run_nodes: how a node process ends."""
+
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import pytest
+
+BUSY_NODE = """
+import time
+from rclpy.node import Node
+from prr_runtime import node_tools
+
+class Busy(Node):
+    def __init__(self):
+        super().__init__("busy")
+        self.create_timer(0.001, self.work)
+        self.turns = 0
+
+    def work(self):  # a callback the main thread is inside of most of the time
+        end = time.monotonic() + 0.05
+        while time.monotonic() < end:
+            pass
+        self.turns += 1
+        if self.turns == 3:
+            print("busy", flush=True)
+
+raise SystemExit(node_tools.run_node(Busy))
+"""
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_a_stop_signal_inside_a_callback_ends_the_process_quietly(sig):
+    """Without node_tools.take_signals: a FATAL "Exception in 'timers' callback" at SIGINT
+    (KeyboardInterrupt, or a publish on the context rclpy's handler had shut down)."""
+    proc = subprocess.Popen(
+        [sys.executable, "-c", BUSY_NODE],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    watchdog = threading.Timer(60.0, proc.kill)  # a child that never prints ends the read
+    watchdog.start()
+    lines = []
+    while "busy" not in lines:
+        line = proc.stdout.readline()
+        assert line, "".join(lines)
+        lines.append(line.strip())
+    time.sleep(0.02)  # inside a 50 ms callback
+    proc.send_signal(sig)
+    t = time.monotonic()
+    try:
+        assert proc.wait(10.0) == 0
+    finally:
+        watchdog.cancel()
+        proc.kill()
+    assert time.monotonic() - t < 2.0  # the callback, and a 0.2 s turn at most, then exit
+    out = "\n".join(lines) + proc.stdout.read()
+    assert "Exception in" not in out and "Traceback" not in out, out
