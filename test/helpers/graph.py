@@ -1,7 +1,8 @@
-"""The graph of config/graph.yaml with every node in its own process, and a listener.
+"""The graph of config/graph.yaml with every node in its own process (or composed in its
+containers), and a listener.
 
 ``with SeparateGraph(tmp_path, "free_motion") as g:`` starts the nodes (the plant last,
-once the others are up), and ``g.cmds`` collects every torque command heard as
+once the others are up; ``compose=True``: the containers, the plant's last), and ``g.cmds`` collects every torque command heard as
 ``(monotonic s, stamp ns, tau)``. ``g.spin()`` serves the listener; ``g.logs()`` gives each
 node's output. The test process is a second process on the graph's domain, like any tool.
 """
@@ -20,18 +21,27 @@ from rclpy.executors import SingleThreadedExecutor
 from helpers import ros
 from prr_msgs_py import convert, topics, wire
 from prr_msgs_py.node_tools import UP_LINE
-from prr_sim.graph import executable_path, load_graph
+from prr_sim.graph import executable_path, load_graph, process_of
 
 
 class SeparateGraph:
-    """Every node of the graph in its own process, and a listener node in this one."""
+    """Every node of the graph in its own process (``compose``: the graph's containers),
+    and a listener node in this one. Processes are named by their label (a node, or a
+    container); :meth:`log` takes a node name too."""
 
-    def __init__(self, log_dir: Path, scenario: str, overrides: dict | None = None):
+    def __init__(
+        self,
+        log_dir: Path,
+        scenario: str,
+        overrides: dict | None = None,
+        compose: bool = False,
+    ):
         self.log_dir = Path(log_dir)
         over = {"mujoco_plant": {"duration": 0.0, "min_subscribers": 2}}
         for name, params in (overrides or {}).items():
             over[name] = {**over.get(name, {}), **params}
-        self.specs = load_graph(scenario, over, compose=False)
+        self.specs = load_graph(scenario, over, compose=compose)
+        self.plant = process_of(self.specs, "mujoco_plant")
         self.procs: dict[str, subprocess.Popen] = {}
         self.cmds: list[tuple[float, int, np.ndarray]] = []
         self.joint_state = None  # the last joint-state message heard
@@ -57,16 +67,15 @@ class SeparateGraph:
         )
         try:
             for s in self.specs:
-                if s.executable != "mujoco_plant":
-                    self.procs[s.executable] = self._start(s)
+                if s is not self.plant:
+                    self.procs[s.label] = self._start(s)
             ros.wait_for(
                 lambda: all(UP_LINE in self.log(n) for n in self.procs),
                 120.0,
                 self.spin,
                 "the nodes to come up",
             )
-            plant = next(s for s in self.specs if s.executable == "mujoco_plant")
-            self.procs["mujoco_plant"] = self._start(plant)
+            self.procs[self.plant.label] = self._start(self.plant)
         except BaseException:
             self.__exit__(None, None, None)
             raise
@@ -80,7 +89,7 @@ class SeparateGraph:
 
     def _start(self, spec) -> subprocess.Popen:
         cmd = [sys.executable, str(executable_path(spec.package, spec.executable))]
-        path = self.log_dir / f"{spec.executable}.out"
+        path = self.log_dir / f"{spec.label}.out"
         return subprocess.Popen(
             [*cmd, *spec.ros_args()], stdout=open(path, "w"), stderr=subprocess.STDOUT
         )
@@ -94,8 +103,8 @@ class SeparateGraph:
         self.ex.spin_once(timeout_sec=0.01)
 
     def log(self, name: str) -> str:
-        """Everything node ``name`` wrote so far."""
-        return (self.log_dir / f"{name}.out").read_text()
+        """Everything the process of node (or container) ``name`` wrote so far."""
+        return (self.log_dir / f"{process_of(self.specs, name).label}.out").read_text()
 
     def logs(self) -> str:
         """Every node's output, for a failure message."""

@@ -1,6 +1,7 @@
 """A second controller on the domain: the plant takes no command from it.
 
-The graph runs in lockstep, every node its own process. This test process becomes a
+The graph runs in lockstep, every node its own process, or composed in its containers
+(where the plant's command reader is a DDS reader too, as rclcpp's are). This test process becomes a
 competing controller: it answers every joint state with 2 N m on every joint, stamped with
 the sample, as fast as it can. Before, the plant applied whichever command of its sample
 came first. Now it sees two writers on its command topic, says so (log and /diagnostics at
@@ -13,6 +14,7 @@ commands again.
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from helpers import ros
 from helpers.graph import SeparateGraph
@@ -22,9 +24,10 @@ from prr_msgs_py import convert, stamps, topics
 STRANGE = 2.0  # N m
 
 
-def test_a_second_controller_never_drives_the_plant(tmp_path):
+@pytest.mark.parametrize("compose", [False, True], ids=["separate", "composed"])
+def test_a_second_controller_never_drives_the_plant(tmp_path, compose):
     over = {"mujoco_plant": {"lockstep_timeout": 0.05}}  # zero-torque steps at 20 per s
-    with SeparateGraph(tmp_path, "free_motion", over) as g:
+    with SeparateGraph(tmp_path, "free_motion", over, compose=compose) as g:
         diag: list[DiagnosticStatus] = []
         g.node.create_subscription(
             DiagnosticArray,

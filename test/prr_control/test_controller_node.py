@@ -60,6 +60,19 @@ def test_commands_the_sample_when_both_inputs_are_there(params):
         assert np.abs(t1).max() > 1.0
 
 
+def test_a_set_point_answered_again_after_the_start_up_handshake_is_no_fault(params):
+    """The plant re-sends sample 0 until it is answered, and the planner answers every
+    copy: a copy that arrives after the controller moved on was commanded already."""
+    with InProcessNode(ControllerNode) as n:
+        n.node.on_setpoint(sp(0))
+        n.node.on_joint_state(js(params, 0))
+        n.node.on_setpoint(sp(1))
+        n.node.on_joint_state(js(params, 1))
+        n.node.on_setpoint(sp(0))  # the planner's answer to a re-sent sample 0
+        assert [s for s, _ in commands(n)] == [0, MS]
+        assert n.node.faults.total == 0
+
+
 def test_nan_joint_state_commands_the_safe_state(params):
     with InProcessNode(ControllerNode) as n:
         n.node.on_setpoint(sp(0))

@@ -59,3 +59,52 @@ def test_a_stop_signal_inside_a_callback_ends_the_process_quietly(sig):
     assert time.monotonic() - t < 2.0  # the callback, and a 0.2 s turn at most, then exit
     out = "\n".join(lines) + proc.stdout.read()
     assert "Exception in" not in out and "Traceback" not in out, out
+
+
+@pytest.fixture
+def context():
+    import rclpy
+
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    yield ctx
+    rclpy.try_shutdown(context=ctx)
+
+
+def _node(context, **overrides):
+    import rclpy
+    from rclpy.parameter import Parameter
+
+    return rclpy.create_node(
+        "declared",
+        context=context,
+        parameter_overrides=[Parameter(k, value=v) for k, v in overrides.items()],
+    )
+
+
+def test_an_integer_for_a_double_parameter_is_taken_as_a_float(context):
+    from prr_msgs_py.node_tools import declare
+
+    node = _node(context, duration=0, gain=[30, 20, 10], samples=3)
+    try:
+        value = declare(node, "duration", -1.0, "s", -1.0, 3600.0)
+        assert value == 0.0 and isinstance(value, float)
+        assert node.get_parameter("duration").type_.name == "DOUBLE"
+        gain = declare(node, "gain", [1.0, 1.0, 1.0], "1/s", 0.0, 100.0)
+        assert gain == [30.0, 20.0, 10.0] and all(isinstance(g, float) for g in gain)
+        assert declare(node, "samples", 1, "an integer stays one", 0, 10) == 3
+    finally:
+        node.destroy_node()
+
+
+def test_a_wrong_type_names_the_parameter_and_the_cause(context):
+    from prr_msgs_py.node_tools import ParameterError, declare
+
+    node = _node(context, duration="abc", limit=1.5)
+    try:
+        with pytest.raises(ParameterError, match=r"parameter 'duration'.*STRING.*DOUBLE"):
+            declare(node, "duration", -1.0, "s", -1.0, 3600.0)
+        with pytest.raises(ParameterError, match=r"parameter 'limit'.*DOUBLE.*INTEGER"):
+            declare(node, "limit", 1, "a double for an integer is not rounded", 0, 10)
+    finally:
+        node.destroy_node()

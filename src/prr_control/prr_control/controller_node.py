@@ -136,6 +136,7 @@ class ControllerNode(Node):
         self.pending: tuple | None = None  # (stamp, q, qd, wall time) waiting for its set-point
         self.js_gate = sample_gate(self, self.faults)
         self.sp_gate = sample_gate(self, self.faults)
+        self.sp_last = -1  # the newest set-point stamp stored
         self.safe_count = 0
         self.commanded = False
         self.planner_lost = False
@@ -196,7 +197,7 @@ class ControllerNode(Node):
                     f"set-points back, {(self.last_js - stamp) / 1e6:.0f} ms of samples behind "
                     f"(stamp {stamp} ns): waiting for them again"
                 )
-            if stamp == self.last_js:
+            if stamp == self.last_js or stamp <= self.sp_last:
                 return  # the planner answering a re-sent sample again: already commanded
             self.faults(
                 "stale set-point ignored", f"stamp {stamp} ns, sample {self.last_js} ns done"
@@ -209,6 +210,7 @@ class ControllerNode(Node):
             self.faults("rejected set-point", str(exc))
             entry = None
         self.setpoints[stamp] = entry
+        self.sp_last = max(self.sp_last, stamp)
         self.setpoint_wall = time.monotonic()
         if self.planner_lost:
             self.planner_lost = False

@@ -21,27 +21,98 @@ What a subscriber gets is what its DDS subscription would have given it: the ser
 bytes (exactly as DDS sends them) for ``raw`` subscribers, else its own message object
 deserialized from them; a publisher may change its message object right after publishing.
 
-Differences from separate processes, the same as rclcpp's:
-- a subscriber in the process does not hear another process publishing on a topic that
-  has a publisher in the process (each prr topic has one publisher; the bus says so
-  once if a second one appears);
-- those subscriptions are not DDS entities, so ``ros2 node info`` / ``ros2 topic info``
-  do not list them.
+Every subscription stays a DDS reader as well, as rclcpp's intra-process subscriptions do:
+``ros2 node info`` and ``ros2 topic info`` list it, and it receives what other processes
+publish on its topic (a ``ros2 topic pub``, a stranger the node's source guard then names).
+rclcpp keeps the DDS copy of a local message from arriving twice by the publisher GID in
+its ``MessageInfo``; rclpy's ``MessageInfo`` carries no GID, so here the participant
+ignores its own endpoints instead (Fast DDS's ``fastdds.ignore_local_endpoints``): one
+rclpy context is one DDS participant, so a reader of the process never matches a writer of
+the process, and a local message reaches a local subscriber once, through the bus.
+:func:`ignore_local_endpoints` sets that up before ``rclpy.init``. Nodes of the process that
+use sim time get the local ``/clock`` through the bus too (their time source's own reader
+hears only other processes).
+
+Where the participant cannot be set up so (another RMW, a profiles file of the user's
+without the property), a subscription to a topic
+published in the process is no DDS reader at all, as before: it does not hear other
+processes there, the bus says so once per topic (:meth:`Bus.check_publishers`) and once
+why.
 """
 
 from __future__ import annotations
 
 import collections
 import dataclasses
+import os
+import tempfile
 from collections.abc import Callable
+from pathlib import Path
 
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile
 from rclpy.serialization import deserialize_message
+from rclpy.time import Time
 
 from prr_msgs_py import wire
 
 _BUSES: dict[int, Bus] = {}
+
+PROFILES_ENV = "FASTRTPS_DEFAULT_PROFILES_FILE"
+"""Where Fast DDS 2 reads its default profiles, once, when the process makes its first
+participant."""
+
+IGNORE_LOCAL = "fastdds.ignore_local_endpoints"
+
+PROFILES_XML = f"""<?xml version="1.0" encoding="UTF-8" ?>
+<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <participant profile_name="prr_container" is_default_profile="true">
+    <rtps>
+      <propertiesPolicy>
+        <properties>
+          <property><name>{IGNORE_LOCAL}</name><value>true</value></property>
+        </properties>
+      </propertiesPolicy>
+    </rtps>
+  </participant>
+</profiles>
+"""
+"""The default participant profile of a container: its readers never match its writers."""
+
+_local_ignored = ""  # the profiles file that makes this process's participants do so
+_not_ignored = "ignore_local_endpoints() was not called before rclpy.init"  # or why not
+
+
+def ignore_local_endpoints() -> str:
+    """Make every DDS participant of this process ignore its own readers and writers.
+
+    Call before the process's first ``rclpy.init`` (Fast DDS reads the profiles when it
+    makes its first participant). Returns ``""`` when done, else why not (then the bus
+    falls back to subscriptions that are no DDS readers on the topics it delivers).
+    """
+    global _local_ignored, _not_ignored
+    rmw = os.environ.get("RMW_IMPLEMENTATION") or "rmw_fastrtps_cpp"
+    if not rmw.startswith("rmw_fastrtps"):
+        _not_ignored = f"{rmw} is not Fast DDS"
+        return _not_ignored
+    own = os.environ.get(PROFILES_ENV)
+    if own:
+        try:
+            text = Path(own).read_text(encoding="utf-8")
+        except OSError as exc:
+            text = str(exc)
+        if IGNORE_LOCAL not in text:
+            _not_ignored = f"{PROFILES_ENV}={own} does not set {IGNORE_LOCAL}"
+            return _not_ignored
+    else:
+        path = Path(tempfile.gettempdir()) / f"prr_fastdds_{os.getuid()}.xml"
+        if not path.is_file() or path.read_text(encoding="utf-8") != PROFILES_XML:
+            tmp = path.with_suffix(f".{os.getpid()}")
+            tmp.write_text(PROFILES_XML, encoding="utf-8")
+            tmp.replace(path)
+        os.environ[PROFILES_ENV] = str(path)
+    _local_ignored = os.environ[PROFILES_ENV]
+    return ""
 
 
 @dataclasses.dataclass
@@ -54,7 +125,8 @@ class _Sub:
     raw: bool
     dds: object | None = None  # the rclpy Subscription while the topic comes from DDS
     events: object | None = None  # its SubscriptionEventCallbacks
-    on_local: Callable[[], None] | None = None  # called once it is delivered in the process
+    on_local: Callable[[int], None] | None = None  # told the local publishers when linked
+    linked: bool = False  # delivered in the process
 
     def deliver(self, data: bytes) -> None:
         """The serialized message, as bytes or as a message object of its own."""
@@ -97,7 +169,8 @@ class Bus:
     """The intra-process wiring of one rclpy context: topic -> local publishers and
     subscribers. Build the nodes, then :meth:`link`; later entities are wired at once."""
 
-    def __init__(self) -> None:
+    def __init__(self, dds_readers: bool = False) -> None:
+        self.dds_readers = dds_readers  # subscriptions stay DDS readers (local ones ignored)
         self.pubs: dict[str, list[LocalPublisher]] = {}
         self.subs: dict[str, list[_Sub]] = {}
         self.linked = False
@@ -125,10 +198,12 @@ class Bus:
         qos: QoSProfile,
         raw: bool,
         events=None,
-        on_local: Callable[[], None] | None = None,
+        on_local: Callable[[int], None] | None = None,
     ) -> _Sub:
         """A subscriber of ``topic``: a DDS subscription (with the event callbacks
-        ``events``) until a local publisher appears; then ``on_local()``."""
+        ``events``), and once a publisher of the process appears, a local one too (the DDS
+        one hears only other processes then; without :attr:`dds_readers` it is destroyed);
+        then ``on_local(number of local publishers)``."""
         sub = _Sub(node, msg_type, topic, callback, qos, raw, events=events, on_local=on_local)
         sub.dds = node.create_subscription(
             msg_type, topic, callback, qos, raw=raw, event_callbacks=events
@@ -138,8 +213,36 @@ class Bus:
             self._wire(topic)
         return sub
 
-    def link(self) -> None:
-        """Hand every topic with a publisher in the process to its local subscribers."""
+    def link(self, nodes: list[Node] = ()) -> None:
+        """Hand every topic with a publisher in the process to its local subscribers.
+
+        ``nodes``: the process's nodes; with :attr:`dds_readers`, those on sim time get
+        the local ``/clock`` through the bus (DDS gives their time source none).
+        """
+        from prr_msgs_py.topics import CLOCK, TOPIC_QOS, TOPIC_TYPES
+
+        if self.dds_readers:
+            for node in nodes:
+                clock = node.get_clock()
+                if getattr(clock, "ros_time_is_active", False):
+                    sub = _Sub(
+                        node,
+                        TOPIC_TYPES[CLOCK],
+                        CLOCK,
+                        lambda msg, c=clock: c.set_ros_time_override(Time.from_msg(msg.clock)),
+                        TOPIC_QOS[CLOCK],
+                        raw=False,
+                    )
+                    self.subs.setdefault(CLOCK, []).append(sub)
+        else:
+            first = next(iter(nodes), None) or next(
+                (s[0].node for s in self.subs.values() if s), None
+            )
+            if first is not None:
+                first.get_logger().info(
+                    "subscriptions to topics published in this process are not in DDS and do "
+                    f"not hear other processes there: {_not_ignored}"
+                )
         self.linked = True
         for topic in list(self.subs):
             self._wire(topic)
@@ -190,11 +293,12 @@ class Bus:
         if not pubs or not subs:
             return
         for s in subs:
-            if s.dds is not None:
+            if not self.dds_readers and s.dds is not None:
                 s.node.destroy_subscription(s.dds)
                 s.dds = None
-                if s.on_local is not None:
-                    s.on_local()
+            s.linked = True
+            if s.on_local is not None:
+                s.on_local(len(pubs))
         for p in pubs:
             p._subs[:] = subs
 
@@ -203,9 +307,12 @@ class Bus:
         return sorted(t for t in self.pubs if self.subs.get(t))
 
     def check_publishers(self) -> list[str]:
-        """Topics delivered inside the process that another process also publishes on
-        (their messages do not reach the local subscribers); says so once per topic."""
+        """Without :attr:`dds_readers`: topics delivered inside the process that another
+        process also publishes on (their messages do not reach the local subscribers); says
+        so once per topic. With them such messages arrive (``[]``)."""
         out = []
+        if self.dds_readers:
+            return out
         for topic in self.local_topics():
             node = self.subs[topic][0].node
             if node.count_publishers(topic) > len(self.pubs[topic]):
@@ -220,8 +327,10 @@ class Bus:
 
 
 def enable(context) -> Bus:
-    """Turn intra-process delivery on for the nodes of ``context`` (before building them)."""
-    return _BUSES.setdefault(id(context), Bus())
+    """Turn intra-process delivery on for the nodes of ``context`` (before building them).
+
+    Its subscriptions stay DDS readers if :func:`ignore_local_endpoints` succeeded."""
+    return _BUSES.setdefault(id(context), Bus(dds_readers=bool(_local_ignored)))
 
 
 def bus_of(context) -> Bus | None:

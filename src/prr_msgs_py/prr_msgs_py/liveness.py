@@ -8,8 +8,9 @@ died or stopped, or it asserts nothing because it is itself waiting on a neighbo
 gone (:class:`Liveliness` is also what a node asks before it asserts its own writers).
 A waiting node gives up only when the neighbour has been gone for its timeout.
 
-A subscription delivered inside the process (:mod:`prr_msgs_py.intra`) has no DDS reader:
-its publisher lives as long as the subscriber, so that topic always counts as alive.
+A topic delivered inside the process (:mod:`prr_msgs_py.intra`) has a publisher that DDS
+does not match with the subscriber's reader; it lives as long as the subscriber, so that
+topic always counts as alive.
 
 Pure Python: the nodes feed it liveliness events; unit-tested without ROS.
 """

@@ -38,6 +38,12 @@ starters wait for it to order processes (e.g. the recorder after the graph, see
 ``prr_sim.demo.run_demo``)."""
 
 
+END_LINE = "prr: run over:"
+"""Printed (stdout) by the node that drives the run (the plant) when it has simulated its
+duration: the starter then stops the other processes at once (``prr_sim.bringup``), before
+they take the missing samples for a lost neighbour."""
+
+
 class ParameterError(ValueError):
     """A parameter value the node refuses to start with."""
 
@@ -113,6 +119,7 @@ def declare(
         constraints.append("one of: " + ", ".join(choices))
     constraints.append("applies live" if apply is not None else "read-only: set at start-up")
     desc.additional_constraints = "; ".join(constraints)
+    _widen_override(node, name, default)
     try:
         value = node.declare_parameter(name, default, desc).value
     except Exception as exc:  # rclpy raises several types for a bad override
@@ -126,6 +133,25 @@ def declare(
         node.add_on_set_parameters_callback(lambda params: _on_set(node, rules, params))
     rules[name] = rule
     return value
+
+
+def _widen_override(node: Node, name: str, default) -> None:
+    """Take an integer override of a double parameter (``-p duration:=0``, a YAML ``0``) as
+    the double it means (rclpy would refuse it for its type); an integer array for a double
+    array likewise. rclpy keeps the overrides in ``Node._parameter_overrides``."""
+    from rclpy.parameter import Parameter
+
+    overrides = getattr(node, "_parameter_overrides", None)
+    p = overrides.get(name) if isinstance(overrides, dict) else None
+    if p is None:
+        return
+    floats = (
+        isinstance(default, list | tuple) and default and all(isinstance(v, float) for v in default)
+    )
+    if isinstance(default, float) and p.type_ == Parameter.Type.INTEGER:
+        overrides[name] = Parameter(name, Parameter.Type.DOUBLE, float(p.value))
+    elif floats and p.type_ == Parameter.Type.INTEGER_ARRAY:
+        overrides[name] = Parameter(name, Parameter.Type.DOUBLE_ARRAY, [float(v) for v in p.value])
 
 
 def _on_set(node: Node, rules: dict, params) -> SetParametersResult:
@@ -466,6 +492,8 @@ def run_nodes(
     """
     from . import intra
 
+    if intra_process:
+        intra.ignore_local_endpoints()  # before the participant: see prr_msgs_py.intra
     rclpy.init(
         args=args if args is not None else sys.argv,
         signal_handler_options=SignalHandlerOptions.NO,
@@ -479,10 +507,11 @@ def run_nodes(
         for factory in factories:
             nodes.append(factory())
         if bus is not None:
-            bus.link()
-            nodes[0].create_timer(
-                1.0, bus.check_publishers, clock=Clock(clock_type=ClockType.STEADY_TIME)
-            )
+            bus.link(nodes)
+            if not bus.dds_readers:  # then a second publisher there is not heard: say so
+                nodes[0].create_timer(
+                    1.0, bus.check_publishers, clock=Clock(clock_type=ClockType.STEADY_TIME)
+                )
         print(f"{UP_LINE} {', '.join(n.get_name() for n in nodes)}", flush=True)
         drivers = [n for n in nodes if callable(getattr(n, "spin", None))]
         if spin is None and len(nodes) > 1 and drivers:
@@ -580,9 +609,11 @@ def subscription(
     ``raw``: the callback gets the serialized bytes (read them with ``wire.Layout.message``).
     ``depth``: keep only this many unread samples (e.g. 1: always the newest) instead of the
     topic's depth. In a process with intra-process delivery (:mod:`prr_msgs_py.intra`) a
-    topic published in the process reaches ``callback`` by a direct call instead.
+    message of a publisher in the process reaches ``callback`` by a direct call instead
+    (and once); other processes' messages come through DDS as ever.
     ``liveliness``: told the topic's DDS liveliness events (and when it is delivered
-    inside the process). ``guard`` (from :func:`source_guard`): told the matched writers.
+    inside the process). ``guard`` (from :func:`source_guard`): told the matched writers,
+    those of the process included.
     """
     import copy
 
@@ -606,9 +637,13 @@ def subscription(
         )
     bus = intra.bus_of(node.context)
     if bus is not None:
-        local = None
-        if liveliness is not None:
-            local = lambda: liveliness.delivered_locally(topic, time.monotonic())  # noqa: E731
+
+        def local(n_publishers: int) -> None:
+            if liveliness is not None:
+                liveliness.delivered_locally(topic, time.monotonic())
+            if guard is not None:  # the process's own writers match no reader of it
+                _refresh(node, guard, local=n_publishers)
+
         return bus.subscription(node, TOPIC_TYPES[topic], topic, callback, q, raw, events, local)
     return node.create_subscription(
         TOPIC_TYPES[topic], topic, callback, q, raw=raw, event_callbacks=events
@@ -646,12 +681,17 @@ def source_guard(node: Node, topic: str, parameter: str, default: str = "") -> S
     return guard
 
 
-def _refresh(node: Node, guard: SourceGuard, matched: int | None = None) -> None:
+def _refresh(
+    node: Node, guard: SourceGuard, matched: int | None = None, local: int | None = None
+) -> None:
     """Names of the topic's publishers from the graph (and the matched count of a DDS
-    event); says when a stranger comes or goes."""
+    event, or the count of publishers in the process); says when a stranger comes or
+    goes."""
     before = guard.present
     if matched is not None:
         guard.matched_changed(matched)
+    if local is not None:
+        guard.local_changed(local)
     infos = node.get_publishers_info_by_topic(guard.topic)
     guard.graph([f"{i.node_namespace.rstrip('/')}/{i.node_name}" for i in infos])
     if guard.present != before:

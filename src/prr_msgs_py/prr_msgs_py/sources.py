@@ -34,7 +34,9 @@ class SourceGuard:
     def __init__(self, topic: str, expected: str = ""):
         self.topic = topic
         self.expected = expected
-        self.matched = 0  # DDS writers matched with the node's reader
+        self.matched = 0  # writers matched with the node's reader, the process's included
+        self.local = 0  # writers in the node's own process (intra-process delivery)
+        self._dds = 0  # writers matched by DDS
         self.publishers: list[str] = []  # fully qualified node names from the graph
         self.times_present = 0
         self._present = False
@@ -62,7 +64,15 @@ class SourceGuard:
 
     def matched_changed(self, current_count: int) -> bool:
         """A DDS matched event: ``current_count`` writers now. True if presence changed."""
-        self.matched = int(current_count)
+        self._dds = int(current_count)
+        self.matched = self._dds + self.local
+        return self._update()
+
+    def local_changed(self, count: int) -> bool:
+        """``count`` writers in the node's own process, which DDS does not match with its
+        reader (:mod:`prr_msgs_py.intra`). True if presence changed."""
+        self.local = int(count)
+        self.matched = self._dds + self.local
         return self._update()
 
     def graph(self, publishers: list[str]) -> bool:

@@ -2,7 +2,8 @@
 
 This machine has no ``ros2 launch``; this starts the same nodes with the same parameter
 files as ``launch/prr_graph.launch.py``, waits until the plant has simulated its duration,
-then stops the other nodes with SIGINT. Every scenario it passes on is loaded and checked
+then stops the other nodes with SIGINT (``--timeout``: every node after that many wall s,
+a normal end too). Every scenario it passes on is loaded and checked
 (:func:`prr_sim.scenario.load_scenario`) before any process starts; a refused one ends
 bringup with code 2. Exit code: the plant's, or 1 when another process failed (ended with
 a non-zero code or by a signal) before the plant's normal end; bringup then stops the graph
@@ -47,11 +48,13 @@ def parse_overrides(items: list[str]) -> dict[str, dict]:
 
 
 def _pump(proc: subprocess.Popen, name: str, quiet: bool) -> None:
-    from prr_msgs_py.node_tools import UP_LINE
+    from prr_msgs_py.node_tools import END_LINE, UP_LINE
 
     for line in proc.stdout:
         if UP_LINE in line:
             proc.up.set()
+        if END_LINE in line:
+            proc.over.set()
         if not quiet:
             sys.stdout.write(f"[{name}] {line}")
             sys.stdout.flush()
@@ -64,14 +67,21 @@ def start(
     """Start one node process with its ROS arguments; its output is prefixed with its name.
 
     ``args`` go before the ROS arguments. ``proc.up`` (threading.Event) is set once the
-    process has built its nodes (``node_tools.UP_LINE``) or ended.
+    process has built its nodes (``node_tools.UP_LINE``) or ended; ``proc.over`` once it
+    said that its run is over (``node_tools.END_LINE``, the plant at its duration's end).
     """
     exe = str(executable_path(spec.package, spec.executable))
     cmd = [sys.executable, exe, *(args or []), *spec.ros_args()]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     proc.up = threading.Event()  # type: ignore[attr-defined]
+    proc.over = threading.Event()  # type: ignore[attr-defined]
     threading.Thread(target=_pump, args=(proc, spec.label, quiet), daemon=True).start()
     return proc
+
+
+GRACE = 0.2
+"""Wall s between the plant's end of run and stopping the other processes: the messages
+of its last samples are delivered by then (a node says an input is lost after 0.5 s)."""
 
 
 def exit_status(code: int) -> int:
@@ -90,6 +100,13 @@ def describe_exit(code: int) -> str:
     return f"was killed by {name}"
 
 
+def _stop(procs: list[subprocess.Popen]) -> None:
+    """SIGINT each running process."""
+    for p in procs:
+        if p.poll() is None:
+            p.send_signal(signal.SIGINT)
+
+
 def run_graph(
     specs: list[NodeSpec | ContainerSpec],
     plant: str = "mujoco_plant",
@@ -99,7 +116,9 @@ def run_graph(
     """Start every node, wait for the plant to finish, stop the rest. Returns the plant's
     code (``128 + n`` for its death by signal n), or 1 once another process has failed: it
     ended with a non-zero code or by a signal while the plant still ran. A failure stops
-    the graph at once."""
+    the graph at once. When the plant says its run is over (``END_LINE``) the others are
+    stopped at once; at ``timeout`` every process is stopped, the plant's code is that of
+    its stop (0: a normal end)."""
     procs = {s.label: start(s, quiet) for s in specs}
     plant = process_of(specs, plant).label
     failed: list[str] = []
@@ -117,15 +136,30 @@ def run_graph(
     code = 1
     try:
         deadline = None if timeout is None else time.monotonic() + timeout
+        over = getattr(procs[plant], "over", None)
+        stopping = False
         while procs[plant].poll() is None and not failed:
             reap()
             if failed:
                 break
+            if over is not None and over.is_set():  # the plant's run is over
+                time.sleep(GRACE)
+                stopping = True
+                _stop([p for n, p in procs.items() if n != plant])
+                break
             if deadline is not None and time.monotonic() > deadline:
                 print("[bringup] timeout: stopping the graph", flush=True)
+                stopping = True
+                _stop(list(procs.values()))
                 break
             time.sleep(0.05)
-        reap()  # a process that failed as the plant ended failed before the normal end
+        if not stopping:
+            reap()  # a process that failed as the plant ended failed before the normal end
+        if stopping:
+            try:
+                procs[plant].wait(30)
+            except subprocess.TimeoutExpired:
+                pass
         plant_code = procs[plant].poll()
         if plant_code is not None and plant_code != 0:
             print(f"[bringup] {plant} {describe_exit(plant_code)}", flush=True)
@@ -137,9 +171,7 @@ def run_graph(
     except KeyboardInterrupt:
         pass
     finally:
-        for p in procs.values():
-            if p.poll() is None:
-                p.send_signal(signal.SIGINT)
+        _stop(list(procs.values()))
         for p in procs.values():
             try:
                 p.wait(10)

@@ -73,11 +73,16 @@ class FtsNode(Node):
         self.scenario = scenario
         self.eval = ContactEvaluator(self.dt, region)
         self.faults = FaultCounter(self.get_logger())
+        self.resent = 0  # the plant re-sends a sample it has no command for: no fault
         diagnostics(
             self,
             "prr_sim/fts_evaluator",
             self.faults,
-            lambda: {"last_stamp_ns": self.gate.last, "contacts": len(self.eval.contacts)},
+            lambda: {
+                "last_stamp_ns": self.gate.last,
+                "contacts": len(self.eval.contacts),
+                "resent_samples": self.resent,
+            },
         )
         self.gate = sample_gate(self, self.faults)
         self.pub = publisher(self, topics.CONTACT_METRICS)
@@ -93,7 +98,7 @@ class FtsNode(Node):
             return
         verdict = self.gate.admit(stamp, "sensor sample")
         if verdict is Admit.RESENT:
-            self.faults("re-sent sensor sample ignored", f"{stamp} ns")
+            self.resent += 1
         if verdict is not Admit.NEW:
             return
         self.gate.accept(stamp)

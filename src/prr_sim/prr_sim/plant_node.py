@@ -39,6 +39,7 @@ from prr_model.params import load_params
 from prr_msgs_py import convert, stamps, topics, wire
 from prr_msgs_py.liveness import Liveliness
 from prr_msgs_py.node_tools import (
+    END_LINE,
     FaultCounter,
     ParameterError,
     declare,
@@ -334,6 +335,8 @@ class PlantNode(Node):
             tau, self.cmd = self.cmd, None
             if tau is None:
                 tau = self._wait_command()
+            if tau is None and not ok(self.context):
+                break  # stopped while waiting: no sample was missed
             if tau is None:
                 self.misses += 1
                 if not self._in_timeout:
@@ -423,12 +426,16 @@ class PlantNode(Node):
         self.get_logger().info(self.summary())
 
     def spin(self) -> None:
-        """Run the configured mode until the duration is reached or shutdown."""
+        """Run the configured mode until the duration is reached or shutdown; at the
+        duration's end print :data:`~prr_msgs_py.node_tools.END_LINE` (stdout), for the
+        starter to stop the graph before its nodes miss the plant's samples."""
         if self.mode == "lockstep":
             self.run_lockstep()
         else:
             self.run_realtime()
         self.publish_diagnostics()
+        if self.done():
+            print(f"{END_LINE} {self.get_name()}", flush=True)
 
     def close(self) -> None:
         """Release the node from its executor before it is destroyed (run_node calls this)."""
