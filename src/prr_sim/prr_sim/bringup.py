@@ -5,7 +5,8 @@ files as ``launch/prr_graph.launch.py``, waits until the plant has simulated its
 then stops the other nodes with SIGINT (``--timeout``: every node after that many wall s,
 a normal end too). Every scenario it passes on is loaded and checked
 (:func:`prr_sim.scenario.load_scenario`) before any process starts; a refused one ends
-bringup with code 2. Exit code: the plant's, or 1 when another process failed (ended with
+bringup with code 2, and so does a ``--set`` value of another kind than the node's
+parameter file has (:func:`check_overrides`). Exit code: the plant's, or 1 when another process failed (ended with
 a non-zero code or by a signal) before the plant's normal end; bringup then stops the graph
 at once and names the process. The nodes listed under
 ``container`` in graph.yaml (the plant among them) run in one ``prr_container`` process
@@ -197,6 +198,44 @@ def check_scenarios(scenario: str | None, overrides: dict[str, dict]) -> str | N
     return None
 
 
+def _kind(value) -> str:
+    """A YAML value's ROS parameter kind, as rcl parses it."""
+    if isinstance(value, bool):
+        return "a bool"
+    if isinstance(value, int | float):
+        return "a number"
+    if isinstance(value, str):
+        return "a string"
+    if isinstance(value, list):
+        return "an array"
+    return type(value).__name__
+
+
+def check_overrides(specs: list[NodeSpec | ContainerSpec]) -> str | None:
+    """Why an override cannot reach its node, or None.
+
+    A ``--set`` value of another kind than the node's parameter file gives (a string for a
+    double, an array for a scalar) is dropped by rcl without a word, so the node would run
+    with the file's value; an integer for a double is fine (the node takes it as a float).
+    """
+    nodes = [m for s in specs for m in (s.members if isinstance(s, ContainerSpec) else [s])]
+    for n in nodes:
+        if n.params_file is None:
+            continue
+        data = yaml.safe_load(n.params_file.read_text(encoding="utf-8")) or {}
+        known = (data.get(n.executable) or data.get("/**") or {}).get("ros__parameters", {})
+        for key, value in n.params.items():
+            if key not in known:
+                continue
+            want, got = _kind(known[key]), _kind(value)
+            if want != got:
+                return (
+                    f"--set {n.executable}.{key}={value!r}: parameter '{key}' is {want} "
+                    f"({n.params_file.name}: {known[key]!r}), not {got}"
+                )
+    return None
+
+
 def hardware_graph(
     specs: list[NodeSpec | ContainerSpec], bridge_params: dict
 ) -> list[NodeSpec | ContainerSpec]:
@@ -258,6 +297,10 @@ def main(argv=None) -> int:
             record=a.record,
             visualize=a.visualize,
         )
+        refused = check_overrides(specs)
+        if refused is not None:
+            print(f"[bringup] refused, nothing started: {refused}", file=sys.stderr, flush=True)
+            return 2
         return run_graph(specs, timeout=a.timeout, quiet=a.quiet)
     bridge = overrides.pop("hardware_bridge", {})
     overrides.setdefault("impedance_controller", {}).setdefault("sync", "latest")
@@ -272,6 +315,10 @@ def main(argv=None) -> int:
         record=a.record,
     )
     specs = hardware_graph(specs, bridge)
+    refused = check_overrides(specs)
+    if refused is not None:
+        print(f"[bringup] refused, nothing started: {refused}", file=sys.stderr, flush=True)
+        return 2
     return run_graph(specs, plant="hardware_bridge", timeout=a.timeout, quiet=a.quiet)
 
 

@@ -1,9 +1,10 @@
 """``ros2 run prr_sim prr_container``: several prr nodes in one process, one executor.
 
 The Python counterpart of an rclcpp component container, for a 2-core machine: the nodes keep
-their names, parameters, topics and services (``ros2 node list`` shows each), but share one
-process and one EventsExecutor, so a message between them costs no process wake-up and no
-context switch. Each node is named by its class as ``module:Class``::
+their names, parameters, topics and services (``ros2 node list`` shows each, ``ros2 node
+info`` their subscriptions, which hear other processes as ever), but share one process and
+one EventsExecutor, so a message between them costs no process wake-up and no context
+switch, and arrives once (:mod:`prr_msgs_py.intra`). Each node is named by its class as ``module:Class``::
 
     ros2 run prr_sim prr_container prr_estimation.observer_node:ObserverNode \\
         prr_control.controller_node:ControllerNode \\

@@ -5,6 +5,7 @@ ones start ``bringup`` itself as a process, as a script that checks its exit cod
 """
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -99,6 +100,20 @@ def test_a_node_that_ends_cleanly_early_is_not_a_failure(monkeypatch, capsys):
     assert "[bringup] once exited with code 0" in capsys.readouterr().out
 
 
+def test_overrides_of_another_kind_than_the_parameter_file_are_named():
+    from prr_sim.graph import load_graph
+
+    def why(over, compose=True):
+        return bringup.check_overrides(load_graph("free_motion", over, compose=compose))
+
+    assert why({"mujoco_plant": {"duration": 0}}) is None  # an integer for a double
+    assert why({"momentum_observer": {"gain": [30, 30, 30]}}) is None
+    said = why({"mujoco_plant": {"duration": "soon"}}, compose=False)
+    assert "parameter 'duration' is a number" in said and "not a string" in said
+    said = why({"momentum_observer": {"gain": 30.0}})
+    assert "parameter 'gain' is an array" in said and "not a number" in said
+
+
 # ------------------------------------------------------------ bringup as a process
 def _bringup_cmd() -> list[str]:
     try:
@@ -162,3 +177,53 @@ def test_a_normal_graph_run_exits_zero():
     assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
     assert "[bringup] failed" not in out.stdout
     assert "exited with code 1" not in out.stdout
+
+
+def _quiet(out: subprocess.CompletedProcess) -> None:
+    """No warning, no error, no leak report: the output of a normal end."""
+    text = out.stdout + out.stderr
+    noisy = [ln for ln in text.splitlines() if "WARN" in ln or "ERROR" in ln or "leaked" in ln]
+    assert not noisy, "\n".join(noisy[:20])
+
+
+def _summary(out: subprocess.CompletedProcess) -> tuple[int, int]:
+    """(steps, lockstep misses) of the plant's last summary line."""
+    m = re.findall(r"in (\d+) steps, .* lockstep misses (\d+)", out.stdout)
+    assert m, out.stdout[-3000:]
+    return int(m[-1][0]), int(m[-1][1])
+
+
+def test_a_normal_end_is_quiet_and_an_integer_duration_is_seconds():
+    # duration=1 is an integer on the command line; the parameter is a double
+    out = _run_bringup(
+        ["--scenario", "free_motion", "--set", "mujoco_plant.duration=1"], timeout=240
+    )
+    assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
+    assert "simulated 1.000 s in 1000 steps" in out.stdout
+    _quiet(out)
+
+
+def test_a_timeout_is_a_normal_end_without_a_miss():
+    out = _run_bringup(
+        ["--scenario", "free_motion", "--set", "mujoco_plant.duration=0.0", "--timeout", "45"],
+        timeout=240,
+    )
+    assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
+    assert "[bringup] timeout: stopping the graph" in out.stdout
+    steps, misses = _summary(out)
+    assert steps > 0, "the graph did not step within the timeout"
+    assert misses == 0
+    _quiet(out)
+
+
+def test_a_wrong_parameter_type_names_the_parameter_and_nothing_starts():
+    # rcl drops a string given for a double of the parameter file without a word
+    out = _run_bringup(
+        ["--scenario", "free_motion", "--set", "mujoco_plant.duration=soon"], timeout=240
+    )
+    assert out.returncode == 2, out.stdout[-3000:] + out.stderr[-3000:]
+    assert "[prr_loop" not in out.stdout  # no node output
+    assert (
+        "--set mujoco_plant.duration='soon': parameter 'duration' is a number "
+        "(mujoco_plant.yaml: -1.0), not a string"
+    ) in out.stderr
