@@ -34,10 +34,9 @@ use sim time get the local ``/clock`` through the bus too (their time source's o
 hears only other processes).
 
 Where the participant cannot be set up so (another RMW, a profiles file of the user's
-without the property), a subscription to a topic
-published in the process is no DDS reader at all, as before: it does not hear other
-processes there, the bus says so once per topic (:meth:`Bus.check_publishers`) and once
-why.
+without the property), a subscription to a topic published in the process is no DDS reader
+at all: it does not hear other processes there, and the bus says why once and names such
+a second publisher once per topic (:meth:`Bus.check_publishers`).
 """
 
 from __future__ import annotations
@@ -123,10 +122,9 @@ class _Sub:
     callback: Callable
     qos: QoSProfile
     raw: bool
-    dds: object | None = None  # the rclpy Subscription while the topic comes from DDS
+    dds: object | None = None  # its rclpy Subscription (destroyed once local, as fallback)
     events: object | None = None  # its SubscriptionEventCallbacks
     on_local: Callable[[int], None] | None = None  # told the local publishers when linked
-    linked: bool = False  # delivered in the process
 
     def deliver(self, data: bytes) -> None:
         """The serialized message, as bytes or as a message object of its own."""
@@ -296,7 +294,6 @@ class Bus:
             if not self.dds_readers and s.dds is not None:
                 s.node.destroy_subscription(s.dds)
                 s.dds = None
-            s.linked = True
             if s.on_local is not None:
                 s.on_local(len(pubs))
         for p in pubs:
