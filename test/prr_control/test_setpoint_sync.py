@@ -40,7 +40,12 @@ def test_lockstep_drops_stale_setpoints_and_counts_them():
     s.joint_state(3 * MS, "q", "qd", 0.0)
     assert s.wants(3 * MS, last_js=3 * MS) is False  # the answer to a re-sent sample
     assert rec.faults == []
-    assert s.wants(2 * MS, last_js=3 * MS) is False
+    assert s.wants(2 * MS, last_js=3 * MS) is False  # one already stored: a repeat
+    assert rec.faults == []
+    s.store(4 * MS, "sp4", 0.0)
+    s.joint_state(4 * MS, "q", "qd", 0.0)
+    s.joint_state(6 * MS, "q", "qd", 0.0)  # waits for 6
+    assert s.wants(5 * MS, last_js=6 * MS) is False  # never stored, behind: stale
     assert rec.faults == ["stale set-point ignored"]
     assert s.wants(4 * MS, last_js=3 * MS) is True
 

@@ -2,9 +2,11 @@
 
 This machine has no ``ros2 launch``; this starts the same nodes with the same parameter
 files as ``launch/prr_graph.launch.py``, waits until the plant has simulated its duration,
-then stops the other nodes with SIGINT. Every scenario it passes on is loaded and checked
+then stops the other nodes with SIGINT (``--timeout``: every node after that many wall s,
+a normal end too). Every scenario it passes on is loaded and checked
 (:func:`prr_sim.scenario.load_scenario`) before any process starts; a refused one ends
-bringup with code 2. Exit code: the plant's, or 1 when another process failed (ended with
+bringup with code 2, and so does a ``--set`` value of another kind than the node's
+parameter file has (:func:`check_overrides`). Exit code: the plant's, or 1 when another process failed (ended with
 a non-zero code or by a signal) before the plant's normal end; bringup then stops the graph
 at once and names the process. The nodes listed under
 ``container`` in graph.yaml (the plant among them) run in one ``prr_container`` process
@@ -55,11 +57,13 @@ def parse_overrides(items: list[str]) -> dict[str, dict]:
 
 
 def _pump(proc: subprocess.Popen, name: str, quiet: bool) -> None:
-    from prr_runtime.node_tools import UP_LINE
+    from prr_runtime.node_tools import END_LINE, UP_LINE
 
     for line in proc.stdout:
         if UP_LINE in line:
             proc.up.set()
+        if END_LINE in line:
+            proc.over.set()
         if not quiet:
             sys.stdout.write(f"[{name}] {line}")
             sys.stdout.flush()
@@ -72,14 +76,21 @@ def start(
     """Start one node process with its ROS arguments; its output is prefixed with its name.
 
     ``args`` go before the ROS arguments. ``proc.up`` (threading.Event) is set once the
-    process has built its nodes (``node_tools.UP_LINE``) or ended.
+    process has built its nodes (``node_tools.UP_LINE``) or ended; ``proc.over`` once it
+    said that its run is over (``node_tools.END_LINE``, the plant at its duration's end).
     """
     exe = str(executable_path(spec.package, spec.executable))
     cmd = [sys.executable, exe, *(args or []), *spec.ros_args()]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     proc.up = threading.Event()  # type: ignore[attr-defined]
+    proc.over = threading.Event()  # type: ignore[attr-defined]
     threading.Thread(target=_pump, args=(proc, spec.label, quiet), daemon=True).start()
     return proc
+
+
+GRACE = 0.2
+"""Wall s between the plant's end of run and stopping the other processes: the messages
+of its last samples are delivered by then (a node says an input is lost after 0.5 s)."""
 
 
 def exit_status(code: int) -> int:
@@ -98,6 +109,13 @@ def describe_exit(code: int) -> str:
     return f"was killed by {name}"
 
 
+def _stop(procs: list[subprocess.Popen]) -> None:
+    """SIGINT each running process."""
+    for p in procs:
+        if p.poll() is None:
+            p.send_signal(signal.SIGINT)
+
+
 def run_graph(
     specs: list[NodeSpec | ContainerSpec],
     plant: str = "mujoco_plant",
@@ -107,7 +125,9 @@ def run_graph(
     """Start every node, wait for the plant to finish, stop the rest. Returns the plant's
     code (``128 + n`` for its death by signal n), or 1 once another process has failed: it
     ended with a non-zero code or by a signal while the plant still ran. A failure stops
-    the graph at once."""
+    the graph at once. When the plant says its run is over (``END_LINE``) the others are
+    stopped at once; at ``timeout`` every process is stopped, the plant's code is that of
+    its stop (0: a normal end)."""
     procs = {s.label: start(s, quiet) for s in specs}
     plant = process_of(specs, plant).label
     failed: list[str] = []
@@ -125,15 +145,30 @@ def run_graph(
     code = 1
     try:
         deadline = None if timeout is None else time.monotonic() + timeout
+        over = getattr(procs[plant], "over", None)
+        stopping = False
         while procs[plant].poll() is None and not failed:
             reap()
             if failed:
                 break
+            if over is not None and over.is_set():  # the plant's run is over
+                time.sleep(GRACE)
+                stopping = True
+                _stop([p for n, p in procs.items() if n != plant])
+                break
             if deadline is not None and time.monotonic() > deadline:
                 print("[bringup] timeout: stopping the graph", flush=True)
+                stopping = True
+                _stop(list(procs.values()))
                 break
             time.sleep(0.05)
-        reap()  # a process that failed as the plant ended failed before the normal end
+        if not stopping:
+            reap()  # a process that failed as the plant ended failed before the normal end
+        if stopping:
+            try:
+                procs[plant].wait(30)
+            except subprocess.TimeoutExpired:
+                pass
         plant_code = procs[plant].poll()
         if plant_code is not None and plant_code != 0:
             print(f"[bringup] {plant} {describe_exit(plant_code)}", flush=True)
@@ -145,9 +180,7 @@ def run_graph(
     except KeyboardInterrupt:
         pass
     finally:
-        for p in procs.values():
-            if p.poll() is None:
-                p.send_signal(signal.SIGINT)
+        _stop(list(procs.values()))
         for p in procs.values():
             try:
                 p.wait(10)
@@ -170,6 +203,44 @@ def check_scenarios(scenario: str | None, overrides: dict[str, dict]) -> str | N
             load_scenario(name)
         except ScenarioError as exc:
             return str(exc)
+    return None
+
+
+def _kind(value) -> str:
+    """A YAML value's ROS parameter kind, as rcl parses it."""
+    if isinstance(value, bool):
+        return "a bool"
+    if isinstance(value, int | float):
+        return "a number"
+    if isinstance(value, str):
+        return "a string"
+    if isinstance(value, list):
+        return "an array"
+    return type(value).__name__
+
+
+def check_overrides(specs: list[NodeSpec | ContainerSpec]) -> str | None:
+    """Why an override cannot reach its node, or None.
+
+    A ``--set`` value of another kind than the node's parameter file gives (a string for a
+    double, an array for a scalar) is dropped by rcl without a word, so the node would run
+    with the file's value; an integer for a double is fine (the node takes it as a float).
+    """
+    nodes = [m for s in specs for m in (s.members if isinstance(s, ContainerSpec) else [s])]
+    for n in nodes:
+        if n.params_file is None:
+            continue
+        data = yaml.safe_load(n.params_file.read_text(encoding="utf-8")) or {}
+        known = (data.get(n.executable) or data.get("/**") or {}).get("ros__parameters", {})
+        for key, value in n.params.items():
+            if key not in known:
+                continue
+            want, got = _kind(known[key]), _kind(value)
+            if want != got:
+                return (
+                    f"--set {n.executable}.{key}={value!r}: parameter '{key}' is {want} "
+                    f"({n.params_file.name}: {known[key]!r}), not {got}"
+                )
     return None
 
 
@@ -259,6 +330,10 @@ def main(argv=None) -> int:
             record=a.record,
             visualize=a.visualize,
         )
+        refused = check_overrides(specs)
+        if refused is not None:
+            print(f"[bringup] refused, nothing started: {refused}", file=sys.stderr, flush=True)
+            return 2
         return run_graph(specs, timeout=a.timeout, quiet=a.quiet)
     bridge = overrides.pop("hardware_bridge", {})
     overrides.setdefault("impedance_controller", {}).setdefault("sync", "latest")
@@ -273,6 +348,10 @@ def main(argv=None) -> int:
         record=a.record,
     )
     specs = hardware_graph(specs, bridge)
+    refused = check_overrides(specs)
+    if refused is not None:
+        print(f"[bringup] refused, nothing started: {refused}", file=sys.stderr, flush=True)
+        return 2
     return run_graph(specs, plant="hardware_bridge", timeout=a.timeout, quiet=a.quiet)
 
 

@@ -6,7 +6,8 @@ The controller commands every sample it measures, with a set-point of the planne
   has not come waits (``pending``), for as long as the planner is alive; it gets the safe
   state when the planner has been gone for ``timeout`` (wall s), or, before the first
   command, after ``startup_timeout``. A set-point stamped at or behind the last joint state
-  that is not the one waiting is stale and dropped; if the planner had been declared lost,
+  that is not the one waiting is stale and dropped (counted, unless it repeats one already
+  stored: the planner answering a re-sent sample); if the planner had been declared lost,
   it is waited for again, so that it can catch up.
 - ``latest`` (real time): the newest set-point not after the sample; the safe state once
   none has come for ``timeout`` while samples are commanded.
@@ -64,6 +65,7 @@ class SetpointSync:
         self.planner_lost = False
         self.commanded = False
         self.setpoint_wall = -float("inf")
+        self.newest = -1  # stamp of the newest set-point stored
 
     # ------------------------------------------------------------------ set-points
     def wants(self, stamp: int, last_js: int) -> bool:
@@ -79,7 +81,7 @@ class SetpointSync:
                 f"set-points back, {(last_js - stamp) / 1e6:.0f} ms of samples behind "
                 f"(stamp {stamp} ns): waiting for them again",
             )
-        if stamp != last_js:
+        if stamp != last_js and stamp > self.newest:  # not a repeated answer to a re-send
             self.fault("stale set-point ignored", f"stamp {stamp} ns, sample {last_js} ns done")
         return False
 
@@ -87,6 +89,7 @@ class SetpointSync:
         """Keep the set-point of ``stamp`` (None: invalid); the joint state waiting for it,
         if any, is commanded now."""
         self.setpoints[stamp] = entry
+        self.newest = max(self.newest, stamp)
         self.setpoint_wall = now
         if self.planner_lost:
             self.planner_lost = False
