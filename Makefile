@@ -20,9 +20,14 @@ $(STAMP)/venv: requirements.txt
 
 setup: $(STAMP)/venv
 
+# The ROS wheels install their ament index and CMake configs into the venv's prefix: the
+# interface package prr_msgs finds rosidl and its typesupports there.
+WHEEL_PATHS := export AMENT_PREFIX_PATH="$$VIRTUAL_ENV$${AMENT_PREFIX_PATH:+:$$AMENT_PREFIX_PATH}" \
+  CMAKE_PREFIX_PATH="$$VIRTUAL_ENV$${CMAKE_PREFIX_PATH:+:$$CMAKE_PREFIX_PATH}"
+
 $(STAMP)/build: $(STAMP)/venv $(SRC)
-	source $(VENV)/bin/activate && python -m colcon build --base-paths src \
-	  --event-handlers console_cohesion- summary- 2>&1 | tail -n 3
+	set -o pipefail && source $(VENV)/bin/activate && $(WHEEL_PATHS) && python -m colcon build \
+	  --base-paths src --event-handlers console_cohesion- summary- 2>&1 | grep -v "doesn't contain any 'local_setup" | tail -n 3
 	$(ROS_ENV) && python -m prr_reaction.loop
 	@touch $@
 

@@ -82,6 +82,7 @@ def hold_setpoint(seconds: float) -> None:
     """Role: one set-point stamped 0 (the start pose), re-sent until killed."""
     import rclpy
 
+    from prr_control.impedance import Impedance
     from prr_msgs_py import convert, topics
     from prr_msgs_py.node_tools import publisher
     from prr_sim.scenario import load_scenario
@@ -90,7 +91,10 @@ def hold_setpoint(seconds: float) -> None:
     node = rclpy.create_node("bench_hold")
     pub = publisher(node, topics.DESIRED_TRAJECTORY)
     x0 = load_scenario("free_motion").start_pose
-    msg = convert.trajectory_to_msg(0, x0, [0.0] * 3, [0.0] * 3)
+    imp = Impedance()  # the controller's nominal impedance
+    msg = convert.setpoint_to_msg(
+        0, x0, [0.0] * 3, [0.0] * 3, (int(imp.mode), imp.stiffness, imp.damping_ratio)
+    )
     end = time.monotonic() + seconds
     try:
         while time.monotonic() < end:

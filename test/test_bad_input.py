@@ -12,14 +12,11 @@ an ``xfail(strict=True)`` whose reason is the fix.
 
 from __future__ import annotations
 
-import copy
 import math
 from collections.abc import Callable, Iterator
 
 import numpy as np
 import pytest
-from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
-from geometry_msgs.msg import Twist
 from helpers.ros import InProcessNode
 from rclpy.serialization import serialize_message
 
@@ -27,7 +24,7 @@ from prr_control.controller_node import ControllerNode
 from prr_estimation.observer_node import ObserverNode
 from prr_model.kinematics import Kinematics
 from prr_model.params import load_params
-from prr_msgs_py import convert, status, topics
+from prr_msgs_py import convert, topics
 from prr_msgs_py.names import ACTIVE_JOINT_NAMES, JOINT_NAMES
 from prr_reaction.classifier_node import ClassifierNode
 from prr_reaction.planner_node import PlannerNode
@@ -57,12 +54,12 @@ def command(k: int, tau=(0.5, -0.5, 0.25)):
 
 def setpoint(k: int):
     """The planner's set-point of sample k: 1 cm from home, nominal impedance."""
-    return convert.trajectory_to_msg(
+    return convert.setpoint_to_msg(
         k * MS,
         (0.01, 0.0, 0.0),
         np.zeros(3),
         np.zeros(3),
-        impedance=(0, (2000.0, 2000.0, 85.0), (1.0, 1.0, 1.0)),
+        (0, (2000.0, 2000.0, 85.0), (1.0, 1.0, 1.0)),
     )
 
 
@@ -88,7 +85,7 @@ def wrench(k: int):
 
 def classification(k: int):
     """The classifier's verdict on sample k: collision."""
-    return status.classification_to_msg(k * MS, False, 0.1, 0, (0.8, 0.1, 0.1))
+    return convert.classification_to_msg(k * MS, False, 0.1, 0, (0.8, 0.1, 0.1))
 
 
 def sensor(k: int, force: float = 0.0):
@@ -98,7 +95,7 @@ def sensor(k: int, force: float = 0.0):
 
 def event(k: int, kind: str = "detection"):
     """A planner event at sample k."""
-    return status.event_to_msg(k * MS, kind)
+    return convert.event_to_msg(k * MS, kind)
 
 
 def deliver(node, topic: str, msg) -> None:
@@ -192,38 +189,17 @@ def xyz_faults(prefix: str, label: str) -> Iterator[Fault]:
 
 
 def trajectory_faults() -> Iterator[Fault]:
-    """Faults of the desired trajectory (set-point with impedance entry)."""
-    p = "points.0"
-    yield from xyz_faults(f"{p}.transforms.0.translation.x", "pose-x")
-    yield "pose-rotation-nan", _set(f"{p}.transforms.0.rotation.w", NAN)
-    yield "twist-nan", _set(f"{p}.velocities.0.linear.x", NAN)
-    yield "acceleration-inf", _set(f"{p}.accelerations.0.angular.z", INF)
-    yield "stiffness-nan", _set(f"{p}.transforms.1.translation.y", NAN)
-    yield "stiffness-inf", _set(f"{p}.transforms.1.translation.x", INF)
-    yield "damping-nan", _set(f"{p}.velocities.1.linear.x", NAN)
-    yield "mode-nan", _set(f"{p}.velocities.1.angular.z", NAN)
-    yield "joint-names-empty", _set("joint_names", [])
-    yield "joint-names-swapped", _set("joint_names", ["impedance", "platform"])
-    yield "joint-name-unknown", _set("joint_names", ["base", "impedance"])
-    yield "joint-names-three", _set("joint_names", ["platform", "impedance", "extra"])
-    yield "points-empty", _set("points", [])
-    yield "points-two", lambda m: _set("points", [m.points[0], copy.deepcopy(m.points[0])])(m)
-    yield "transforms-short", lambda m: _set(f"{p}.transforms", m.points[0].transforms[:1])(m)
-    yield (
-        "velocities-long",
-        lambda m: _set(f"{p}.velocities", [*m.points[0].velocities, Twist()])(m),
-    )
-    yield "accelerations-empty", _set(f"{p}.accelerations", [])
-    yield "pose-not-planar", _set(f"{p}.transforms.0.translation.z", 0.1)
-    yield "rotation-not-unit", _set(f"{p}.transforms.0.rotation.w", 2.0)
-    yield (
-        "rotation-about-x",
-        lambda m: (
-            _set(f"{p}.transforms.0.rotation.x", 1.0)(m),
-            _set(f"{p}.transforms.0.rotation.w", 0.0)(m),
-        ),
-    )
-    yield "time_from_start-not-zero", _set(f"{p}.time_from_start.sec", 1)
+    """Faults of the set-point (prr_msgs/ImpedanceSetpoint)."""
+    for label, v in (("nan", NAN), ("+inf", INF), ("-inf", -INF)):
+        yield f"pose-x-{label}", _set("pose.0", v)
+    yield "pose-phi-nan", _set("pose.2", NAN)
+    yield "twist-nan", _set("twist.0", NAN)
+    yield "acceleration-inf", _set("acceleration.2", INF)
+    yield "stiffness-nan", _set("stiffness.1", NAN)
+    yield "stiffness-inf", _set("stiffness.0", INF)
+    yield "damping-nan", _set("damping_ratio.0", NAN)
+    yield "mode-unknown", _set("mode", 3)
+    yield "mode-255", _set("mode", 255)
     yield _stamp_fault()
     yield "frame-platform", _set("header.frame_id", "platform")
 
@@ -267,45 +243,26 @@ def wrench_faults(frame: str) -> Iterator[Fault]:
     yield f"frame-{frame}", _set("header.frame_id", frame)
 
 
-def _status(msg) -> DiagnosticStatus:
-    return msg.status[0]
-
-
-def _value(key: str, value: str) -> Callable:
-    def mutate(msg) -> None:
-        for kv in _status(msg).values:
-            if kv.key == key:
-                kv.value = value
-
-    return mutate
-
-
-def diagnostic_faults() -> Iterator[Fault]:
-    """Faults of the structure of a one-status DiagnosticArray."""
-    yield "no-status", _set("status", [])
-    yield "two-statuses", lambda m: _set("status", [m.status[0], copy.deepcopy(m.status[0])])(m)
-    yield "status-name-wrong", lambda m: _set("name", "prr/other")(_status(m))
+def classification_faults() -> Iterator[Fault]:
+    """Faults of a classification (prr_msgs/Classification)."""
+    yield "p-nan", _set("p_chain.0", NAN)
+    yield "p-inf", _set("p_clamping", INF)
+    yield "p-above-1", _set("p_chain.1", 1.5)
+    yield "p-negative", _set("p_chain.2", -0.1)
+    yield "contact-2", _set("contact", 2)
+    yield "collision-with-chain", _set("chain", 2)
+    yield "clamping-chain-0", lambda m: (_set("contact", 1)(m), _set("chain", 0)(m))
+    yield "clamping-chain-4", lambda m: (_set("contact", 1)(m), _set("chain", 4)(m))
     yield _stamp_fault()
 
 
-def classification_faults() -> Iterator[Fault]:
-    """Faults of a classification."""
-    yield from diagnostic_faults()
-    yield "key-missing", lambda m: _set("values", _status(m).values[:-1])(_status(m))
-    yield "value-not-a-number", _value("p_clamping", "high")
-    yield "p-nan", _value("p_chain1", "nan")
-    yield "p-inf", _value("p_clamping", "inf")
-    yield "p-above-1", _value("p_chain2", "1.5")
-    yield "p-negative", _value("p_chain3", "-0.1")
-    yield "chain-0", _value("chain", "0")
-    yield "chain-4", _value("chain", "4")
-    yield "clamping-2", _value("clamping", "2")
-
-
 def event_faults() -> Iterator[Fault]:
-    """Faults of a planner event."""
-    yield from diagnostic_faults()
-    yield "kind-missing", lambda m: _set("values", [KeyValue(key="detail", value="")])(_status(m))
+    """Faults of a planner event (prr_msgs/PlannerEvent)."""
+    yield "kind-unknown", _set("kind", 99)
+    yield "chain-5", _set("chain", 5)
+    yield "target-nan", lambda m: (_set("has_target", True)(m), _set("target.1", NAN)(m))
+    yield "wrench-inf", lambda m: (_set("has_wrench", True)(m), _set("wrench.0", INF)(m))
+    yield _stamp_fault()
 
 
 # ---------------------------------------------------------------- per node: what must happen
@@ -423,7 +380,7 @@ def _classifier(topic: str) -> Callable:
             out = n.sent[topics.CLASSIFICATION]
             assert stamps(out) == [0, 2 * MS]
             for m in out:
-                status.classification_from_msg(m)
+                convert.classification_from_msg(m)
 
     return run
 

@@ -8,17 +8,30 @@ from catkin_pkg.package import parse_package
 MANIFESTS = sorted((Path(__file__).resolve().parents[1] / "src").glob("*/package.xml"))
 
 
+INTERFACE_PACKAGES = {"prr_msgs"}
+"""ament_cmake + rosidl packages (messages); every other one is an ament_python package."""
+
+
 @pytest.mark.parametrize("path", MANIFESTS, ids=lambda p: p.parent.name)
-def test_manifest_parses_as_an_ament_python_package(path):
+def test_manifest_parses_as_an_ament_package(path):
     pkg = parse_package(str(path))
     assert pkg.name == path.parent.name
-    assert pkg.get_build_type() == "ament_python"
+    kind = "ament_cmake" if pkg.name in INTERFACE_PACKAGES else "ament_python"
+    assert pkg.get_build_type() == kind
     assert pkg.description and pkg.licenses and pkg.maintainers
+
+
+def test_the_interface_package_is_a_rosidl_package():
+    pkg = parse_package(str(MANIFESTS[0].parents[1] / "prr_msgs" / "package.xml"))
+    pkg.evaluate_conditions({})
+    assert "rosidl_interface_packages" in {g.name for g in pkg.member_of_groups}
+    assert {"ament_cmake", "rosidl_default_generators"} <= {d.name for d in pkg.buildtool_depends}
 
 
 def test_every_package_has_a_manifest():
     assert {p.parent.name for p in MANIFESTS} >= {
-        "prr_control", "prr_estimation", "prr_model", "prr_msgs_py", "prr_reaction", "prr_sim"
+        "prr_control", "prr_estimation", "prr_model", "prr_msgs", "prr_msgs_py", "prr_reaction",
+        "prr_sim",
     }  # fmt: skip
 
 

@@ -32,7 +32,7 @@ from helpers import ros
 from rclpy.executors import SingleThreadedExecutor
 
 from prr_model.params import load_params
-from prr_msgs_py import convert, status, topics, wire
+from prr_msgs_py import convert, topics, wire
 from prr_msgs_py.node_tools import UP_LINE
 from prr_msgs_py.qos import LEASE
 from prr_sim.graph import executable_path, load_graph, share_dir
@@ -67,7 +67,7 @@ def listener():
         heard["classifications"] += 1
 
     def on_event(msg):
-        heard["events"].append(status.event_from_msg(msg)[1])
+        heard["events"].append(convert.event_from_msg(msg).kind)
 
     node.create_subscription(
         topics.TOPIC_TYPES[topics.PLANNER_EVENTS],

@@ -26,14 +26,14 @@ def js(params, k, x=(0.0, 0.0, 0.0), nan=False):
 
 
 def sp(k, x=(0.01, 0.0, 0.0), mode=0, stiffness=(2000.0, 2000.0, 85.0)):
-    return convert.trajectory_to_msg(
-        k * MS, x, np.zeros(3), np.zeros(3), impedance=(mode, stiffness, (1.0, 1.0, 1.0))
+    return convert.setpoint_to_msg(
+        k * MS, x, np.zeros(3), np.zeros(3), (mode, stiffness, (1.0, 1.0, 1.0))
     )
 
 
 def nan_setpoint():
     msg = sp(0)
-    msg.points[0].transforms[0].translation.x = float("nan")
+    msg.pose[0] = float("nan")
     return msg
 
 
@@ -89,7 +89,7 @@ def test_invalid_setpoint_is_rejected_with_reason_and_sample_goes_safe(params, b
 
 def test_invalid_mode_is_rejected(params):
     msg = sp(0)
-    msg.points[0].velocities[1].angular.z = 3.0  # not a controller mode
+    msg.mode = 3  # not a controller mode
     with InProcessNode(ControllerNode) as n:
         n.node.on_setpoint(msg)
         n.node.on_joint_state(js(params, 0))

@@ -8,11 +8,9 @@ import sys
 
 import numpy as np
 import pytest
-from builtin_interfaces.msg import Duration
-from geometry_msgs.msg import PoseStamped, Transform, Twist, TwistStamped, WrenchStamped
+from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
 from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState
-from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
 
 from prr_msgs_py import (
     ACTIVE_JOINT_NAMES,
@@ -20,24 +18,20 @@ from prr_msgs_py import (
     FRAME_FTS,
     FRAME_PLATFORM_ALIGNED,
     FRAME_WORLD,
-    IMPEDANCE_JOINT_NAME,
     JOINT_NAMES,
     MODE_NORMAL,
     MODE_REDUCED,
     MODE_ZERO_G,
-    PLATFORM_JOINT_NAME,
     MessageError,
-    impedance_from_msg,
     joint_state_from_msg,
     joint_state_to_msg,
     ns_to_stamp,
     pose_from_msg,
     pose_to_msg,
     setpoint_from_msg,
+    setpoint_to_msg,
     torque_command_from_msg,
     torque_command_to_msg,
-    trajectory_from_msg,
-    trajectory_to_msg,
     twist_from_msg,
     twist_to_msg,
     wrench6_from_msg,
@@ -569,456 +563,135 @@ def test_wrench_validation_and_reuse():
         wrench6_from_msg(msg)
 
 
-# ---- trajectory
-
-
-@pytest.mark.parametrize("yaw", YAWS)
-def test_trajectory_round_trip_numpy_msg_numpy(yaw, field_checks):
-    x = np.array([X[0], X[1], yaw])
-    msg = trajectory_to_msg(STAMP, x, XD, XDD)
-    assert msg.header.frame_id == FRAME_WORLD
-    assert msg.joint_names == ["platform"]
-    assert len(msg.points) == 1
-    point = msg.points[0]
-    assert len(point.transforms) == len(point.velocities) == len(point.accelerations) == 1
-    assert (point.time_from_start.sec, point.time_from_start.nanosec) == (0, 0)
-    t = point.transforms[0]
-    assert (t.translation.x, t.translation.y, t.translation.z) == (X[0], X[1], 0.0)
-    assert (t.rotation.x, t.rotation.y, t.rotation.z, t.rotation.w) == quat(yaw)
-    v, a = point.velocities[0], point.accelerations[0]
-    assert (v.linear.x, v.linear.y, v.linear.z, v.angular.z) == (0.1, -0.2, 0.0, 0.3)
-    assert (a.linear.x, a.linear.y, a.angular.x, a.angular.z) == (-1.0, 2.0, 0.0, -3.0)
-    for m in (msg, wire(msg)):
-        stamp, x2, xd2, xdd2 = trajectory_from_msg(m, frame_id=FRAME_WORLD)
-        assert stamp == STAMP
-        np.testing.assert_array_equal(x2[:2], X[:2])
-        assert abs(x2[2] - yaw) <= 1e-12
-        np.testing.assert_array_equal(xd2, XD)
-        np.testing.assert_array_equal(xdd2, XDD)
-
-
-def test_trajectory_round_trip_msg_numpy_msg(field_checks):
-    original = trajectory_to_msg(STAMP, X, XD, XDD)
-    again = trajectory_to_msg(*trajectory_from_msg(original))
-    assert again.header == original.header
-    assert again.joint_names == original.joint_names
-    p, q = again.points[0], original.points[0]
-    assert p.velocities == q.velocities and p.accelerations == q.accelerations
-    assert p.transforms[0].translation == q.transforms[0].translation
-    r, s = p.transforms[0].rotation, q.transforms[0].rotation
-    np.testing.assert_allclose([r.z, r.w], [s.z, s.w], rtol=0, atol=1e-12)
-
-
-def test_trajectory_reuse(field_checks):
-    msg = trajectory_to_msg(STAMP, X, XD, XDD)
-    point, transform = msg.points[0], msg.points[0].transforms[0]
-    assert trajectory_to_msg(STAMP + 1, -X, -XD, -XDD, msg=msg) is msg
-    assert msg.points[0] is point and point.transforms[0] is transform
-    stamp, x, xd, xdd = trajectory_from_msg(msg)
-    assert stamp == STAMP + 1
-    np.testing.assert_allclose(x, -X, rtol=0, atol=1e-12)
-    np.testing.assert_array_equal(xd, -XD)
-    np.testing.assert_array_equal(xdd, -XDD)
-
-
-def test_trajectory_reuse_normalizes_foreign_content():
-    msg = MultiDOFJointTrajectory(joint_names=["a", "b"])
-    msg.header.frame_id = "map"
-    msg.points = [MultiDOFJointTrajectoryPoint() for _ in range(3)]
-    trajectory_to_msg(STAMP, X, XD, XDD, msg=msg)
-    assert msg == trajectory_to_msg(STAMP, X, XD, XDD)
-    msg.points[0].transforms = [Transform(), Transform()]
-    msg.points[0].time_from_start = Duration(sec=1, nanosec=2)
-    trajectory_to_msg(STAMP, X, XD, XDD, msg=msg)
-    assert msg == trajectory_to_msg(STAMP, X, XD, XDD)
-
-
-def _mutated_trajectory(mutate):
-    msg = trajectory_to_msg(STAMP, X, XD, XDD)
-    mutate(msg)
-    return msg
-
-
-@pytest.mark.parametrize(
-    "mutate, field",
-    [
-        (lambda m: setattr(m, "joint_names", ["base"]), "joint_names"),
-        (lambda m: setattr(m, "joint_names", []), "joint_names"),
-        (lambda m: setattr(m, "points", []), "points"),
-        (lambda m: m.points.append(MultiDOFJointTrajectoryPoint()), "points"),
-        (lambda m: setattr(m.points[0], "velocities", []), "points[0].velocities"),
-        (lambda m: m.points[0].transforms.append(Transform()), "points[0].transforms"),
-        (lambda m: m.points[0].accelerations.append(Twist()), "points[0].accelerations"),
-        (
-            lambda m: setattr(m.points[0].time_from_start, "nanosec", 1000),
-            "points[0].time_from_start",
-        ),
-        (
-            lambda m: setattr(m.points[0].transforms[0].translation, "z", 0.1),
-            "points[0].transforms[0].translation.z",
-        ),
-        (
-            lambda m: setattr(m.points[0].transforms[0].rotation, "w", 2.0),
-            "points[0].transforms[0].rotation",
-        ),
-        (
-            lambda m: setattr(m.points[0].transforms[0].translation, "x", math.nan),
-            "points[0].transforms[0].translation.x",
-        ),
-        (
-            lambda m: setattr(m.points[0].velocities[0].linear, "z", 1.0),
-            "points[0].velocities[0].linear.z",
-        ),
-        (
-            lambda m: setattr(m.points[0].accelerations[0].angular, "x", 1.0),
-            "points[0].accelerations[0].angular.x",
-        ),
-        (
-            lambda m: setattr(m.points[0].accelerations[0].angular, "z", math.inf),
-            "points[0].accelerations[0].angular.z",
-        ),
-    ],
-)
-def test_trajectory_from_msg_rejects(mutate, field):
-    with raises_field(field):
-        trajectory_from_msg(_mutated_trajectory(mutate))
-
-
-def test_trajectory_to_msg_rejects_bad_input():
-    with raises_field("xd[1]"):
-        trajectory_to_msg(STAMP, X, [0.0, math.nan, 0.0], XDD)
-    with raises_field("xdd"):
-        trajectory_to_msg(STAMP, X, XD, np.zeros(6))
-    with raises_field("x[2]"):
-        trajectory_to_msg(STAMP, [0.0, 0.0, -math.inf], XD, XDD)
-
-
-# ---- desired trajectory with the impedance command
-
-
-def _assert_impedance(got, mode, k, zeta):
-    assert got is not None
-    got_mode, got_k, got_zeta = got
-    assert got_mode == mode and type(got_mode) is int
-    for arr, want in ((got_k, k), (got_zeta, zeta)):
-        assert arr.dtype == np.float64 and arr.shape == (3,)
-        np.testing.assert_array_equal(arr, want)
-
-
+# ---- typed messages of prr_msgs
 def test_controller_mode_constants():
-    assert (MODE_NORMAL, MODE_REDUCED, MODE_ZERO_G) == (0, 1, 2)
-    assert CONTROLLER_MODES == (MODE_NORMAL, MODE_REDUCED, MODE_ZERO_G)
-    assert (PLATFORM_JOINT_NAME, IMPEDANCE_JOINT_NAME) == ("platform", "impedance")
-
-
-@pytest.mark.parametrize("mode", CONTROLLER_MODES)
-def test_setpoint_to_msg_fields(mode, field_checks):
-    msg = trajectory_to_msg(STAMP, X, XD, XDD, impedance=(mode, K, ZETA))
-    assert msg.header.frame_id == FRAME_WORLD
-    assert msg.joint_names == ["platform", "impedance"]
-    assert len(msg.points) == 1
-    point = msg.points[0]
-    assert len(point.transforms) == len(point.velocities) == len(point.accelerations) == 2
-    assert (point.time_from_start.sec, point.time_from_start.nanosec) == (0, 0)
-    single = trajectory_to_msg(STAMP, X, XD, XDD).points[0]
-    assert point.transforms[0] == single.transforms[0]
-    assert point.velocities[0] == single.velocities[0]
-    assert point.accelerations[0] == single.accelerations[0]
-    t, v, a = point.transforms[1], point.velocities[1], point.accelerations[1]
-    assert (t.translation.x, t.translation.y, t.translation.z) == tuple(K)
-    assert (t.rotation.x, t.rotation.y, t.rotation.z, t.rotation.w) == (0.0, 0.0, 0.0, 1.0)
-    assert (v.linear.x, v.linear.y, v.linear.z) == tuple(ZETA)
-    assert (v.angular.x, v.angular.y, v.angular.z) == (0.0, 0.0, float(mode))
-    assert type(v.angular.z) is float
-    assert a == Twist()
+    assert CONTROLLER_MODES == (MODE_NORMAL, MODE_REDUCED, MODE_ZERO_G) == (0, 1, 2)
 
 
 @pytest.mark.parametrize("mode", CONTROLLER_MODES)
 @pytest.mark.parametrize("yaw", [0.3, -math.pi])
-def test_setpoint_round_trip_numpy_msg_numpy(mode, yaw, field_checks):
+def test_setpoint_round_trip_numpy_msg_numpy(mode, yaw):
     x = np.array([X[0], X[1], yaw])
-    msg = trajectory_to_msg(STAMP, x, XD, XDD, impedance=(mode, K, ZETA))
-    for m in (msg, wire(msg)):
-        stamp, x2, xd2, xdd2, impedance = setpoint_from_msg(m, frame_id=FRAME_WORLD)
-        assert stamp == STAMP
-        np.testing.assert_array_equal(x2[:2], X[:2])
-        assert abs(x2[2] - yaw) <= 1e-12
-        np.testing.assert_array_equal(xd2, XD)
-        np.testing.assert_array_equal(xdd2, XDD)
-        _assert_impedance(impedance, mode, K, ZETA)
-        _assert_impedance(impedance_from_msg(m), mode, K, ZETA)
-        stamp3, x3, xd3, xdd3 = trajectory_from_msg(m, frame_id=FRAME_WORLD)
-        assert stamp3 == STAMP
-        for got, want in ((x3, x2), (xd3, xd2), (xdd3, xdd2)):
-            np.testing.assert_array_equal(got, want)
+    msg = setpoint_to_msg(STAMP, x, XD, XDD, (mode, K, ZETA))
+    assert msg.header.frame_id == FRAME_WORLD and msg.mode == mode
+    for m in (msg, deserialize_message(serialize_message(msg), type(msg))):
+        stamp, x2, xd2, xdd2, (mode2, k2, zeta2) = setpoint_from_msg(m, frame_id=FRAME_WORLD)
+        assert stamp == STAMP and mode2 == mode and type(mode2) is int
+        for got, want in ((x2, x), (xd2, XD), (xdd2, XDD), (k2, K), (zeta2, ZETA)):
+            assert got.dtype == np.float64 and np.array_equal(got, want)
 
 
-def test_setpoint_of_one_joint_message_has_no_impedance(field_checks):
-    msg = trajectory_to_msg(STAMP, X, XD, XDD)
-    assert trajectory_to_msg(STAMP, X, XD, XDD, impedance=None) == msg
-    assert msg.joint_names == ["platform"]
-    for m in (msg, wire(msg)):
-        assert impedance_from_msg(m) is None
-        stamp, x, xd, xdd, impedance = setpoint_from_msg(m)
-        assert impedance is None and stamp == STAMP
-        np.testing.assert_allclose(x, X, rtol=0, atol=1e-12)
-        np.testing.assert_array_equal(xd, XD)
-        np.testing.assert_array_equal(xdd, XDD)
-
-
-@pytest.mark.parametrize("impedance", [None, IMP], ids=["one_joint", "impedance"])
-def test_setpoint_round_trip_msg_numpy_msg(impedance, field_checks):
-    original = trajectory_to_msg(STAMP, X, XD, XDD, impedance=impedance)
-    again = trajectory_to_msg(*setpoint_from_msg(original))
-    assert again.header == original.header
-    assert again.joint_names == original.joint_names
-    p, q = again.points[0], original.points[0]
-    assert p.velocities == q.velocities and p.accelerations == q.accelerations
-    assert p.transforms[0].translation == q.transforms[0].translation
-    assert p.transforms[1:] == q.transforms[1:]
-    r, s = p.transforms[0].rotation, q.transforms[0].rotation
-    np.testing.assert_allclose([r.z, r.w], [s.z, s.w], rtol=0, atol=1e-12)
-
-
-def test_setpoint_to_msg_accepts_array_likes_and_any_finite_values():
-    mode = np.int64(MODE_ZERO_G)
-    k, zeta = [0, -1, 2.5], np.float32([0.0, 1e9, -0.5])
-    msg = trajectory_to_msg(STAMP, X, XD, XDD, impedance=(mode, k, zeta))
-    _assert_impedance(impedance_from_msg(msg), MODE_ZERO_G, [0.0, -1.0, 2.5], zeta)
-    msg = trajectory_to_msg(STAMP, X, XD, XDD, impedance=[MODE_NORMAL, tuple(K), list(ZETA)])
-    _assert_impedance(impedance_from_msg(msg), MODE_NORMAL, K, ZETA)
-
-
-def test_setpoint_reuse_switches_shape_both_ways(field_checks):
-    one = trajectory_to_msg(STAMP, X, XD, XDD)
-    two = trajectory_to_msg(STAMP, X, XD, XDD, impedance=IMP)
-    msg = trajectory_to_msg(STAMP, X, XD, XDD)
-    point, transform = msg.points[0], msg.points[0].transforms[0]
-    for impedance, want in ((IMP, two), (None, one), (IMP, two), (IMP, two), (None, one)):
-        assert trajectory_to_msg(STAMP, X, XD, XDD, impedance=impedance, msg=msg) is msg
-        assert msg == want
-        assert msg.points[0] is point and point.transforms[0] is transform
-        if impedance is None:
-            assert impedance_from_msg(msg) is None
-        else:
-            _assert_impedance(impedance_from_msg(msg), *IMP)
-        assert wire(msg) == want
-
-
-def test_setpoint_reuse_keeps_impedance_entry_and_updates_it(field_checks):
-    msg = trajectory_to_msg(STAMP, X, XD, XDD, impedance=IMP)
-    point = msg.points[0]
-    entries = (point.transforms[1], point.velocities[1], point.accelerations[1])
-    out = trajectory_to_msg(
-        STAMP + 1, -X, -XD, -XDD, impedance=(MODE_ZERO_G, -K, 2 * ZETA), msg=msg
-    )
-    assert out is msg and msg.points[0] is point
-    assert point.transforms[1] is entries[0]
-    assert point.velocities[1] is entries[1]
-    assert point.accelerations[1] is entries[2]
-    stamp, x, xd, xdd, impedance = setpoint_from_msg(msg)
-    assert stamp == STAMP + 1
-    np.testing.assert_allclose(x, -X, rtol=0, atol=1e-12)
-    np.testing.assert_array_equal(xd, -XD)
-    np.testing.assert_array_equal(xdd, -XDD)
-    _assert_impedance(impedance, MODE_ZERO_G, -K, 2 * ZETA)
-
-
-def test_setpoint_reuse_normalizes_foreign_content():
-    msg = MultiDOFJointTrajectory(joint_names=["a", "b", "c"])
-    msg.header.frame_id = "map"
-    point = MultiDOFJointTrajectoryPoint(time_from_start=Duration(sec=3))
-    t = Transform()
-    t.translation.z, t.rotation.x, t.rotation.w = 5.0, 1.0, 0.0
-    point.transforms = [Transform(), t, Transform()]
-    point.velocities = [Twist()]
-    junk = Twist()
-    junk.linear.z = junk.angular.x = 7.0
-    point.accelerations = [Twist(), junk, Twist(), Twist()]
-    msg.points = [point]
-    trajectory_to_msg(STAMP, X, XD, XDD, impedance=IMP, msg=msg)
-    assert msg == trajectory_to_msg(STAMP, X, XD, XDD, impedance=IMP)
-
-
-def test_setpoint_failed_fill_leaves_message_untouched():
-    for impedance in (None, IMP):
-        msg = trajectory_to_msg(STAMP, X, XD, XDD, impedance=impedance)
-        before = copy.deepcopy(msg)
-        with raises_field("impedance.mode"):
-            trajectory_to_msg(STAMP + 1, -X, -XD, -XDD, impedance=(3, K, ZETA), msg=msg)
-        with raises_field("impedance.stiffness[2] (k_r)"):
-            trajectory_to_msg(
-                STAMP + 1, -X, XD, XDD, impedance=(0, [1, 2, math.nan], ZETA), msg=msg
-            )
-        with raises_field("xdd[0]"):
-            trajectory_to_msg(STAMP + 1, X, XD, [math.inf, 0, 0], impedance=IMP, msg=msg)
-        assert msg == before
+def test_setpoint_reuse_and_failed_fill_leaves_message_untouched():
+    msg = setpoint_to_msg(STAMP, X, XD, XDD, IMP)
+    before = copy.deepcopy(msg)
+    with raises_field("impedance.mode"):
+        setpoint_to_msg(STAMP + 1, -X, XD, XDD, (3, K, ZETA), msg=msg)
+    with raises_field("xdd"):
+        setpoint_to_msg(STAMP + 1, X, XD, [math.inf, 0, 0], IMP, msg=msg)
+    assert msg == before
+    assert setpoint_to_msg(STAMP + 1, -X, -XD, -XDD, (MODE_ZERO_G, -K, ZETA), msg=msg) is msg
+    assert setpoint_from_msg(msg)[4][0] == MODE_ZERO_G and msg.header.stamp.nanosec == 123_456_790
 
 
 @pytest.mark.parametrize(
-    "impedance, field, problem",
+    "impedance, field",
     [
-        ((3, K, ZETA), "impedance.mode", "not a controller mode"),
-        ((-1, K, ZETA), "impedance.mode", "not a controller mode"),
-        ((1.5, K, ZETA), "impedance.mode", "expected an int"),
-        ((1.0, K, ZETA), "impedance.mode", "expected an int"),
-        ((True, K, ZETA), "impedance.mode", "expected an int"),
-        ((np.bool_(False), K, ZETA), "impedance.mode", "expected an int"),
-        (("1", K, ZETA), "impedance.mode", "expected an int"),
-        ((None, K, ZETA), "impedance.mode", "expected an int"),
-        ((0, [math.nan, 1.0, 1.0], ZETA), "impedance.stiffness[0] (k_x)", "not finite"),
-        ((0, [1.0, 1.0, -math.inf], ZETA), "impedance.stiffness[2] (k_r)", "not finite"),
-        ((0, K, [1.0, math.inf, 1.0]), "impedance.damping_ratio[1] (D_xi_y)", "not finite"),
-        ((0, K[:2], ZETA), "impedance.stiffness", "expected shape (3,)"),
-        ((0, K, np.zeros(4)), "impedance.damping_ratio", "expected shape (3,)"),
-        ((0, K, ["a", "b", "c"]), "impedance.damping_ratio", "not convertible"),
-        ((0, K), "impedance", "expected (mode, stiffness (3,), damping_ratio (3,))"),
-        ((0, K, ZETA, 1.0), "impedance", "expected (mode"),
-        (1, "impedance", "expected (mode"),
-        (MultiDOFJointTrajectory(), "impedance", "pass the message to reuse as msg="),
+        ((True, K, ZETA), "impedance.mode"),
+        ((1.0, K, ZETA), "impedance.mode"),
+        ((MODE_NORMAL, K[:2], ZETA), "impedance.stiffness"),
+        ((MODE_NORMAL, K, [0.7, math.nan, 1.0]), "impedance.damping_ratio[1]"),
+        (None, "impedance"),
     ],
 )
-def test_setpoint_to_msg_rejects_bad_impedance(impedance, field, problem):
-    with raises_field(field) as info:
-        trajectory_to_msg(STAMP, X, XD, XDD, impedance=impedance)
-    assert problem in str(info.value)
-
-
-def _mutated_setpoint(mutate):
-    msg = trajectory_to_msg(STAMP, X, XD, XDD, impedance=IMP)
-    mutate(msg)
-    return msg
-
-
-def _set(path: str, value):
-    """A mutation setting ``msg.<path>`` (dots and [i] indices) to ``value``."""
-
-    def mutate(msg):
-        *parents, leaf = re.findall(r"\w+|\[\d+\]", path)
-        obj = msg
-        for part in parents:
-            obj = obj[int(part[1:-1])] if part.startswith("[") else getattr(obj, part)
-        setattr(obj, leaf, value)
-
-    return mutate
-
-
-IMPEDANCE_REJECTS = [
-    (_set("joint_names", ["impedance", "platform"]), "joint_names", "expected ['platform']"),
-    (_set("joint_names", ["platform", "stiffness"]), "joint_names", "or ['platform', 'impedance']"),
-    (_set("joint_names", ["platform", "impedance", "x"]), "joint_names", "got"),
-    (_set("joint_names", ["platform"]), "points[0].transforms", "expected 1"),
-    (
-        lambda m: m.points[0].transforms.append(Transform()),
-        "points[0].transforms",
-        "expected 2 (one per joint name), got 3",
-    ),
-    (lambda m: m.points[0].velocities.pop(), "points[0].velocities", "got 1"),
-    (lambda m: m.points[0].accelerations.pop(), "points[0].accelerations", "got 1"),
-    (lambda m: setattr(m, "points", []), "points", "exactly one point"),
-    (_set("points[0].time_from_start.sec", 1), "points[0].time_from_start", "must be 0"),
-    (_set("points[0].velocities[1].angular.z", 3.0), "points[0].velocities[1].angular.z", "3.0"),
-    (_set("points[0].velocities[1].angular.z", 1.5), "points[0].velocities[1].angular.z", "1.5"),
-    (_set("points[0].velocities[1].angular.z", -1.0), "points[0].velocities[1].angular.z", "mode"),
-    (
-        _set("points[0].velocities[1].angular.z", 1.0 + 1e-12),
-        "points[0].velocities[1].angular.z",
-        "not a controller mode",
-    ),
-    (
-        _set("points[0].velocities[1].angular.z", math.nan),
-        "points[0].velocities[1].angular.z",
-        "not finite (controller mode)",
-    ),
-    (_set("points[0].velocities[1].angular.x", 0.5), "points[0].velocities[1].angular.x", "not 0"),
-    (_set("points[0].velocities[1].angular.y", -1e-12), "points[0].velocities[1].angular.y", "0"),
-    (
-        _set("points[0].transforms[1].translation.y", math.nan),
-        "points[0].transforms[1].translation.y",
-        "not finite (k_y)",
-    ),
-    (
-        _set("points[0].transforms[1].translation.z", -math.inf),
-        "points[0].transforms[1].translation.z",
-        "not finite (k_r)",
-    ),
-    (
-        _set("points[0].velocities[1].linear.x", math.inf),
-        "points[0].velocities[1].linear.x",
-        "not finite (D_xi_x)",
-    ),
-    (
-        _set("points[0].transforms[1].rotation.z", 0.1),
-        "points[0].transforms[1].rotation",
-        "identity",
-    ),
-    (
-        _set("points[0].transforms[1].rotation.w", -1.0),
-        "points[0].transforms[1].rotation",
-        "identity",
-    ),
-    (
-        _set("points[0].transforms[1].rotation.x", math.nan),
-        "points[0].transforms[1].rotation.x",
-        "not finite",
-    ),
-    (
-        _set("points[0].accelerations[1].linear.y", 1e-9),
-        "points[0].accelerations[1].linear.y",
-        "not 0",
-    ),
-    (
-        _set("points[0].accelerations[1].angular.z", math.nan),
-        "points[0].accelerations[1].angular.z",
-        "not finite",
-    ),
-    (
-        _set("points[0].transforms[0].translation.z", 0.1),
-        "points[0].transforms[0].translation.z",
-        "not planar",
-    ),
-    (
-        _set("points[0].velocities[0].angular.x", 1.0),
-        "points[0].velocities[0].angular.x",
-        "not planar",
-    ),
-]
-
-
-@pytest.mark.parametrize("mutate, field, problem", IMPEDANCE_REJECTS)
-@pytest.mark.parametrize(
-    "read",
-    [setpoint_from_msg, trajectory_from_msg, impedance_from_msg],
-    ids=["setpoint", "trajectory", "impedance"],
-)
-def test_setpoint_readers_reject(read, mutate, field, problem, field_checks):
-    msg = _mutated_setpoint(mutate)
-    with raises_field(field) as info:
-        read(msg)
-    assert problem in str(info.value)
+def test_setpoint_to_msg_rejects_bad_impedance(impedance, field):
     with raises_field(field):
-        read(wire(msg))
+        setpoint_to_msg(STAMP, X, XD, XDD, impedance)
 
 
 @pytest.mark.parametrize(
     "mutate, field",
     [
-        (_set("joint_names", ["platform", "impedance"]), "points[0].transforms"),
-        (lambda m: m.joint_names.append("impedance"), "points[0].transforms"),
-        (_set("joint_names", ["impedance"]), "joint_names"),
+        (lambda m: setattr(m, "mode", 7), "mode"),
+        (lambda m: m.stiffness.__setitem__(2, math.inf), "stiffness[2]"),
+        (lambda m: m.pose.__setitem__(0, math.nan), "pose[0]"),
+        (lambda m: setattr(m.header, "frame_id", "map"), "header.frame_id"),
     ],
 )
-def test_one_joint_message_rejects_impedance_names_without_entries(mutate, field):
-    msg = _mutated_trajectory(mutate)
-    for read in (setpoint_from_msg, trajectory_from_msg, impedance_from_msg):
-        with raises_field(field):
-            read(msg)
+def test_setpoint_from_msg_rejects(mutate, field):
+    msg = setpoint_to_msg(STAMP, X, XD, XDD, IMP)
+    mutate(msg)
+    with raises_field(field):
+        setpoint_from_msg(msg, frame_id=FRAME_WORLD)
 
 
-def test_setpoint_readers_accept_tolerated_values():
-    msg = trajectory_to_msg(STAMP, X, XD, XDD, impedance=(MODE_NORMAL, -K, np.zeros(3)))
-    msg.points[0].velocities[1].angular.z = -0.0
-    msg.points[0].accelerations[1].linear.x = -0.0
-    _assert_impedance(impedance_from_msg(msg), MODE_NORMAL, -K, np.zeros(3))
-    with raises_field("header.frame_id"):
-        setpoint_from_msg(msg, frame_id="map")
+def test_classification_round_trip_and_chain_convention():
+    from prr_msgs.msg import Classification
+    from prr_msgs_py.convert import (
+        classification_from_msg,
+        classification_to_msg,
+        distances_from_msg,
+    )
+
+    d = ([0.01, 0.2, 0.3], [0.4, 0.5, 0.6], [0.0, 0.05, 0.07])
+    msg = classification_to_msg(7_000_000, True, 0.93, 2, (0.01, 0.04, 0.95), *d)
+    assert (msg.contact, msg.chain) == (Classification.CLAMPING, 3)
+    assert classification_from_msg(msg) == (7_000_000, True, 0.93, 2, (0.01, 0.04, 0.95))
+    assert all(np.array_equal(a, b) for a, b in zip(distances_from_msg(msg), d, strict=True))
+    collision = classification_to_msg(8_000_000, False, 0.1, 1, (0.2, 0.5, 0.3), *d)
+    assert (collision.contact, collision.chain) == (
+        Classification.COLLISION,
+        Classification.CHAIN_NONE,
+    )
+    assert classification_from_msg(collision)[3] == 1  # FNN 2's most probable chain
+    with raises_field("p"):
+        classification_to_msg(0, False, 1.5, 0, (0.3, 0.3, 0.4))
+    with raises_field("chain"):
+        classification_to_msg(0, False, 0.5, 3, (0.3, 0.3, 0.4))
+    msg.chain = 0
+    with raises_field("chain"):
+        classification_from_msg(msg)
+
+
+def test_planner_event_round_trip_every_kind():
+    from prr_msgs.msg import PlannerEvent
+    from prr_msgs_py.convert import EVENT_KINDS, event_from_msg, event_to_msg
+
+    assert len(set(EVENT_KINDS.values())) == len(EVENT_KINDS) == 10
+    for kind, value in EVENT_KINDS.items():
+        assert getattr(PlannerEvent, kind.upper()) == value
+        got = event_from_msg(event_to_msg(12_000_000, kind, "text"))
+        assert (got.stamp_ns, got.kind, got.detail, got.target, got.chain) == (
+            12_000_000, kind, "text", None, None
+        )  # fmt: skip
+    msg = event_to_msg(5, "reaction_start", "r", target=(0.01, 0.24, -0.0003), chain=1)
+    ev = event_from_msg(deserialize_message(serialize_message(msg), PlannerEvent))
+    assert np.array_equal(ev.target, (0.01, 0.24, -0.0003)) and ev.chain == 1 and msg.chain == 2
+    ev = event_from_msg(event_to_msg(5, "detection", wrench=(10.0, 0, 0), ratio=1.5))
+    assert np.array_equal(ev.wrench, (10.0, 0, 0)) and ev.ratio == 1.5 and ev.target is None
+    with raises_field("kind"):
+        event_to_msg(5, "explosion")
+    msg.kind = 200
+    with raises_field("kind"):
+        event_from_msg(msg)
+
+
+def test_contact_metrics_round_trip_with_missing_times():
+    from prr_msgs_py.convert import metrics_from_msg, metrics_to_msg
+
+    c = dict(
+        index=2, start=1.101, end=None, detection=1.105, reaction_start=None, peak_force=87.5,
+        peak_time=1.12, body_region="lower_arm", iso_transient_limit=320.0, below_iso=True,
+        duration=None,
+    )  # fmt: skip
+    msg = metrics_to_msg(**c)
+    assert math.isnan(msg.end) and math.isnan(msg.reaction_start) and not msg.released
+    assert (msg.header.stamp.sec, msg.header.stamp.nanosec, msg.header.frame_id) == (
+        1,
+        101_000_000,
+        FRAME_FTS,
+    )
+    got = metrics_from_msg(msg)
+    assert got == {**{k: v for k, v in c.items() if k != "duration"}, "released": False}
+    assert metrics_from_msg(metrics_to_msg(**{**c, "end": 1.3}))["released"] is True
+    with raises_field("detection"):
+        metrics_to_msg(**{**c, "detection": math.nan})

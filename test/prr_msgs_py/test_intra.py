@@ -6,8 +6,9 @@ import pytest
 import rclpy
 from helpers import ros
 from rclpy.experimental import EventsExecutor
+from rclpy.serialization import deserialize_message
 
-from prr_msgs_py import convert, intra, qos, status, topics, wire
+from prr_msgs_py import convert, intra, qos, topics, wire
 from prr_msgs_py.node_tools import publisher, subscription
 
 
@@ -82,11 +83,13 @@ def test_a_message_object_reaches_raw_readers_as_dds_bytes(two_processes):
     bus.link()
     bus.attach(ex_in)
     ros.wait_for(lambda: pub.get_subscription_count() == 2, 10.0, spin, "the remote reader")
-    msg = status.classification_to_msg(7_000_000, True, 0.9, 2, [0.05, 0.9, 0.05])
+    msg = convert.classification_to_msg(7_000_000, True, 0.9, 2, [0.05, 0.9, 0.05])
     pub.publish(msg)
     ros.wait_for(lambda: far and local, 10.0, spin, "the classification")
-    assert local == far == [wire.serialize(msg)]
-    assert status.classification_from_msg(msg)[0] == 7_000_000
+    assert len(local) == len(far) == 1 and len(local[0]) == len(wire.serialize(msg))
+    # equal but for the alignment padding, which the serializers leave uninitialised
+    assert [deserialize_message(d, type(msg)) for d in local + far] == [msg, msg]
+    assert convert.classification_from_msg(wire.CLASSIFICATION.message(local[0]))[0] == 7_000_000
 
 
 def test_without_remote_readers_nothing_goes_to_dds_but_local_delivery_goes_on(two_processes):
@@ -146,7 +149,7 @@ def test_a_message_object_changed_after_publishing_is_delivered_as_published(two
     subscription(b, topics.PLANNER_EVENTS, got.append)
     bus.link()
     bus.attach(ex_in)
-    msg = status.event_to_msg(1_000_000, "detection", "first")
+    msg = convert.event_to_msg(1_000_000, "detection", "first")
     pub.publish(msg)
     msg.header.stamp.nanosec = 2_000_000  # the same object, refilled before delivery
     pub.publish(msg)

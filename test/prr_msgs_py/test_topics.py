@@ -5,7 +5,6 @@ import subprocess
 import sys
 
 import pytest
-from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
 from rclpy.qos import (
     DurabilityPolicy,
@@ -17,9 +16,9 @@ from rclpy.qos import (
 )
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 import prr_msgs_py as pm
+from prr_msgs.msg import Classification, ContactMetrics, ImpedanceSetpoint, PlannerEvent
 from prr_msgs_py.qos import EVENT_QOS
 
 EXPECTED_TOPICS = {
@@ -34,10 +33,10 @@ EXPECTED_TOPICS = {
     "/prr/estimation/external_wrench": (WrenchStamped, pm.STATE_QOS),
     "/prr/estimation/detection_wrench": (WrenchStamped, pm.STATE_QOS),
     "/prr/estimation/detection_joint_torque": (JointState, pm.STATE_QOS),
-    "/prr/planner/desired_trajectory": (MultiDOFJointTrajectory, pm.COMMAND_QOS),
-    "/prr/reaction/classification": (DiagnosticArray, pm.STATE_QOS),
-    "/prr/planner/events": (DiagnosticArray, EVENT_QOS),
-    "/prr/evaluation/contact_metrics": (DiagnosticArray, EVENT_QOS),
+    "/prr/planner/desired_trajectory": (ImpedanceSetpoint, pm.COMMAND_QOS),
+    "/prr/reaction/classification": (Classification, pm.STATE_QOS),
+    "/prr/planner/events": (PlannerEvent, EVENT_QOS),
+    "/prr/evaluation/contact_metrics": (ContactMetrics, EVENT_QOS),
 }
 
 
@@ -142,7 +141,6 @@ def test_frame_ids():
     assert pm.FRAME_PLATFORM == "platform"
     assert pm.FRAME_PLATFORM_ALIGNED == "platform_aligned"
     assert pm.FRAME_FTS == "fts"
-    assert pm.PLATFORM_JOINT_NAME == "platform"
 
 
 def test_all_exports_exist():

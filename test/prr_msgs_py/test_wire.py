@@ -63,9 +63,19 @@ def _cases():
         "setpoint": (
             wire.SETPOINT,
             wire.setpoint_to_raw,
-            lambda s, x, xd, xdd, i: convert.trajectory_to_msg(s, x, xd, xdd, i),
+            convert.setpoint_to_msg,
             lambda m: convert.setpoint_from_msg(m, FRAME_WORLD),
             lambda: [rng.normal(size=3) for _ in range(3)] + [imp()],
+        ),
+        "classification": (
+            wire.CLASSIFICATION,
+            wire.classification_to_raw,
+            convert.classification_to_msg,
+            lambda m: convert.classification_from_msg(m) + convert.distances_from_msg(m),
+            lambda: (
+                [bool(rng.integers(0, 2)), rng.random(), int(rng.integers(0, 3)), rng.random(3)]
+                + [rng.random(3) * 0.3 for _ in range(3)]
+            ),
         ),
     }
 
@@ -110,7 +120,8 @@ def test_non_finite_values_fail_with_the_same_error(name):
     msg = to_msg(5, *args())
     data = bytearray(serialize_message(msg))
     # the first float64 slot: NaN through the fast path, as a real message would carry it
-    i = 4 + 8 * int(layout._index[0])
+    first = layout._order[0] if isinstance(layout, wire.Variants) else layout
+    i = 4 + 8 * int(first._index[0])
     data[i : i + 8] = np.float64("nan").tobytes()
     bad = deserialize_message(bytes(data), layout.msg_type)
     with pytest.raises(convert.MessageError) as slow:
@@ -130,9 +141,14 @@ def test_other_layouts_take_the_slow_path_with_convert_results():
     js.name[0] = "bogus"
     with pytest.raises(convert.MessageError, match=r"^name"):
         convert.joint_state_from_msg(wire.JOINT_STATE.message(serialize_message(js)))
-    one = convert.trajectory_to_msg(3, np.ones(3), np.zeros(3), np.zeros(3))  # no impedance
-    got = convert.setpoint_from_msg(wire.SETPOINT.message(serialize_message(one)))
-    assert got[4] is None and got[0] == 3
+    sp = convert.setpoint_to_msg(
+        3, np.ones(3), np.zeros(3), np.zeros(3), (1, np.ones(3), np.ones(3))
+    )
+    sp.header.frame_id = "map"  # another layout: rclpy decodes it, convert refuses the frame
+    slow = wire.SETPOINT.slow
+    with pytest.raises(convert.MessageError, match="frame_id"):
+        convert.setpoint_from_msg(wire.SETPOINT.message(serialize_message(sp)), FRAME_WORLD)
+    assert wire.SETPOINT.slow == slow + 1
     pose = convert.pose_to_msg(3, np.ones(3), frame_id="map")
     with pytest.raises(convert.MessageError, match="frame_id"):
         convert.pose_from_msg(wire.POSE.message(serialize_message(pose)), FRAME_WORLD)
@@ -156,9 +172,9 @@ def test_stamp_and_yaw_round_trip():
 def test_bytes_through_dds_take_the_fast_path():
     """Fast DDS delivers exactly the layout's bytes: message objects published by any node
     and our serialized ones both read fast, and rosbags (the recorder's reader) reads both."""
-    from rosbags.typesys import Stores, get_typestore
+    from prr_sim.bag import typestore
 
-    store = get_typestore(Stores.ROS2_JAZZY)
+    store = typestore()  # Jazzy's types and prr_msgs'
     ctx = rclpy.Context()
     rclpy.init(context=ctx)
     try:
@@ -191,11 +207,10 @@ def test_bytes_through_dds_take_the_fast_path():
 def test_cdr_walk_ends_where_the_data_ends():
     """The alignment model (padding and end of the data) matches rosbags' CDR serializer,
     which writes no reserved tail, for the layouts and for other shapes."""
-    from rosbags.typesys import Stores, get_typestore
-
     from prr_msgs_py.wire import _cdr_padding
+    from prr_sim.bag import typestore
 
-    store = get_typestore(Stores.ROS2_JAZZY)
+    store = typestore()
     msgs = [to_msg(5, *args()) for _, _, to_msg, _, args in CASES.values()]
     for names, n in ((["a"], 1), (["ab", "abc"], 0), ([], 0), (["x" * 7] * 3, 3)):
         js = topics.TOPIC_TYPES[topics.JOINT_STATES]()
@@ -211,3 +226,41 @@ def test_cdr_walk_ends_where_the_data_ends():
         exact = store.serialize_cdr(store.deserialize_cdr(data[:end], name), name)
         assert end == len(exact), name
         assert all(exact[a:b] == bytes(b - a) for a, b in gaps), name  # padding is padding
+
+
+@pytest.mark.parametrize("name", ["setpoint", "classification"])
+def test_typed_fast_paths_equal_the_messages_own_serialization(name):
+    """Byte for byte, but for the alignment padding, which rclpy leaves uninitialised."""
+    _, encode, to_msg, _, args = CASES[name]
+    for _ in range(50):
+        stamp = int(rng.integers(0, 2**40))
+        a = args()
+        msg = to_msg(stamp, *a)
+        own = wire.serialize(msg)
+        data = encode(stamp, *a)
+        _, gaps = wire._cdr_padding(msg)
+        mask = np.ones(len(own), dtype=bool)
+        for lo, hi in gaps:
+            mask[lo:hi] = False
+        assert len(data) == len(own)
+        assert np.array_equal(
+            np.frombuffer(data, np.uint8)[mask], np.frombuffer(own, np.uint8)[mask]
+        )
+
+
+def test_setpoint_modes_and_the_message_constants_agree():
+    from prr_msgs.msg import ImpedanceSetpoint
+    from prr_msgs_py.names import CONTROLLER_MODES, MODE_NORMAL, MODE_REDUCED, MODE_ZERO_G
+
+    assert (ImpedanceSetpoint.MODE_NORMAL, ImpedanceSetpoint.MODE_REDUCED) == (
+        MODE_NORMAL,
+        MODE_REDUCED,
+    )
+    assert ImpedanceSetpoint.MODE_ZERO_G == MODE_ZERO_G
+    assert sorted(wire.SETPOINT.layouts) == list(CONTROLLER_MODES)
+    for mode in CONTROLLER_MODES:
+        data = wire.setpoint_to_raw(
+            9, np.ones(3), np.zeros(3), np.zeros(3), (mode, np.ones(3), np.ones(3))
+        )
+        assert deserialize_message(data, ImpedanceSetpoint).mode == mode
+        assert convert.setpoint_from_msg(wire.SETPOINT.message(data))[4][0] == mode

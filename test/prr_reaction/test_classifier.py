@@ -9,7 +9,7 @@ from helpers.ros import InProcessNode
 
 from prr_model.kinematics import Kinematics
 from prr_model.params import load_params
-from prr_msgs_py import convert, status, topics
+from prr_msgs_py import convert, topics
 from prr_reaction.classifier import MLP, MODEL_DIR, ContactClassifier
 from prr_reaction.classifier_node import ClassifierNode
 from prr_sim.scenario import load_scenario
@@ -73,10 +73,18 @@ def test_node_publishes_the_class_of_the_sample_it_used(params):
             n.node.on_estimate(
                 "pose", convert.pose_from_msg, convert.pose_to_msg(k * 1_000_000, (0.0, 0.0, 0.0))
             )
-        out = [status.classification_from_msg(m) for m in n.sent[topics.CLASSIFICATION]]
+        sent = n.sent[topics.CLASSIFICATION]
+        out = [convert.classification_from_msg(m) for m in sent]
         assert [o[0] for o in out] == [3_000_000, 4_000_000]
         ref = ContactClassifier.load(Kinematics(params)).classify(4, (15.0, 0.0, 0.0), np.zeros(3))
         assert out[1][1:4] == (ref.clamping, ref.p_clamping, ref.chain)
+        # the distances d_i the classifier computed: the line of action y = 0 through the
+        # platform centre, so |C_i,y|, |A_i,y| and |B_i,y| at the home pose
+        cfg = Kinematics(params).inverse(np.zeros(3))
+        d, d_base, d_elbow = convert.distances_from_msg(sent[1])
+        np.testing.assert_allclose(d, np.abs(cfg.C[:, 1]), atol=1e-12)
+        np.testing.assert_allclose(d_base, np.abs(cfg.A[:, 1]), atol=1e-12)
+        np.testing.assert_allclose(d_elbow, np.abs(cfg.B[:, 1]), atol=1e-12)
 
 
 def test_compiled_classify_equals_the_numpy_reference():

@@ -1,5 +1,6 @@
 """The reactive_planner node: one sample ahead, pairing pose and wrench by stamp."""
 
+import math
 import time
 
 import numpy as np
@@ -76,8 +77,6 @@ def feed_all(node, k, x=(0.0, 0.0, 0.0), F=(0.0, 0.0, 0.0)):
 
 
 def test_missing_classifier_degrades_to_retraction_with_a_log_line(caplog):
-    from prr_msgs_py import status
-
     with InProcessNode(
         PlannerNode, scenario="clamp_chain1", strategy="structure_opening", sync="latest"
     ) as n:
@@ -88,7 +87,7 @@ def test_missing_classifier_degrades_to_retraction_with_a_log_line(caplog):
         n.node.waiting = (k, est, t - 1.0)
         n.node.check_classifier()
         assert n.node.classifier_up is False
-        kinds = [status.event_from_msg(m)[1] for m in n.sent[topics.PLANNER_EVENTS]]
+        kinds = [convert.event_from_msg(m).kind for m in n.sent[topics.PLANNER_EVENTS]]
         assert kinds == ["detection", "degraded", "reaction_start"]
         sp = convert.setpoint_from_msg(n.sent[topics.DESIRED_TRAJECTORY][-1])
         assert sp[0] == 2 * MS and sp[4][0] == 1  # reduced stiffness: the retraction runs
@@ -98,8 +97,6 @@ def test_lockstep_waits_for_a_live_classifier_and_degrades_once_it_is_gone():
     """Lockstep: a needed classification is waited for as long as the classifier is
     alive (a loaded host), however long; once it has been gone for classifier_timeout the
     planner degrades to retraction only."""
-    from prr_msgs_py import status
-
     with InProcessNode(PlannerNode, scenario="clamp_chain1", strategy="structure_opening") as n:
         node = n.node
         node.classifier_live.changed(topics.CLASSIFICATION, 1, time.monotonic())
@@ -113,36 +110,35 @@ def test_lockstep_waits_for_a_live_classifier_and_degrades_once_it_is_gone():
         node.classifier_live.changed(topics.CLASSIFICATION, 0, now - node.cls_timeout - 0.01)
         node.check_classifier()
         assert node.waiting is None and node.classifier_up is False
-        kinds = [status.event_from_msg(m)[1] for m in n.sent[topics.PLANNER_EVENTS]]
+        kinds = [convert.event_from_msg(m).kind for m in n.sent[topics.PLANNER_EVENTS]]
         assert kinds == ["detection", "degraded", "reaction_start"]
 
 
 def test_reaction_waits_for_the_classification_and_uses_it():
-    from prr_msgs_py import status
-
     with InProcessNode(PlannerNode, scenario="clamp_chain1", strategy="structure_opening") as n:
         feed_all(n.node, 0)
         feed_all(n.node, 1, F=(0.0, 25.0, 0.0))
         assert n.node.waiting is not None
-        n.node.on_classification(status.classification_to_msg(0, True, 0.9, 0, (0.95, 0.03, 0.02)))
+        n.node.on_classification(convert.classification_to_msg(0, True, 0.9, 0, (0.95, 0.03, 0.02)))
         assert n.node.waiting is None
-        ev = [status.event_from_msg(m) for m in n.sent[topics.PLANNER_EVENTS]]
-        assert ev[-1][1] == "reaction_start"
+        ev = [convert.event_from_msg(m) for m in n.sent[topics.PLANNER_EVENTS]]
+        assert ev[-1].kind == "reaction_start"
         # clamp_chain1 starts at the home pose, where opening chain 1 cannot act: the class
         # was used, and the retraction added
-        (ineffective,) = [e for e in ev if e[1] == "opening_ineffective"]
-        assert "chain 1" in ineffective[2] and ev[-1][2].startswith("retraction")
+        (ineffective,) = [e for e in ev if e.kind == "opening_ineffective"]
+        assert "chain 1" in ineffective.detail and ev[-1].detail.startswith("retraction")
+        assert ineffective.chain == 0 and ineffective.opening < math.radians(0.5)
+        assert ev[-1].chain is None and ev[-1].target is not None  # the retraction's target
+        assert ev[-1].detail.endswith(", ".join(f"{v:.4g}" for v in ev[-1].target) + "]")
 
 
 def test_silent_classifier_is_declared_lost_only_while_estimates_flow():
-    from prr_msgs_py import status
-
     with InProcessNode(
         PlannerNode, scenario="clamp_chain1", strategy="structure_opening", sync="latest"
     ) as n:
         node = n.node
         feed_all(node, 0)
-        node.on_classification(status.classification_to_msg(0, False, 0.1, 0, (0.4, 0.3, 0.3)))
+        node.on_classification(convert.classification_to_msg(0, False, 0.1, 0, (0.4, 0.3, 0.3)))
         # the whole graph stops (plant done): silence everywhere is not a lost classifier
         node.watch.last_wall -= 1.0
         node.cls_watch.last_wall -= 1.0
@@ -155,7 +151,7 @@ def test_silent_classifier_is_declared_lost_only_while_estimates_flow():
         assert node.cls_watch.lost and node.classifier_up is False
         feed_all(node, 2, F=(0.0, 25.0, 0.0))  # needs the class: plans at once, degraded
         assert node.waiting is None
-        kinds = [status.event_from_msg(m)[1] for m in n.sent[topics.PLANNER_EVENTS]]
+        kinds = [convert.event_from_msg(m).kind for m in n.sent[topics.PLANNER_EVENTS]]
         assert kinds == ["detection", "degraded", "reaction_start"]
-        node.on_classification(status.classification_to_msg(2 * MS, True, 0.9, 0, (1, 0, 0)))
+        node.on_classification(convert.classification_to_msg(2 * MS, True, 0.9, 0, (1, 0, 0)))
         assert node.classifier_up and not node.cls_watch.lost

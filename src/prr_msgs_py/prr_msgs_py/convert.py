@@ -15,19 +15,15 @@ Planar conventions (all in the frame named by the message header):
 - wrench ``F = (f_x [N], f_y [N], m_z [N m])``; full wrench ``w = (f_x, f_y, f_z [N],
   t_x, t_y, t_z [N m])``.
 
-Desired trajectory (``trajectory_to_msg``; decoded by ``setpoint_from_msg``, or in parts by
-``trajectory_from_msg`` and ``impedance_from_msg``): one ``MultiDOFJointTrajectory`` point, the
-setpoint at the header stamp, so that the controller receives all of it atomically. Entry 0
-(``joint_names[0] = "platform"``) is the platform's ``x``, ``xd``, ``xdd`` in ``transforms[0]``,
-``velocities[0]``, ``accelerations[0]``. The optional entry 1 (``joint_names[1] = "impedance"``)
-is the impedance controller's command ``(mode, stiffness, damping_ratio)`` for the same sample:
+Typed messages of ``prr_msgs`` (the layouts, units and frames are in their ``.msg`` files):
 
-- ``transforms[1].translation = (k_x [N/m], k_y [N/m], k_r [N m/rad])`` (stiffness),
-  ``transforms[1].rotation`` the identity;
-- ``velocities[1].linear = (D_xi_x, D_xi_y, D_xi_r)`` (damping ratios [-]),
-  ``velocities[1].angular = (0, 0, mode)``, the mode as a float holding one of
-  ``CONTROLLER_MODES``;
-- ``accelerations[1]`` all zero.
+- ``ImpedanceSetpoint`` (``setpoint_to_msg`` / ``setpoint_from_msg``): the desired planar pose,
+  twist and acceleration in ``FRAME_WORLD`` and the controller's ``(mode, stiffness,
+  damping_ratio)`` for the sample of the header stamp.
+- ``Classification`` (``classification_to_msg`` / ``classification_from_msg``).
+- ``PlannerEvent`` (``event_to_msg`` / ``event_from_msg``), kinds named as the planner names
+  them (``EVENT_KINDS``).
+- ``ContactMetrics`` (``metrics_to_msg`` / ``metrics_from_msg``).
 
 Only shape and finiteness of stiffness and damping ratio are checked here; which values it
 accepts is the controller's decision.
@@ -39,13 +35,13 @@ from collections.abc import Sequence
 from functools import lru_cache
 from math import isfinite
 from numbers import Integral, Real
+from typing import NamedTuple
 
 import numpy as np
 from geometry_msgs.msg import (
     Point,
     PoseStamped,
     Quaternion,
-    Transform,
     Twist,
     TwistStamped,
     Vector3,
@@ -54,17 +50,15 @@ from geometry_msgs.msg import (
 from numpy.typing import ArrayLike, NDArray
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
-from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
 
+from prr_msgs.msg import Classification, ContactMetrics, ImpedanceSetpoint, PlannerEvent
 from prr_msgs_py.names import (
     ACTIVE_JOINT_NAMES,
     CONTROLLER_MODES,
     FRAME_FTS,
     FRAME_PLATFORM_ALIGNED,
     FRAME_WORLD,
-    IMPEDANCE_JOINT_NAME,
     JOINT_NAMES,
-    PLATFORM_JOINT_NAME,
 )
 from prr_msgs_py.stamps import ns_to_stamp, stamp_to_ns
 
@@ -77,12 +71,8 @@ Impedance = tuple[int, Vec, Vec]
 
 _JOINT_NAMES_LIST = list(JOINT_NAMES)
 _ACTIVE_JOINT_NAMES_LIST = list(ACTIVE_JOINT_NAMES)
-_TRAJECTORY_JOINT_NAMES = [PLATFORM_JOINT_NAME]
-_SETPOINT_JOINT_NAMES = [PLATFORM_JOINT_NAME, IMPEDANCE_JOINT_NAME]
 _STIFFNESS_LABELS = ("k_x", "k_y", "k_r")
 _DAMPING_LABELS = ("D_xi_x", "D_xi_y", "D_xi_r")
-_MODE_LABELS = ("reserved, 0", "reserved, 0", "controller mode")
-_MODE_OF_WIRE = {float(mode): mode for mode in CONTROLLER_MODES}
 _MODES_TEXT = "0 normal, 1 reduced, 2 zero-g"
 _XYZ = ("x", "y", "z")
 _XYZW = ("x", "y", "z", "w")
@@ -503,36 +493,14 @@ def wrench6_from_msg(msg: WrenchStamped, frame_id: str | None = None) -> tuple[i
     return stamp_ns, np.array(force + torque)
 
 
-def _items(point: MultiDOFJointTrajectoryPoint, attr: str, cls: type, n: int) -> list:
-    """Return ``point.<attr>`` as ``n`` instances of ``cls``, reusing the existing ones."""
-    items = getattr(point, attr)
-    if len(items) == n and all(isinstance(item, cls) for item in items):
-        return items
-    fresh = [item if isinstance(item, cls) else cls() for item in items[:n]]
-    fresh.extend(cls() for _ in range(n - len(fresh)))
-    setattr(point, attr, fresh)
-    return getattr(point, attr)
-
-
-def _only(items, field: str, what: str):
-    if len(items) != 1:
-        raise MessageError(field, f"expected exactly one {what}, got {len(items)}")
-    return items[0]
-
-
-def _per_joint(items, n: int, field: str) -> None:
-    if len(items) != n:
-        raise MessageError(field, f"expected {n} (one per joint name), got {len(items)}")
-
-
-def _impedance_values(impedance) -> tuple[float, list[float], list[float]]:
-    """Validate ``(mode, stiffness, damping_ratio)``; return the mode as its float wire value."""
+def _impedance_values(impedance) -> tuple[int, list[float], list[float]]:
+    """Validate ``(mode, stiffness, damping_ratio)``; return it with lists of floats."""
     try:
         mode, stiffness, damping_ratio = impedance
     except (TypeError, ValueError):
         hint = (
             "; pass the message to reuse as msg=..."
-            if isinstance(impedance, MultiDOFJointTrajectory)
+            if isinstance(impedance, ImpedanceSetpoint)
             else ""
         )
         raise MessageError(
@@ -546,207 +514,340 @@ def _impedance_values(impedance) -> tuple[float, list[float], list[float]]:
         raise MessageError("impedance.mode", f"{mode} is not a controller mode ({_MODES_TEXT})")
     k = _vector(stiffness, 3, "impedance.stiffness", _STIFFNESS_LABELS)
     zeta = _vector(damping_ratio, 3, "impedance.damping_ratio", _DAMPING_LABELS)
-    return float(mode), k, zeta
-
-
-def trajectory_to_msg(
-    stamp_ns: int,
-    x: ArrayLike,
-    xd: ArrayLike,
-    xdd: ArrayLike,
-    impedance: tuple[int, ArrayLike, ArrayLike] | None = None,
-    msg: MultiDOFJointTrajectory | None = None,
-) -> MultiDOFJointTrajectory:
-    """Return the one-point desired trajectory of the platform in ``FRAME_WORLD``.
-
-    ``x = (x [m], y [m], yaw [rad])`` goes to ``transforms[0]`` (translation z = 0, rotation
-    about z), ``xd = (v_x [m/s], v_y [m/s], w_z [rad/s])`` to ``velocities[0]`` and
-    ``xdd = (a_x [m/s^2], a_y [m/s^2], alpha_z [rad/s^2])`` to ``accelerations[0]``.
-    ``time_from_start`` is 0: the point is the desired state at ``stamp_ns`` [ns].
-
-    Without ``impedance``, ``joint_names = ["platform"]`` and the point has one transform,
-    velocity and acceleration. With ``impedance = (mode, stiffness, damping_ratio)`` (``mode``
-    an int in ``CONTROLLER_MODES``, ``stiffness = (k_x [N/m], k_y [N/m], k_r [N m/rad])``,
-    ``damping_ratio = (D_xi_x, D_xi_y, D_xi_r)`` [-], both finite, any sign),
-    ``joint_names = ["platform", "impedance"]`` and entry 1 carries the impedance as described
-    in the module docstring. ``msg`` is refilled in either shape; pass it by keyword.
-    """
-    px, py, yaw = _vector(x, 3, "x")
-    vx, vy, wz = _vector(xd, 3, "xd")
-    ax, ay, alpha = _vector(xdd, 3, "xdd")
-    if impedance is None:
-        names = _TRAJECTORY_JOINT_NAMES
-    else:
-        mode, (kx, ky, kr), (zx, zy, zr) = _impedance_values(impedance)
-        names = _SETPOINT_JOINT_NAMES
-    n = len(names)
-    if msg is None:
-        msg = MultiDOFJointTrajectory()
-    _write_header(msg.header, stamp_ns, FRAME_WORLD)
-    if msg.joint_names != names:
-        msg.joint_names = list(names)
-    points = msg.points
-    if len(points) == 1 and isinstance(points[0], MultiDOFJointTrajectoryPoint):
-        point = points[0]
-    else:
-        point = MultiDOFJointTrajectoryPoint()
-        msg.points = [point]
-    transforms = _items(point, "transforms", Transform, n)
-    velocities = _items(point, "velocities", Twist, n)
-    accelerations = _items(point, "accelerations", Twist, n)
-    transform = transforms[0]
-    _write_planar_pose(transform.translation, transform.rotation, px, py, yaw)
-    _write_planar_twist(velocities[0], vx, vy, wz)
-    _write_planar_twist(accelerations[0], ax, ay, alpha)
-    if impedance is not None:
-        transform = transforms[1]
-        _set_xyz(transform.translation, kx, ky, kr)
-        rotation = transform.rotation
-        rotation.x = 0.0
-        rotation.y = 0.0
-        rotation.z = 0.0
-        rotation.w = 1.0
-        velocity = velocities[1]
-        _set_xyz(velocity.linear, zx, zy, zr)
-        _set_xyz(velocity.angular, 0.0, 0.0, mode)
-        acceleration = accelerations[1]
-        _set_xyz(acceleration.linear, 0.0, 0.0, 0.0)
-        _set_xyz(acceleration.angular, 0.0, 0.0, 0.0)
-    time_from_start = point.time_from_start
-    time_from_start.sec = 0
-    time_from_start.nanosec = 0
-    return msg
+    return int(mode), k, zeta
 
 
 def setpoint_values(
     x: ArrayLike, xd: ArrayLike, xdd: ArrayLike, impedance: tuple[int, ArrayLike, ArrayLike]
-) -> tuple[float, ...]:
-    """The 38 numbers of ``trajectory_to_msg(stamp, x, xd, xdd, impedance)`` in message order.
+) -> tuple[int, list[float]]:
+    """``(mode, the 15 float64 of an ImpedanceSetpoint in message order)``, validated as in
+    ``setpoint_to_msg``: pose, twist, acceleration, stiffness, damping ratio."""
+    px = _vector(x, 3, "x")
+    vx = _vector(xd, 3, "xd")
+    ax = _vector(xdd, 3, "xdd")
+    mode, k, zeta = _impedance_values(impedance)
+    return mode, px + vx + ax + k + zeta
 
-    Validated as there: transforms[0], transforms[1], velocities[0], velocities[1],
-    accelerations[0], accelerations[1] (units and layout in the module docstring).
+
+def setpoint_to_msg(
+    stamp_ns: int,
+    x: ArrayLike,
+    xd: ArrayLike,
+    xdd: ArrayLike,
+    impedance: tuple[int, ArrayLike, ArrayLike],
+    msg: ImpedanceSetpoint | None = None,
+) -> ImpedanceSetpoint:
+    """Return the ``ImpedanceSetpoint`` of sample ``stamp_ns`` [ns] in ``FRAME_WORLD``.
+
+    ``x = (x [m], y [m], phi [rad])``, ``xd = (v_x [m/s], v_y [m/s], w_z [rad/s])``,
+    ``xdd = (a_x [m/s^2], a_y [m/s^2], alpha_z [rad/s^2])``; ``impedance = (mode, stiffness,
+    damping_ratio)`` with ``mode`` an int in ``CONTROLLER_MODES``, ``stiffness = (k_x [N/m],
+    k_y [N/m], k_r [N m/rad])`` and ``damping_ratio = (D_xi_x, D_xi_y, D_xi_r)`` [-], both
+    finite, any sign (which values it accepts is the controller's decision).
     """
-    px, py, yaw = _vector(x, 3, "x")
-    vx, vy, wz = _vector(xd, 3, "xd")
-    ax, ay, alpha = _vector(xdd, 3, "xdd")
-    mode, (kx, ky, kr), (zx, zy, zr) = _impedance_values(impedance)
-    return (
-        *planar_pose_values(px, py, yaw),
-        *(kx, ky, kr, 0.0, 0.0, 0.0, 1.0),
-        *planar_twist_values(vx, vy, wz),
-        *(zx, zy, zr, 0.0, 0.0, mode),
-        *planar_twist_values(ax, ay, alpha),
-        *(0.0,) * 6,
-    )
+    mode, v = setpoint_values(x, xd, xdd, impedance)
+    if msg is None:
+        msg = ImpedanceSetpoint()
+    _write_header(msg.header, stamp_ns, FRAME_WORLD)
+    msg.pose, msg.twist, msg.acceleration = v[0:3], v[3:6], v[6:9]
+    msg.mode = mode
+    msg.stiffness, msg.damping_ratio = v[9:12], v[12:15]
+    return msg
 
 
-def _labelled_xyz(v: Vector3, field: str, labels: Sequence[str]) -> tuple[float, float, float]:
+def _fixed3(value, field: str, labels: Sequence[str] | None = None) -> Vec:
+    """A float64[3] field of a message (or a wire view) as a new finite (3,) array."""
     try:
-        return _xyz(v, field)
-    except MessageError as err:
-        axis = err.field.rpartition(".")[2]
-        if axis not in _XYZ:
-            raise
-        raise MessageError(err.field, f"{err.problem} ({labels[_XYZ.index(axis)]})") from None
-
-
-def _require_zero(values: tuple[float, ...], names: tuple[str, ...], field: str) -> None:
-    for name, value in zip(names, values, strict=True):
-        if value != 0.0:
-            raise MessageError(f"{field}.{name}", f"{value} is not 0 in the impedance entry")
-
-
-def _read_impedance(transform: Transform, velocity: Twist, acceleration: Twist) -> Impedance:
-    k = _labelled_xyz(
-        transform.translation, "points[0].transforms[1].translation", _STIFFNESS_LABELS
-    )
-    field = "points[0].transforms[1].rotation"
-    rotation = _xyzw(transform.rotation, field)
-    if rotation != (0.0, 0.0, 0.0, 1.0):
-        raise MessageError(field, f"expected the identity (0, 0, 0, 1), got {rotation}")
-    zeta = _labelled_xyz(velocity.linear, "points[0].velocities[1].linear", _DAMPING_LABELS)
-    field = "points[0].velocities[1].angular"
-    wx, wy, wire_mode = _labelled_xyz(velocity.angular, field, _MODE_LABELS)
-    _require_zero((wx, wy), ("x", "y"), field)
-    mode = _MODE_OF_WIRE.get(wire_mode)
-    if mode is None:
-        raise MessageError(f"{field}.z", f"{wire_mode} is not a controller mode ({_MODES_TEXT})")
-    field = "points[0].accelerations[1]"
-    _require_zero(_xyz(acceleration.linear, f"{field}.linear"), _XYZ, f"{field}.linear")
-    _require_zero(_xyz(acceleration.angular, f"{field}.angular"), _XYZ, f"{field}.angular")
-    return mode, np.array(k), np.array(zeta)
+        arr = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise MessageError(field, f"not convertible to float64 ({exc})") from None
+    if arr.shape != (3,):
+        raise MessageError(field, f"expected 3 values, got shape {arr.shape}")
+    if not np.isfinite(arr).all():
+        raise _non_finite(arr.tolist(), field, labels)
+    return arr
 
 
 def setpoint_from_msg(
-    msg: MultiDOFJointTrajectory, frame_id: str | None = None
-) -> tuple[int, Vec, Vec, Vec, Impedance | None]:
-    """Return ``(stamp_ns, x, xd, xdd, impedance)`` of a desired-trajectory message.
+    msg: ImpedanceSetpoint, frame_id: str | None = None
+) -> tuple[int, Vec, Vec, Vec, Impedance]:
+    """Return ``(stamp_ns, x, xd, xdd, (mode, stiffness, damping_ratio))`` of a set-point.
 
-    ``impedance`` is ``(mode, stiffness (3,), damping_ratio (3,))`` (``mode`` an int in
-    ``CONTROLLER_MODES``) or None for the one-joint message; the rest as in
-    ``trajectory_from_msg``. Validates the whole message in one pass:
-    ``joint_names`` must be ``["platform"]`` or ``["platform", "impedance"]``, exactly one point
-    with one transform, velocity and acceleration per joint name, ``time_from_start`` 0, finite
-    and planar platform values, and an impedance entry laid out as in the module docstring (mode
-    exactly one of the integer wire values, identity rotation, zero accelerations). If
-    ``frame_id`` is given, ``header.frame_id`` must equal it.
+    Units as in ``setpoint_to_msg``; arrays (3,) float64, ``mode`` an int in
+    ``CONTROLLER_MODES``. Rejects a non-finite value and an unknown mode. If ``frame_id`` is
+    given, ``header.frame_id`` must equal it.
     """
-    names = list(msg.joint_names)
-    if names == _TRAJECTORY_JOINT_NAMES:
-        n = 1
-    elif names == _SETPOINT_JOINT_NAMES:
-        n = 2
-    else:
-        raise MessageError(
-            "joint_names",
-            f"expected {_TRAJECTORY_JOINT_NAMES} or {_SETPOINT_JOINT_NAMES}, got {names}",
-        )
     stamp_ns = _read_stamp(msg, frame_id)
-    point = _only(msg.points, "points", "point")
-    transforms = point.transforms
-    velocities = point.velocities
-    accelerations = point.accelerations
-    _per_joint(transforms, n, "points[0].transforms")
-    _per_joint(velocities, n, "points[0].velocities")
-    _per_joint(accelerations, n, "points[0].accelerations")
-    t = point.time_from_start
-    if t.sec != 0 or t.nanosec != 0:
-        raise MessageError(
-            "points[0].time_from_start",
-            f"must be 0 (the point is the state at header.stamp), got {t.sec} s {t.nanosec} ns",
-        )
-    transform = transforms[0]
-    x = _read_planar_pose(
-        transform.translation,
-        transform.rotation,
-        "points[0].transforms[0].translation",
-        "points[0].transforms[0].rotation",
+    x = _fixed3(msg.pose, "pose")
+    xd = _fixed3(msg.twist, "twist")
+    xdd = _fixed3(msg.acceleration, "acceleration")
+    mode = msg.mode
+    if mode not in CONTROLLER_MODES:
+        raise MessageError("mode", f"{mode} is not a controller mode ({_MODES_TEXT})")
+    k = _fixed3(msg.stiffness, "stiffness", _STIFFNESS_LABELS)
+    zeta = _fixed3(msg.damping_ratio, "damping_ratio", _DAMPING_LABELS)
+    return stamp_ns, x, xd, xdd, (int(mode), k, zeta)
+
+
+# ------------------------------------------------------------------ classification
+def _probabilities(p_clamping, p_chain, field: str) -> list[float]:
+    try:
+        p = [float(p_clamping), *(float(v) for v in p_chain)]
+    except (TypeError, ValueError) as exc:
+        raise MessageError(field, f"not numbers ({exc})") from None
+    if len(p) != 4 or not all(isfinite(v) and 0.0 <= v <= 1.0 for v in p):
+        raise MessageError(field, f"probabilities must be 4 numbers in [0, 1], got {p}")
+    return p
+
+
+def classification_values(
+    p_clamping: float,
+    p_chain: ArrayLike,
+    d: ArrayLike,
+    d_base: ArrayLike,
+    d_elbow: ArrayLike,
+) -> list[float]:
+    """The 13 float64 of a ``Classification`` in message order, validated: probabilities in
+    [0, 1], distances [m] finite and >= 0."""
+    p = _probabilities(p_clamping, p_chain, "p")
+    dist = _vector(d, 3, "d") + _vector(d_base, 3, "d_base") + _vector(d_elbow, 3, "d_elbow")
+    if min(dist) < 0.0:
+        raise MessageError("d", f"distances must be >= 0, got {dist}")
+    return p + dist
+
+
+def classification_to_msg(
+    stamp_ns: int,
+    clamping: bool,
+    p_clamping: float,
+    chain: int,
+    p_chain: ArrayLike,
+    d: ArrayLike = (0.0, 0.0, 0.0),
+    d_base: ArrayLike = (0.0, 0.0, 0.0),
+    d_elbow: ArrayLike = (0.0, 0.0, 0.0),
+    msg: Classification | None = None,
+) -> Classification:
+    """The ``Classification`` of sample ``stamp_ns`` [ns] (frame ``FRAME_WORLD``).
+
+    ``chain`` is FNN 2's most probable chain, 0-based (0..2) here; the message carries it as
+    1..3 for a clamping and ``CHAIN_NONE`` for a collision. ``d``, ``d_base``, ``d_elbow`` [m]:
+    distances of the line of action to the coupling, base and elbow joints of each chain.
+    """
+    values = classification_values(p_clamping, p_chain, d, d_base, d_elbow)
+    if isinstance(chain, bool) or not isinstance(chain, Integral) or chain not in (0, 1, 2):
+        raise MessageError("chain", f"chain must be 0, 1 or 2, got {chain!r}")
+    if msg is None:
+        msg = Classification()
+    _write_header(msg.header, stamp_ns, FRAME_WORLD)
+    clamping = bool(clamping)
+    msg.contact = Classification.CLAMPING if clamping else Classification.COLLISION
+    msg.chain = int(chain) + 1 if clamping else Classification.CHAIN_NONE
+    msg.p_clamping = values[0]
+    msg.p_chain, msg.d, msg.d_base, msg.d_elbow = (
+        values[1:4],
+        values[4:7],
+        values[7:10],
+        values[10:13],
     )
-    xd = _read_planar_twist(velocities[0], "points[0].velocities[0]")
-    xdd = _read_planar_twist(accelerations[0], "points[0].accelerations[0]")
-    if n == 1:
-        return stamp_ns, x, xd, xdd, None
-    return stamp_ns, x, xd, xdd, _read_impedance(transforms[1], velocities[1], accelerations[1])
+    return msg
 
 
-def trajectory_from_msg(
-    msg: MultiDOFJointTrajectory, frame_id: str | None = None
-) -> tuple[int, Vec, Vec, Vec]:
-    """Return ``(stamp_ns, x, xd, xdd)`` of a one-point platform trajectory.
+def classification_from_msg(
+    msg: Classification,
+) -> tuple[int, bool, float, int, tuple[float, float, float]]:
+    """``(stamp_ns, clamping, p_clamping, chain 0-2, p_chain)`` of a classification.
 
-    Units as in ``trajectory_to_msg``; yaw in [-pi, pi]. Accepts both shapes and validates the
-    whole message, the impedance entry included, exactly as ``setpoint_from_msg`` does (see
-    there for the requirements); the impedance is discarded.
+    ``chain`` is the clamped chain, or for a collision FNN 2's most probable chain (the
+    argmax of ``p_chain``, as the classifier computes it). Rejects an unknown ``contact``, a
+    chain that does not fit it and probabilities outside [0, 1].
     """
-    return setpoint_from_msg(msg, frame_id)[:4]
+    stamp_ns = _read_stamp(msg)
+    p = _probabilities(msg.p_clamping, msg.p_chain, "p")
+    contact, chain = msg.contact, msg.chain
+    if contact == Classification.CLAMPING:
+        if chain not in (1, 2, 3):
+            raise MessageError("chain", f"a clamping needs chain 1..3, got {chain}")
+        index = int(chain) - 1
+    elif contact == Classification.COLLISION:
+        if chain != Classification.CHAIN_NONE:
+            raise MessageError(
+                "chain", f"a collision has chain {Classification.CHAIN_NONE}, got {chain}"
+            )
+        index = int(np.argmax(p[1:]))
+    else:
+        raise MessageError("contact", f"{contact} is neither COLLISION (0) nor CLAMPING (1)")
+    return stamp_ns, contact == Classification.CLAMPING, p[0], index, (p[1], p[2], p[3])
 
 
-def impedance_from_msg(msg: MultiDOFJointTrajectory) -> Impedance | None:
-    """Return the impedance command ``(mode, stiffness (3,), damping_ratio (3,))`` or None.
+def distances_from_msg(msg: Classification) -> tuple[Vec, Vec, Vec]:
+    """``(d, d_base, d_elbow)`` [m], each (3,): the line of action's distances per chain."""
+    return _fixed3(msg.d, "d"), _fixed3(msg.d_base, "d_base"), _fixed3(msg.d_elbow, "d_elbow")
 
-    None for the one-joint message (``joint_names = ["platform"]``). ``mode`` is an int in
-    ``CONTROLLER_MODES``, ``stiffness = (k_x [N/m], k_y [N/m], k_r [N m/rad])``,
-    ``damping_ratio = (D_xi_x, D_xi_y, D_xi_r)`` [-]. Validates the whole message as
-    ``setpoint_from_msg`` does.
+
+# ------------------------------------------------------------------ planner events
+EVENT_KINDS: dict[str, int] = {
+    kind: getattr(PlannerEvent, kind.upper())
+    for kind in (
+        "detection",
+        "reaction_start",
+        "opening_added",
+        "opening_ineffective",
+        "escalation",
+        "zero_g",
+        "released",
+        "resumed",
+        "degraded",
+        "hold_moved",
+    )
+}
+"""The planner's event kinds (``prr_reaction.planner.Event.kind``) -> ``PlannerEvent.kind``."""
+_KIND_NAMES = {value: kind for kind, value in EVENT_KINDS.items()}
+
+
+class EventData(NamedTuple):
+    """A planner event as read from a ``PlannerEvent``; chain 0-based, None where unset."""
+
+    stamp_ns: int
+    kind: str
+    detail: str = ""
+    target: Vec | None = None
+    wrench: Vec | None = None
+    ratio: float = 0.0
+    chain: int | None = None
+    opening: float = 0.0
+    step: int = 0
+    waypoints: int = 0
+
+
+def event_to_msg(
+    stamp_ns: int,
+    kind: str,
+    detail: str = "",
+    *,
+    target: ArrayLike | None = None,
+    wrench: ArrayLike | None = None,
+    ratio: float = 0.0,
+    chain: int | None = None,
+    opening: float = 0.0,
+    step: int = 0,
+    waypoints: int = 0,
+) -> PlannerEvent:
+    """The ``PlannerEvent`` of sample ``stamp_ns`` [ns].
+
+    ``kind`` one of ``EVENT_KINDS``; ``target = (x [m], y [m], phi [rad])`` in world;
+    ``wrench = (f_x [N], f_y [N], m_z [N m])`` in platform_aligned with its detection
+    ``ratio`` [-]; ``chain`` 0-based (0..2) or None; ``opening`` [rad]; ``step`` and
+    ``waypoints`` counts.
     """
-    return setpoint_from_msg(msg)[4]
+    if kind not in EVENT_KINDS:
+        raise MessageError("kind", f"unknown planner event {kind!r} (known: {list(EVENT_KINDS)})")
+    if chain is not None and chain not in (0, 1, 2):
+        raise MessageError("chain", f"chain must be 0, 1, 2 or None, got {chain!r}")
+    msg = PlannerEvent()
+    _write_header(msg.header, stamp_ns, FRAME_WORLD)
+    msg.kind = EVENT_KINDS[kind]
+    msg.detail = str(detail)
+    if target is not None:
+        msg.has_target, msg.target = True, _vector(target, 3, "target")
+    if wrench is not None:
+        msg.has_wrench, msg.wrench = True, _vector(wrench, 3, "wrench")
+    msg.ratio, msg.opening = _vector((ratio, opening), 2, "ratio, opening")
+    msg.chain = 0 if chain is None else int(chain) + 1
+    msg.step, msg.waypoints = int(step), int(waypoints)
+    return msg
+
+
+def event_from_msg(msg: PlannerEvent) -> EventData:
+    """The ``EventData`` of a planner event; MessageError for an unknown kind or chain."""
+    stamp_ns = _read_stamp(msg)
+    kind = _KIND_NAMES.get(msg.kind)
+    if kind is None:
+        raise MessageError("kind", f"{msg.kind} is not a planner event kind")
+    if msg.chain not in (0, 1, 2, 3):
+        raise MessageError("chain", f"{msg.chain} is not 0 (none) or 1..3")
+    return EventData(
+        stamp_ns,
+        kind,
+        msg.detail,
+        _fixed3(msg.target, "target") if msg.has_target else None,
+        _fixed3(msg.wrench, "wrench") if msg.has_wrench else None,
+        float(msg.ratio),
+        int(msg.chain) - 1 if msg.chain else None,
+        float(msg.opening),
+        int(msg.step),
+        int(msg.waypoints),
+    )
+
+
+# ------------------------------------------------------------------ contact metrics
+METRIC_TIMES = ("start", "detection", "reaction_start", "end", "peak_time")
+"""The times [s] of a ``ContactMetrics``; None (NaN on the wire) where it did not happen."""
+
+
+def _time_or_nan(value, field: str) -> float:
+    if value is None:
+        return math.nan
+    try:
+        t = float(value)
+    except (TypeError, ValueError) as exc:
+        raise MessageError(field, f"not a number ({exc})") from None
+    if not isfinite(t):
+        raise MessageError(field, f"{t} is not finite (None for 'did not happen')")
+    return t
+
+
+def metrics_to_msg(
+    *,
+    index: int,
+    start: float,
+    end: float | None,
+    detection: float | None,
+    reaction_start: float | None,
+    peak_force: float,
+    peak_time: float,
+    body_region: str,
+    iso_transient_limit: float,
+    below_iso: bool,
+    **_derived,
+) -> ContactMetrics:
+    """The ``ContactMetrics`` of one contact from ``prr_sim.fts.ContactMetrics.as_dict()``
+    (further derived keys are ignored). Times [s], forces [N]; header stamp = ``start``,
+    frame ``FRAME_FTS``; ``released`` is ``end is not None``."""
+    times = {
+        k: _time_or_nan(v, k)
+        for k, v in zip(
+            METRIC_TIMES, (start, detection, reaction_start, end, peak_time), strict=True
+        )
+    }
+    if math.isnan(times["start"]):
+        raise MessageError("start", "a contact has a start")
+    msg = ContactMetrics()
+    _write_header(msg.header, round(times["start"] * 1e9), FRAME_FTS)
+    msg.index = int(index)
+    for k, v in times.items():
+        setattr(msg, k, v)
+    msg.peak_force = _time_or_nan(peak_force, "peak_force")
+    msg.body_region = str(body_region)
+    msg.iso_transient_limit = float(iso_transient_limit)
+    msg.below_iso = bool(below_iso)
+    msg.released = end is not None
+    return msg
+
+
+def metrics_from_msg(msg: ContactMetrics) -> dict:
+    """The fields of a ``ContactMetrics`` as a dict (``as_dict`` keys of
+    ``prr_sim.fts.ContactMetrics`` plus ``released``); NaN times become None."""
+    out: dict = {"index": int(msg.index)}
+    for k in METRIC_TIMES:
+        v = float(getattr(msg, k))
+        out[k] = None if math.isnan(v) else v
+    if out["start"] is None or out["peak_time"] is None:
+        raise MessageError("start", "a contact has a start and a peak time")
+    out.update(
+        peak_force=float(msg.peak_force),
+        body_region=msg.body_region,
+        iso_transient_limit=float(msg.iso_transient_limit),
+        below_iso=bool(msg.below_iso),
+        released=bool(msg.released),
+    )
+    return out

@@ -16,18 +16,13 @@ Frames (REP 103, right-handed, the robot plane is the world x-y plane, z up):
 - ``FRAME_FTS``: the force-torque sensor of the contact partner, axes parallel to world, origin
   at the sensor.
 
-The desired trajectory names its entries by ``PLATFORM_JOINT_NAME`` (the platform's desired
-pose, twist and acceleration) and ``IMPEDANCE_JOINT_NAME`` (the impedance controller's command
-for the same sample). ``MODE_*`` are the controller modes as sent on the wire;
-``CONTROLLER_MODES`` lists all of them.
+``MODE_*`` are the controller modes as sent on the wire (the ``MODE_*`` constants of
+``prr_msgs/ImpedanceSetpoint``); ``CONTROLLER_MODES`` lists all of them.
 """
 
 ACTIVE_JOINT_NAMES: tuple[str, str, str] = ("chain1_active", "chain2_active", "chain3_active")
 ELBOW_JOINT_NAMES: tuple[str, str, str] = ("chain1_elbow", "chain2_elbow", "chain3_elbow")
 JOINT_NAMES: tuple[str, ...] = ACTIVE_JOINT_NAMES + ELBOW_JOINT_NAMES
-
-PLATFORM_JOINT_NAME: str = "platform"
-IMPEDANCE_JOINT_NAME: str = "impedance"
 
 MODE_NORMAL: int = 0
 """Normal impedance control with the nominal stiffness."""

@@ -19,25 +19,26 @@ Stamps are simulated time; all quantities are SI (m, rad, s, N, N m).
   detection residual F^_fast (faster and noisier than ``EST_EXTERNAL_WRENCH``).
 - ``EST_DETECTION_JOINT_TORQUE`` (sensor_msgs/JointState): name = ``ACTIVE_JOINT_NAMES``,
   effort [N m] only: the detection residual at the active joints, tau^_fast.
-- ``DESIRED_TRAJECTORY`` (trajectory_msgs/MultiDOFJointTrajectory, world): one point holding
-  the desired platform pose, twist and acceleration at the header stamp, and a second joint
-  ``impedance`` with the controller mode, stiffness and damping ratio (see ``convert``).
-- ``CLASSIFICATION`` (diagnostic_msgs/DiagnosticArray): collision/clamping and chain with
-  scores for the sample of the header stamp (see ``status``).
-- ``PLANNER_EVENTS`` (diagnostic_msgs/DiagnosticArray): detection, reaction start, zero-g,
-  release, resume, stamped with the sample whose estimate triggered them.
+- ``DESIRED_TRAJECTORY`` (prr_msgs/ImpedanceSetpoint, world): the desired platform pose,
+  twist and acceleration at the header stamp with the controller mode, stiffness and damping
+  ratio (see ``convert.setpoint_to_msg``).
+- ``CLASSIFICATION`` (prr_msgs/Classification): collision or clamping, the clamped chain, the
+  networks' probabilities and the line of action's distances d_i for the sample of the header
+  stamp.
+- ``PLANNER_EVENTS`` (prr_msgs/PlannerEvent): detection, reaction start, opening, escalation,
+  zero-g, release, resume, degraded, hold moved, with their target pose, wrench and counts,
+  stamped with the sample whose estimate triggered them.
 - ``RESUME_SERVICE`` (std_srvs/Trigger): continue the task after a reaction.
-- ``CONTACT_METRICS`` (diagnostic_msgs/DiagnosticArray): one message per contact from the
-  FTS evaluator (start, detection, reaction start, end, peak force, ISO limit).
+- ``CONTACT_METRICS`` (prr_msgs/ContactMetrics): one message per contact from the FTS
+  evaluator (start, detection, reaction start, end, peak force and time, ISO limit, released).
 """
 
-from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-from trajectory_msgs.msg import MultiDOFJointTrajectory
 
+from prr_msgs.msg import Classification, ContactMetrics, ImpedanceSetpoint, PlannerEvent
 from prr_msgs_py.qos import CLOCK_QOS, COMMAND_QOS, EVENT_QOS, STATE_QOS
 
 CLOCK = "/clock"
@@ -69,10 +70,10 @@ TOPIC_TYPES: dict[str, type] = {
     EST_EXTERNAL_WRENCH: WrenchStamped,
     EST_DETECTION_WRENCH: WrenchStamped,
     EST_DETECTION_JOINT_TORQUE: JointState,
-    DESIRED_TRAJECTORY: MultiDOFJointTrajectory,
-    CLASSIFICATION: DiagnosticArray,
-    PLANNER_EVENTS: DiagnosticArray,
-    CONTACT_METRICS: DiagnosticArray,
+    DESIRED_TRAJECTORY: ImpedanceSetpoint,
+    CLASSIFICATION: Classification,
+    PLANNER_EVENTS: PlannerEvent,
+    CONTACT_METRICS: ContactMetrics,
 }
 
 TOPIC_QOS: dict[str, QoSProfile] = {

@@ -14,7 +14,9 @@ from a message that ``convert`` built, with every float64 located:
   encapsulation), and returns a light object with the message's attributes; the ``convert``
   functions read it as they read a message, so validation and errors are the same code.
 
-Anything else (another layout, a 1-joint set-point, a differently padded writer) falls back to
+A message type whose layouts differ in a few integer fields (the set-point's mode, the
+classification's class and chain) has one layout per value (:class:`Variants`). Anything
+else (another layout, a differently padded writer) falls back to
 ``rclpy.serialization.deserialize_message`` and the same ``convert`` function: the fast path
 changes speed, never a result. ``test/prr_msgs_py/test_wire.py`` holds encode to
 ``serialize_message`` byte for byte and decode to ``convert``.
@@ -31,7 +33,7 @@ from numpy.typing import ArrayLike
 from rclpy.serialization import deserialize_message, serialize_message
 
 from prr_msgs_py import convert, topics
-from prr_msgs_py.names import FRAME_PLATFORM_ALIGNED, FRAME_WORLD
+from prr_msgs_py.names import CONTROLLER_MODES, FRAME_PLATFORM_ALIGNED, FRAME_WORLD
 from prr_msgs_py.stamps import split_ns
 
 _STAMP = struct.Struct("<iI")
@@ -290,6 +292,53 @@ class Layout:
         return self.view_root
 
 
+class Variants:
+    """The layouts of one message type that differ in a few integer fields (an enumerated
+    mode, a class): one :class:`Layout` per key, ``message`` as :meth:`Layout.message`."""
+
+    def __init__(self, layouts: dict) -> None:
+        self.layouts = layouts
+        self._order = list(layouts.values())
+        self.msg_type = self._order[0].msg_type
+        if len({layout.size for layout in self._order}) != 1:
+            raise ValueError(f"the variants of {self.msg_type.__name__} differ in size")
+
+    def __getitem__(self, key) -> Layout:
+        return self.layouts[key]
+
+    @property
+    def fast(self) -> int:
+        return sum(layout.fast for layout in self._order)
+
+    @property
+    def slow(self) -> int:
+        return self._order[0].slow
+
+    @property
+    def size(self) -> int:
+        """The serialized size, the same in every variant."""
+        return self._order[0].size
+
+    def view(self, data: bytes) -> SimpleNamespace | None:
+        """The view of the variant ``data`` has, or None (as :meth:`Layout.view`)."""
+        for layout in self._order:
+            view = layout.view(data)
+            if view is not None:
+                return view
+        return None
+
+    def message(self, data):
+        """The message in ``data``: the view of the layout it has, else rclpy's message."""
+        if not isinstance(data, bytes):
+            return data
+        for layout in self._order:
+            view = layout.view(data)
+            if view is not None:
+                layout.fast += 1
+                return view
+        return self._order[0].message(data)  # no layout matches: rclpy, counted as slow
+
+
 _Z3 = np.zeros(3)
 _Z6 = np.zeros(6)
 
@@ -299,7 +348,22 @@ POSE = Layout(convert.pose_to_msg(0, _Z3))
 TWIST = Layout(convert.twist_to_msg(0, _Z3))
 WRENCH = Layout(convert.wrench_to_msg(0, _Z3))
 WRENCH6 = Layout(convert.wrench6_to_msg(0, _Z6))
-SETPOINT = Layout(convert.trajectory_to_msg(0, _Z3, _Z3, _Z3, (0, _Z3, _Z3)))
+SETPOINT = Variants(
+    {
+        mode: Layout(convert.setpoint_to_msg(0, _Z3, _Z3, _Z3, (mode, _Z3, _Z3)))
+        for mode in CONTROLLER_MODES
+    }
+)
+"""``prr_msgs/ImpedanceSetpoint`` by controller mode."""
+CLASSIFICATION = Variants(
+    {
+        (clamping, chain): Layout(
+            convert.classification_to_msg(0, clamping, 0.0, chain, _Z3, _Z3, _Z3, _Z3)
+        )
+        for clamping, chain in ((False, 0), (True, 0), (True, 1), (True, 2))
+    }
+)
+"""``prr_msgs/Classification`` by (clamping, chain 0-2); a collision's chain is not sent."""
 
 
 def joint_state_to_raw(stamp_ns: int, q: ArrayLike, qd: ArrayLike, tau: ArrayLike) -> bytes:
@@ -342,8 +406,27 @@ def wrench6_to_raw(stamp_ns: int, w: ArrayLike) -> bytes:
 
 
 def setpoint_to_raw(stamp_ns: int, x: ArrayLike, xd: ArrayLike, xdd: ArrayLike, impedance) -> bytes:
-    """``convert.trajectory_to_msg`` with an impedance entry, serialized (units there)."""
-    return SETPOINT.encode(stamp_ns, convert.setpoint_values(x, xd, xdd, impedance))
+    """``convert.setpoint_to_msg`` serialized (units there)."""
+    mode, values = convert.setpoint_values(x, xd, xdd, impedance)
+    return SETPOINT[mode].encode(stamp_ns, values)
+
+
+def classification_to_raw(
+    stamp_ns: int,
+    clamping: bool,
+    p_clamping: float,
+    chain: int,
+    p_chain: ArrayLike,
+    d: ArrayLike,
+    d_base: ArrayLike,
+    d_elbow: ArrayLike,
+) -> bytes:
+    """``convert.classification_to_msg`` serialized (arguments there; ``chain`` 0-2)."""
+    values = convert.classification_values(p_clamping, p_chain, d, d_base, d_elbow)
+    if isinstance(chain, bool) or chain not in (0, 1, 2):
+        raise convert.MessageError("chain", f"chain must be 0, 1 or 2, got {chain!r}")
+    key = (True, int(chain)) if clamping else (False, 0)
+    return CLASSIFICATION[key].encode(stamp_ns, values)
 
 
 def reader(layout: Layout, from_msg, **kwargs):

@@ -1,8 +1,8 @@
 """ROS node ``clamping_classifier``: collision or clamping, and the clamping chain.
 
 For the observer's estimate of sample k (pose and F^_ext, both stamped k) it publishes
-the classification of sample k on ``CLASSIFICATION`` (DiagnosticArray, see
-prr_msgs_py.status) with the networks' scores. The planner uses it one sample later.
+the classification of sample k on ``CLASSIFICATION`` (prr_msgs/Classification) with the
+networks' probabilities and the line of action's distances to the joints. The planner uses it one sample later.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from rclpy.node import Node
 
 from prr_model.kinematics import Kinematics
 from prr_model.params import load_params
-from prr_msgs_py import status, topics, wire
+from prr_msgs_py import topics, wire
 from prr_msgs_py.gate import Admit
 from prr_msgs_py.node_tools import (
     FaultCounter,
@@ -31,6 +31,7 @@ from prr_msgs_py.node_tools import (
 )
 
 from .classifier import MODEL_DIR, ContactClassifier
+from .features import FastFeatures
 
 
 class ClassifierNode(Node):
@@ -65,7 +66,8 @@ class ClassifierNode(Node):
                 raw=True,
                 guard=source_guard(self, topic, "expected_estimate_publisher", "momentum_observer"),
             )
-        self._msg = topics.TOPIC_TYPES[topics.CLASSIFICATION]()
+        self._last: bytes | None = None
+        self._distances = FastFeatures(self.classifier.kin)
         self.watch = input_watch(
             self, "the observer's estimates", "no classification until they are back"
         )
@@ -86,18 +88,23 @@ class ClassifierNode(Node):
         x, F = got["pose"], got["wrench"]
         verdict = self.gate.admit(stamp, "estimate")
         if verdict is Admit.RESENT:  # re-sent sample: answer again
-            self.pub.publish(self._msg)
+            if self._last is not None:
+                self.pub.publish(self._last)
             return
         if verdict is not Admit.NEW:
             return
         try:
             c = self.classifier.classify(stamp, F, x)
+            row = self._distances.row(F, x)  # F^_ext, d, d_A, d_B as the classifier has them
+            raw = wire.classification_to_raw(
+                stamp, c.clamping, c.p_clamping, c.chain, c.p_chain, row[3:6], row[6:9], row[9:12]
+            )
         except ValueError as exc:
             self.faults("rejected estimate: cannot classify", str(exc))
             return
         self.gate.accept(stamp)
-        status.classification_to_msg(stamp, c.clamping, c.p_clamping, c.chain, c.p_chain, self._msg)
-        self.pub.publish(self._msg)
+        self._last = raw
+        self.pub.publish(raw)
 
 
 def main(args=None) -> int:

@@ -228,8 +228,23 @@ class Event:
 
     sample: int
     kind: str  # detection, reaction_start, opening_added, opening_ineffective, escalation,
-    # zero_g, released, resumed, degraded
+    # zero_g, released, resumed, degraded, hold_moved
     detail: str = ""
+    target: tuple[float, float, float] | None = None
+    """The planned target pose (m, m, rad) in world: reaction_start, opening_added,
+    escalation, hold_moved."""
+    wrench: tuple[float, float, float] | None = None
+    """detection: F^_ext (N, N, N m) in platform_aligned."""
+    ratio: float = 0.0
+    """detection: the detection residual over its threshold (-)."""
+    chain: int | None = None
+    """The chain (0-2) of a structure opening."""
+    opening: float = 0.0
+    """opening_ineffective: the elbow opening (rad) the rotation would give."""
+    step: int = 0
+    """escalation: its step (1, 2, ...)."""
+    waypoints: int = 0
+    """resumed: the task's waypoints left."""
 
 
 class ReactivePlanner:
@@ -392,14 +407,27 @@ class ReactivePlanner:
             target[:2] = self._onset[:2]
             self._plan(k, self._hold.x, target, np.zeros(3), np.zeros(3))
             self.events.append(
-                Event(k, "hold_moved", f"quiet, but held inside the onset: to {_fmt(target)}")
+                Event(
+                    k,
+                    "hold_moved",
+                    f"quiet, but held inside the onset: to {_fmt(target)}",
+                    target=_tuple(target),
+                )
             )
         sp = self._setpoint(nxt, F, x, det)
         self.last = sp
         return sp
 
     def _new_contact(self, k: int, F: np.ndarray, det: Detection) -> None:
-        self.events.append(Event(k, "detection", f"{_fmt(F)} ratio {det.ratio:.3g}"))
+        self.events.append(
+            Event(
+                k,
+                "detection",
+                f"{_fmt(F)} ratio {det.ratio:.3g}",
+                wrench=_tuple(F),
+                ratio=float(det.ratio),
+            )
+        )
         if self.phase == Phase.WAIT_RESUME:  # held outside the last contact: the onset
             self._onset = self._hold.x.copy()
         else:
@@ -438,6 +466,8 @@ class ReactivePlanner:
                         f"chain {chain + 1}: dq_p/dx_r = {grad:.3g}, opening "
                         f"{math.degrees(opening):.2g} deg < {math.degrees(cfg.min_opening):.2g} "
                         "deg: retraction instead",
+                        chain=chain,
+                        opening=float(opening),
                     )
                 )
             return None
@@ -479,7 +509,15 @@ class ReactivePlanner:
         what = ("retraction" if retract else "") + (
             f"+opening of chain {chain + 1}" if chain is not None else ""
         )
-        self.events.append(Event(k, "reaction_start", f"{what} to {_fmt(self._segment.x1)}"))
+        self.events.append(
+            Event(
+                k,
+                "reaction_start",
+                f"{what} to {_fmt(self._segment.x1)}",
+                target=_tuple(self._segment.x1),
+                chain=chain,
+            )
+        )
 
     def _inside(self, x: np.ndarray, target: np.ndarray) -> np.ndarray:
         """The target, or the farthest pose towards it from x that is in the workspace."""
@@ -529,6 +567,8 @@ class ReactivePlanner:
                         k,
                         "opening_added",
                         f"opening of chain {cls.chain + 1} to {_fmt(self._segment.x1)}",
+                        target=_tuple(self._segment.x1),
+                        chain=cls.chain,
                     )
                 )
                 return
@@ -547,6 +587,7 @@ class ReactivePlanner:
         target = x.copy()
         target[:2] = x[:2] + cfg.d_react * n
         what = "retraction"
+        opened = None
         chain = (
             self._opened
             if self._opened is not None
@@ -557,6 +598,7 @@ class ReactivePlanner:
             if rotation is not None:
                 target[2] = rotation
                 what = f"retraction+opening of chain {chain + 1}"
+                opened = chain
         self._plan(k, x, target, np.zeros(3), np.zeros(3))
         self._mark_step(k, F)
         self.events.append(
@@ -564,6 +606,9 @@ class ReactivePlanner:
                 k,
                 "escalation",
                 f"{self._steps}: contact persists, {what} to {_fmt(self._segment.x1)}",
+                target=_tuple(self._segment.x1),
+                chain=opened,
+                step=self._steps,
             )
         )
 
@@ -619,7 +664,14 @@ class ReactivePlanner:
             self.phase = Phase.TASK
             self._segment = None
             self._history = [self._hold.x.copy()]
-            self.events.append(Event(nxt - 1, "resumed", f"{len(remaining)} waypoints left"))
+            self.events.append(
+                Event(
+                    nxt - 1,
+                    "resumed",
+                    f"{len(remaining)} waypoints left",
+                    waypoints=len(remaining),
+                )
+            )
             return self._task_setpoint(nxt)
         h = self._hold
         return Setpoint(nxt, h.x.copy(), np.zeros(3), np.zeros(3), h.impedance)
@@ -634,6 +686,10 @@ class ReactivePlanner:
         xs = sp.x.copy()
         xs[:2] = x[:2] + lead * (limit / n)
         return Setpoint(sp.stamp_sample, xs, sp.xd, sp.xdd, sp.impedance)
+
+
+def _tuple(v) -> tuple[float, ...]:
+    return tuple(float(a) for a in v)
 
 
 def _fmt(v) -> str:

@@ -35,7 +35,7 @@ from std_srvs.srv import Trigger
 from prr_control.impedance import NOMINAL_STIFFNESS
 from prr_model.kinematics import Kinematics
 from prr_model.params import load_params
-from prr_msgs_py import convert, status, topics, wire
+from prr_msgs_py import convert, topics, wire
 from prr_msgs_py.gate import Admit
 from prr_msgs_py.liveness import Liveliness
 from prr_msgs_py.node_tools import (
@@ -383,6 +383,7 @@ class PlannerNode(Node):
             self,
             topics.CLASSIFICATION,
             self.on_classification,
+            raw=True,
             liveliness=self.classifier_live,
             guard=source_guard(
                 self,
@@ -425,7 +426,9 @@ class PlannerNode(Node):
     def on_classification(self, msg) -> None:
         """Store a classification; plan a sample that was waiting for it."""
         try:
-            stamp, clamping, p, chain, p_chain = status.classification_from_msg(msg)
+            stamp, clamping, p, chain, p_chain = convert.classification_from_msg(
+                wire.CLASSIFICATION.message(msg)
+            )
         except convert.MessageError as exc:
             self.faults("rejected classification", str(exc))
             return
@@ -562,7 +565,20 @@ class PlannerNode(Node):
         for sp in self.sent:
             self.publish(sp)
         for ev in self.planner.events[self.n_events :]:
-            self.pub_events.publish(status.event_to_msg(ev.sample * self.dt_ns, ev.kind, ev.detail))
+            self.pub_events.publish(
+                convert.event_to_msg(
+                    ev.sample * self.dt_ns,
+                    ev.kind,
+                    ev.detail,
+                    target=ev.target,
+                    wrench=ev.wrench,
+                    ratio=ev.ratio,
+                    chain=ev.chain,
+                    opening=ev.opening,
+                    step=ev.step,
+                    waypoints=ev.waypoints,
+                )
+            )
             self.get_logger().info(f"sample {ev.sample}: {ev.kind} {ev.detail}")
         self.n_events = len(self.planner.events)
 

@@ -17,7 +17,7 @@ import numpy as np
 
 from prr_model.kinematics import Kinematics
 from prr_model.params import load_params
-from prr_msgs_py import convert, status, topics
+from prr_msgs_py import convert, topics
 
 from . import markers
 from .bag import read_bag, series
@@ -55,7 +55,7 @@ class Run:
     wrench: Track  # F^_ext (3,)
     classification: Track  # markers.Classification
     setpoint: Track  # (x_d (3,), mode)
-    events: Track  # (kind, detail)
+    events: Track  # (kind, target pose (3,) or None)
     t_f: np.ndarray
     f: np.ndarray  # contact force magnitude (N) at t_f
     t_est: np.ndarray
@@ -98,18 +98,18 @@ def load_run(bag: str | Path) -> Run:
     cls = _decoded(
         msgs.get(topics.CLASSIFICATION, []),
         lambda m: (lambda c: (c[0], markers.Classification(*c[1:])))(
-            status.classification_from_msg(m)
+            convert.classification_from_msg(m)
         ),
     )
 
     def setpoint(m):
         stamp, x, _, _, imp = convert.setpoint_from_msg(m)
-        return stamp, (x, None if imp is None else imp[0])
+        return stamp, (x, imp[0])
 
     sp = _decoded(msgs.get(topics.DESIRED_TRAJECTORY, []), setpoint)
     ev = _decoded(
         msgs.get(topics.PLANNER_EVENTS, []),
-        lambda m: (lambda e: (e[0], (e[1], e[2])))(status.event_from_msg(m)),
+        lambda m: (lambda e: (e.stamp_ns, (e.kind, e.target)))(convert.event_from_msg(m)),
     )
     pose_key = "x_true" if len(s["x_true"]) else "x_est"
     poses = [(round(t * 1e9), x) for t, x in zip(s["t_" + pose_key], s[pose_key], strict=True)]
@@ -148,10 +148,10 @@ def frame_scene(kin: Kinematics, run: Run, t: float, partner) -> list[markers.Sh
     sp = run.setpoint.at(t)
     phase, target, t_reaction = "", None, None
     n = int(np.searchsorted(run.events.t, t, side="right"))
-    for te, (kind, detail) in zip(run.events.t[:n], run.events.values[:n], strict=True):
+    for te, (kind, event_target) in zip(run.events.t[:n], run.events.values[:n], strict=True):
         phase = kind
         if kind == "reaction_start":
-            target, t_reaction = markers.reaction_target(detail), te
+            target, t_reaction = event_target, te
         elif kind in markers.IDLE_PHASES:
             target, t_reaction = None, None
     # during a reaction, the classification the planner had when it started it

@@ -49,6 +49,26 @@ def msgtype_name(cls) -> str:
     return f"{cls.__module__.split('.')[0]}/msg/{cls.__name__}"
 
 
+_TYPESTORE = None
+
+
+def typestore():
+    """rosbags' Jazzy typestore with the ``prr_msgs`` types, registered from the package's
+    ``.msg`` files (found through the ament index), so that the bags carry their schemas."""
+    global _TYPESTORE
+    if _TYPESTORE is None:
+        from ament_index_python.packages import get_package_share_directory
+        from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+        store = get_typestore(Stores.ROS2_JAZZY)
+        types = {}
+        for path in sorted((Path(get_package_share_directory("prr_msgs")) / "msg").glob("*.msg")):
+            types.update(get_types_from_msg(path.read_text(), f"prr_msgs/msg/{path.stem}"))
+        store.register(types)
+        _TYPESTORE = store
+    return _TYPESTORE
+
+
 def rosbags_qos(profile):
     """A rosbags Qos from an rclpy QoSProfile (for the bag's metadata)."""
     from rosbags.interfaces import (
@@ -164,7 +184,6 @@ def make_recorder(
     from rclpy.exceptions import ParameterException
     from rclpy.node import Node
     from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
-    from rosbags.typesys import Stores, get_typestore
 
     from prr_msgs_py import topics
     from prr_msgs_py.node_tools import FaultCounter, ParameterError, declare, subscription
@@ -193,7 +212,7 @@ def make_recorder(
             except (WriterError, OSError) as exc:
                 raise ParameterError(f"output '{out}': cannot create the bag: {exc}") from exc
             self.faults = FaultCounter(self.get_logger())
-            store = get_typestore(Stores.ROS2_JAZZY)
+            store = typestore()
             self.counts: dict[str, int] = {}
             self.conns = {}
             for name in names:
@@ -582,7 +601,6 @@ def recover(bag: str | Path, output: str | Path | None = None) -> McapScan:
     ``<name>.mcap.damaged``. Returns what the read of the damaged file found.
     """
     from rosbags.rosbag2 import StoragePlugin, Writer
-    from rosbags.typesys import Stores, get_typestore
 
     bag = Path(bag)
     src = mcap_path(bag)
@@ -596,7 +614,7 @@ def recover(bag: str | Path, output: str | Path | None = None) -> McapScan:
     target = tmp_root / final.name
     from tqdm import tqdm
 
-    store = get_typestore(Stores.ROS2_JAZZY)
+    store = typestore()
     scan = McapScan(src)
     conns: dict[int, object] = {}
     with (
@@ -651,9 +669,8 @@ def recover_cmd(args) -> int:
 def read_bag(path: str | Path, names: list[str] | None = None) -> dict[str, list]:
     """Deserialised messages per topic: {topic: [(bag time ns, msg), ...]}."""
     from rosbags.rosbag2 import Reader
-    from rosbags.typesys import Stores, get_typestore
 
-    store = get_typestore(Stores.ROS2_JAZZY)
+    store = typestore()
     out: dict[str, list] = {}
     with Reader(path) as reader:
         conns = [c for c in reader.connections if names is None or c.topic in names]
@@ -714,7 +731,7 @@ def info_unclosed(bag: Path) -> int:
 
 def series(path: str | Path) -> dict:
     """The plotted signals of a bag, as arrays over the header stamps (s)."""
-    from prr_msgs_py import topics
+    from prr_msgs_py import convert, topics
 
     msgs = read_bag(
         path,
@@ -755,12 +772,9 @@ def series(path: str | Path) -> dict:
         ).reshape(-1, 3)
     d = msgs.get(topics.DESIRED_TRAJECTORY, [])
     out["t_mode"] = np.array([stamp(m) for _, m in d])
-    out["mode"] = np.array(
-        [m.points[0].velocities[1].angular.z if len(m.joint_names) > 1 else 0.0 for _, m in d]
-    )
+    out["mode"] = np.array([float(m.mode) for _, m in d])
     out["events"] = [
-        (stamp(m), {kv.key: kv.value for kv in m.status[0].values}.get("kind", ""))
-        for _, m in msgs.get(topics.PLANNER_EVENTS, [])
+        (stamp(m), convert.event_from_msg(m).kind) for _, m in msgs.get(topics.PLANNER_EVENTS, [])
     ]
     return out
 
@@ -959,11 +973,10 @@ def write_loop_bag(path, t, f, F, x_est, mode, events) -> Path:
     stamped with the simulated time of each sample.
     """
     from rosbags.rosbag2 import StoragePlugin, Writer
-    from rosbags.typesys import Stores, get_typestore
 
-    from prr_msgs_py import topics
+    from prr_msgs_py import convert, topics
 
-    store = get_typestore(Stores.ROS2_JAZZY)
+    store = typestore()
     T = store.types
     Time, Header = T["builtin_interfaces/msg/Time"], T["std_msgs/msg/Header"]
     Vec, Wrench, WS = (
@@ -973,9 +986,7 @@ def write_loop_bag(path, t, f, F, x_est, mode, events) -> Path:
     )
     Point, Quat = T["geometry_msgs/msg/Point"], T["geometry_msgs/msg/Quaternion"]
     Pose, PS = T["geometry_msgs/msg/Pose"], T["geometry_msgs/msg/PoseStamped"]
-    DA, DS, KV = (
-        T[f"diagnostic_msgs/msg/{n}"] for n in ("DiagnosticArray", "DiagnosticStatus", "KeyValue")
-    )
+    Event = T["prr_msgs/msg/PlannerEvent"]
     path = Path(path)
     with Writer(path, version=WRITER_VERSION, storage_plugin=StoragePlugin.MCAP) as w:
 
@@ -1042,18 +1053,22 @@ def write_loop_bag(path, t, f, F, x_est, mode, events) -> Path:
                 ),
             )
             w.write(c_mode, ns, store.serialize_cdr(Int32(data=int(mode[i])), Int32.__msgtype__))
+        z3 = np.zeros(3)
         for te, kind in events:
             ns = round(te * 1e9)
-            st = DS(
-                level=0,
-                name="prr/planner_event",
-                message=kind,
-                hardware_id="",
-                values=[KV(key="kind", value=kind), KV(key="detail", value="")],
+            msg = Event(
+                header=Header(stamp=Time(sec=ns // 10**9, nanosec=ns % 10**9), frame_id="world"),
+                kind=convert.EVENT_KINDS[kind],
+                detail="",
+                has_target=False,
+                target=z3,
+                has_wrench=False,
+                wrench=z3,
+                ratio=0.0,
+                chain=0,
+                opening=0.0,
+                step=0,
+                waypoints=0,
             )
-            msg = DA(
-                header=Header(stamp=Time(sec=ns // 10**9, nanosec=ns % 10**9), frame_id=""),
-                status=[st],
-            )
-            w.write(c_ev, ns, store.serialize_cdr(msg, DA.__msgtype__))
+            w.write(c_ev, ns, store.serialize_cdr(msg, Event.__msgtype__))
     return path

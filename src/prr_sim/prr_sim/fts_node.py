@@ -13,10 +13,9 @@ import os
 from pathlib import Path
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 
-from prr_msgs_py import convert, stamps, status, topics, wire
+from prr_msgs_py import convert, topics, wire
 from prr_msgs_py.gate import Admit
 from prr_msgs_py.names import FRAME_FTS
 from prr_msgs_py.node_tools import (
@@ -105,25 +104,18 @@ class FtsNode(Node):
     def on_event(self, msg) -> None:
         """A planner event (detection, reaction start, ...)."""
         try:
-            stamp, kind, _ = status.event_from_msg(msg)
+            ev = convert.event_from_msg(msg)
         except convert.MessageError as exc:
             self.faults("rejected event", str(exc))
             return
-        self.eval.event(stamp * 1e-9, kind)
+        self.eval.event(ev.stamp_ns * 1e-9, ev.kind)
 
     def publish(self, c: ContactMetrics) -> None:
-        """One message per contact: the metrics as key/values, in s and N."""
-        msg = DiagnosticArray()
-        stamps.ns_to_stamp(round(c.start * 1e9), msg.header.stamp)
-        level = DiagnosticStatus.OK if c.below_iso else DiagnosticStatus.ERROR
+        """One ``prr_msgs/ContactMetrics`` per contact, in s and N."""
         text = f"contact {c.index}: peak {c.peak_force:.1f} N, duration " + (
             f"{c.duration * 1e3:.0f} ms" if c.duration is not None else "open"
         )
-        vals = [KeyValue(key=k, value=str(v)) for k, v in c.as_dict().items()]
-        msg.status = [
-            DiagnosticStatus(level=level, name="prr/contact_metrics", message=text, values=vals)
-        ]
-        self.pub.publish(msg)
+        self.pub.publish(convert.metrics_to_msg(**c.as_dict()))
         self.get_logger().info(text)
 
     def close(self) -> None:

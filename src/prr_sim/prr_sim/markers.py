@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import re
 
 import numpy as np
 
@@ -161,24 +160,6 @@ def line_of_action(F) -> tuple[np.ndarray, np.ndarray] | None:
     if not n.any():
         return None
     return loa.lever(F), n
-
-
-_TARGET = re.compile(r" to \[([^\]]+)\]$")
-
-
-def reaction_target(detail: str) -> np.ndarray | None:
-    """The target pose (3,) (m, m, rad) a planner ``reaction_start`` event's detail ends with.
-
-    The planner writes it as text (``"retraction to [x, y, x_r]"``); None if it is not there.
-    """
-    m = _TARGET.search(detail)
-    if m is None:
-        return None
-    try:
-        v = np.array([float(a) for a in m.group(1).split(",")])
-    except ValueError:
-        return None
-    return v if v.shape == (3,) and np.all(np.isfinite(v)) else None
 
 
 def _xyz(p2: np.ndarray, z: float = 0.0) -> np.ndarray:

@@ -18,13 +18,12 @@ import collections
 from geometry_msgs.msg import Point
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.serialization import deserialize_message
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
 from prr_model.kinematics import Kinematics
 from prr_model.params import load_params
-from prr_msgs_py import convert, stamps, status, topics, wire
+from prr_msgs_py import convert, stamps, topics, wire
 from prr_msgs_py.names import FRAME_WORLD
 from prr_msgs_py.node_tools import (
     FaultCounter,
@@ -180,13 +179,14 @@ class VisualizerNode(Node):
     def on_event(self, msg) -> None:
         """A planner event: the phase text, and the target of a reaction."""
         try:
-            stamp, kind, detail = status.event_from_msg(msg)
+            ev = convert.event_from_msg(msg)
         except convert.MessageError as exc:
             self.faults("rejected event", str(exc))
             return
+        stamp, kind = ev.stamp_ns, ev.kind
         self.phase = kind
         if kind == "reaction_start":
-            self.target = markers.reaction_target(detail)
+            self.target = ev.target
             self.reaction_cls = self._classification_before(stamp)
         elif kind in markers.IDLE_PHASES:
             self.target, self.reaction_cls = None, None
@@ -205,9 +205,7 @@ class VisualizerNode(Node):
     def _classification(self) -> markers.Classification | None:
         c = self._decode(
             topics.CLASSIFICATION,
-            lambda d: status.classification_from_msg(
-                deserialize_message(d, topics.TOPIC_TYPES[topics.CLASSIFICATION])
-            ),
+            lambda d: convert.classification_from_msg(wire.CLASSIFICATION.message(d)),
         )
         return None if c is None else markers.Classification(*c[1:])
 
@@ -216,9 +214,7 @@ class VisualizerNode(Node):
         best = None
         for data in self.recent_cls:
             try:
-                c = status.classification_from_msg(
-                    deserialize_message(data, topics.TOPIC_TYPES[topics.CLASSIFICATION])
-                )
+                c = convert.classification_from_msg(wire.CLASSIFICATION.message(data))
             except convert.MessageError:
                 continue
             if c[0] < stamp and (best is None or c[0] > best[0]):
@@ -247,7 +243,7 @@ class VisualizerNode(Node):
                 F=None if wrench is None else wrench[1],
                 classification=cls,
                 phase=self.phase,
-                mode=None if sp is None or sp[4] is None else sp[4][0],
+                mode=None if sp is None else sp[4][0],
                 desired=None if sp is None else sp[1],
                 target=self.target,
                 partner=self.partner,

@@ -27,6 +27,7 @@ import rclpy
 from helpers import ros
 from rclpy.executors import SingleThreadedExecutor
 
+from prr_control.impedance import Impedance
 from prr_msgs_py import convert, topics
 from prr_msgs_py.node_tools import publisher
 from prr_sim.bridge_demo import free_ports
@@ -38,6 +39,10 @@ FREQ = 0.5  # Hz
 LAG_NS = 50_000_000  # set-points stamped this far behind the wall clock
 PERIOD = 0.005  # s between set-points
 DT_NS = 1_000_000
+
+_IMP = Impedance()
+NOMINAL = (int(_IMP.mode), _IMP.stiffness, _IMP.damping_ratio)
+"""The controller's nominal impedance (what it used for a set-point without one)."""
 
 
 def desired(t: float, x0: np.ndarray):
@@ -118,7 +123,7 @@ def run_loop(tmp: Path, duration: float = 3.0, record: bool = False, **device_op
     def publish_setpoint():
         stamp = ((time.time_ns() - LAG_NS) // DT_NS) * DT_NS
         x, xd, xdd = desired((stamp - t_start[0]) * 1e-9, x0)
-        pub.publish(convert.trajectory_to_msg(stamp, x, xd, xdd))
+        pub.publish(convert.setpoint_to_msg(stamp, x, xd, xdd, NOMINAL))
         sent.append((stamp, x))
 
     dev = None

@@ -150,13 +150,6 @@ def test_rate_is_the_parameter_and_no_faster(run):
     assert mean_rate < 31.5
 
 
-def test_reaction_target_from_the_event_detail():
-    got = markers.reaction_target("retraction to [0.01, 0.2412, -0.0003]")
-    np.testing.assert_allclose(got, [0.01, 0.2412, -0.0003])
-    assert markers.reaction_target("retraction to [nan, 0, 0]") is None
-    assert markers.reaction_target("zero-g: force over eps_g") is None
-
-
 def test_yaml_holds_the_declared_defaults_and_rate_applies_live():
     import yaml
     from helpers.ros import InProcessNode
