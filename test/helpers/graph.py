@@ -26,7 +26,16 @@ from prr_sim.graph import executable_path, load_graph
 class SeparateGraph:
     """Every node of the graph in its own process, and a listener node in this one."""
 
-    def __init__(self, log_dir: Path, scenario: str, overrides: dict | None = None):
+    def __init__(
+        self,
+        log_dir: Path,
+        scenario: str,
+        overrides: dict | None = None,
+        listen: dict | None = None,
+    ):
+        """``listen``: ``{topic: callback}`` subscribed (typed, the topic's QoS) before the
+        nodes start."""
+        self.listen = dict(listen or {})
         self.log_dir = Path(log_dir)
         over = {"mujoco_plant": {"duration": 0.0, "min_subscribers": 2}}
         for name, params in (overrides or {}).items():
@@ -55,6 +64,10 @@ class SeparateGraph:
             lambda m: setattr(self, "joint_state", m),
             topics.TOPIC_QOS[topics.JOINT_STATES],
         )
+        for topic, callback in self.listen.items():
+            self.node.create_subscription(
+                topics.TOPIC_TYPES[topic], topic, callback, topics.TOPIC_QOS[topic]
+            )
         try:
             for s in self.specs:
                 if s.executable != "mujoco_plant":
