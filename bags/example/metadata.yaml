@@ -7,11 +7,11 @@ rosbag2_bagfile_information:
   files:
   - duration:
       nanoseconds: 1200000000
-    message_count: 13207
+    message_count: 14551
     path: demo_bag.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 13207
+  message_count: 14551
   relative_file_paths:
   - demo_bag.mcap
   ros_distro: rosbags
@@ -19,7 +19,7 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 1201
+  - message_count: 122
     topic_metadata:
       name: /clock
       offered_qos_profiles:
@@ -27,7 +27,7 @@ rosbag2_bagfile_information:
         deadline:
           nsec: 4294967295
           sec: 2147483647
-        depth: 100
+        depth: 2000
         durability: volatile
         history: keep_last
         lifespan:
@@ -42,7 +42,7 @@ rosbag2_bagfile_information:
       type: rosgraph_msgs/msg/Clock
       type_description_hash: 
         RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
-  - message_count: 1201
+  - message_count: 1202
     topic_metadata:
       name: /prr/joint_states
       offered_qos_profiles:
@@ -50,16 +50,16 @@ rosbag2_bagfile_information:
         deadline:
           nsec: 4294967295
           sec: 2147483647
-        depth: 100
+        depth: 2000
         durability: volatile
         history: keep_last
         lifespan:
           nsec: 4294967295
           sec: 2147483647
-        liveliness: system_default
+        liveliness: automatic
         liveliness_lease_duration:
-          nsec: 4294967295
-          sec: 2147483647
+          nsec: 0
+          sec: 1
         reliability: reliable
       serialization_format: cdr
       type: sensor_msgs/msg/JointState
@@ -73,22 +73,22 @@ rosbag2_bagfile_information:
         deadline:
           nsec: 4294967295
           sec: 2147483647
-        depth: 100
+        depth: 2000
         durability: volatile
         history: keep_last
         lifespan:
           nsec: 4294967295
           sec: 2147483647
-        liveliness: system_default
+        liveliness: automatic
         liveliness_lease_duration:
-          nsec: 4294967295
-          sec: 2147483647
+          nsec: 0
+          sec: 1
         reliability: reliable
       serialization_format: cdr
       type: sensor_msgs/msg/JointState
       type_description_hash: 
         RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-  - message_count: 1201
+  - message_count: 1202
     topic_metadata:
       name: /prr/ground_truth/platform_pose
       offered_qos_profiles:
@@ -96,22 +96,22 @@ rosbag2_bagfile_information:
         deadline:
           nsec: 4294967295
           sec: 2147483647
-        depth: 100
+        depth: 2000
         durability: volatile
         history: keep_last
         lifespan:
           nsec: 4294967295
           sec: 2147483647
-        liveliness: system_default
+        liveliness: automatic
         liveliness_lease_duration:
-          nsec: 4294967295
-          sec: 2147483647
+          nsec: 0
+          sec: 1
         reliability: reliable
       serialization_format: cdr
       type: geometry_msgs/msg/PoseStamped
       type_description_hash: 
         RIHS01_10f3786d7d40fd2b54367835614bff85d4ad3b5dab62bf8bca0cc232d73b4cd8
-  - message_count: 1201
+  - message_count: 1202
     topic_metadata:
       name: /prr/ground_truth/platform_twist
       offered_qos_profiles:
@@ -119,22 +119,22 @@ rosbag2_bagfile_information:
         deadline:
           nsec: 4294967295
           sec: 2147483647
-        depth: 100
+        depth: 2000
         durability: volatile
         history: keep_last
         lifespan:
           nsec: 4294967295
           sec: 2147483647
-        liveliness: system_default
+        liveliness: automatic
         liveliness_lease_duration:
-          nsec: 4294967295
-          sec: 2147483647
+          nsec: 0
+          sec: 1
         reliability: reliable
       serialization_format: cdr
       type: geometry_msgs/msg/TwistStamped
       type_description_hash: 
         RIHS01_5f0fcd4f81d5d06ad9b4c4c63e3ea51b82d6ae4d0558f1d475229b1121db6f64
-  - message_count: 1201
+  - message_count: 1202
     topic_metadata:
       name: /prr/ground_truth/contact_wrench
       offered_qos_profiles:
@@ -142,22 +142,22 @@ rosbag2_bagfile_information:
         deadline:
           nsec: 4294967295
           sec: 2147483647
-        depth: 100
+        depth: 2000
         durability: volatile
         history: keep_last
         lifespan:
           nsec: 4294967295
           sec: 2147483647
-        liveliness: system_default
+        liveliness: automatic
         liveliness_lease_duration:
-          nsec: 4294967295
-          sec: 2147483647
+          nsec: 0
+          sec: 1
         reliability: reliable
       serialization_format: cdr
       type: geometry_msgs/msg/WrenchStamped
       type_description_hash: 
         RIHS01_8dc3deaf06b2ab281f9f9a742a8961c328ca7cec16e3fd6586d3a5c83fa78f77
-  - message_count: 1201
+  - message_count: 1202
     topic_metadata:
       name: /prr/estimation/platform_pose
       offered_qos_profiles:
@@ -165,22 +165,22 @@ rosbag2_bagfile_information:
         deadline:
           nsec: 4294967295
           sec: 2147483647
-        depth: 100
+        depth: 2000
         durability: volatile
         history: keep_last
         lifespan:
           nsec: 4294967295
           sec: 2147483647
-        liveliness: system_default
+        liveliness: automatic
         liveliness_lease_duration:
-          nsec: 4294967295
-          sec: 2147483647
+          nsec: 0
+          sec: 1
         reliability: reliable
       serialization_format: cdr
       type: geometry_msgs/msg/PoseStamped
       type_description_hash: 
         RIHS01_10f3786d7d40fd2b54367835614bff85d4ad3b5dab62bf8bca0cc232d73b4cd8
-  - message_count: 1201
+  - message_count: 1202
     topic_metadata:
       name: /prr/estimation/platform_twist
       offered_qos_profiles:
@@ -188,22 +188,22 @@ rosbag2_bagfile_information:
         deadline:
           nsec: 4294967295
           sec: 2147483647
-        depth: 100
+        depth: 2000
         durability: volatile
         history: keep_last
         lifespan:
           nsec: 4294967295
           sec: 2147483647
-        liveliness: system_default
+        liveliness: automatic
         liveliness_lease_duration:
-          nsec: 4294967295
-          sec: 2147483647
+          nsec: 0
+          sec: 1
         reliability: reliable
       serialization_format: cdr
       type: geometry_msgs/msg/TwistStamped
       type_description_hash: 
         RIHS01_5f0fcd4f81d5d06ad9b4c4c63e3ea51b82d6ae4d0558f1d475229b1121db6f64
-  - message_count: 1201
+  - message_count: 1202
     topic_metadata:
       name: /prr/estimation/external_wrench
       offered_qos_profiles:
@@ -211,22 +211,68 @@ rosbag2_bagfile_information:
         deadline:
           nsec: 4294967295
           sec: 2147483647
-        depth: 100
+        depth: 2000
         durability: volatile
         history: keep_last
         lifespan:
           nsec: 4294967295
           sec: 2147483647
-        liveliness: system_default
+        liveliness: automatic
         liveliness_lease_duration:
-          nsec: 4294967295
-          sec: 2147483647
+          nsec: 0
+          sec: 1
         reliability: reliable
       serialization_format: cdr
       type: geometry_msgs/msg/WrenchStamped
       type_description_hash: 
         RIHS01_8dc3deaf06b2ab281f9f9a742a8961c328ca7cec16e3fd6586d3a5c83fa78f77
-  - message_count: 1194
+  - message_count: 1202
+    topic_metadata:
+      name: /prr/estimation/detection_wrench
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 4294967295
+          sec: 2147483647
+        depth: 2000
+        durability: volatile
+        history: keep_last
+        lifespan:
+          nsec: 4294967295
+          sec: 2147483647
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 0
+          sec: 1
+        reliability: reliable
+      serialization_format: cdr
+      type: geometry_msgs/msg/WrenchStamped
+      type_description_hash: 
+        RIHS01_8dc3deaf06b2ab281f9f9a742a8961c328ca7cec16e3fd6586d3a5c83fa78f77
+  - message_count: 1202
+    topic_metadata:
+      name: /prr/estimation/detection_joint_torque
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 4294967295
+          sec: 2147483647
+        depth: 2000
+        durability: volatile
+        history: keep_last
+        lifespan:
+          nsec: 4294967295
+          sec: 2147483647
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 0
+          sec: 1
+        reliability: reliable
+      serialization_format: cdr
+      type: sensor_msgs/msg/JointState
+      type_description_hash: 
+        RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
+  - message_count: 1204
     topic_metadata:
       name: /prr/planner/desired_trajectory
       offered_qos_profiles:
@@ -234,22 +280,22 @@ rosbag2_bagfile_information:
         deadline:
           nsec: 4294967295
           sec: 2147483647
-        depth: 100
+        depth: 2000
         durability: volatile
         history: keep_last
         lifespan:
           nsec: 4294967295
           sec: 2147483647
-        liveliness: system_default
+        liveliness: automatic
         liveliness_lease_duration:
-          nsec: 4294967295
-          sec: 2147483647
+          nsec: 0
+          sec: 1
         reliability: reliable
       serialization_format: cdr
-      type: trajectory_msgs/msg/MultiDOFJointTrajectory
+      type: prr_msgs/msg/ImpedanceSetpoint
       type_description_hash: 
-        RIHS01_3a18fd095292a65cfde8833c72985a30af981f3ec44494655c6267262b443a4a
-  - message_count: 1201
+        RIHS01_f0a1b9454a58442e8396f3cd0d7ee23605ec80b9cb8ab2a727be39c9dabd8b1f
+  - message_count: 1202
     topic_metadata:
       name: /prr/reaction/classification
       offered_qos_profiles:
@@ -257,22 +303,22 @@ rosbag2_bagfile_information:
         deadline:
           nsec: 4294967295
           sec: 2147483647
-        depth: 100
+        depth: 2000
         durability: volatile
         history: keep_last
         lifespan:
           nsec: 4294967295
           sec: 2147483647
-        liveliness: system_default
+        liveliness: automatic
         liveliness_lease_duration:
-          nsec: 4294967295
-          sec: 2147483647
+          nsec: 0
+          sec: 1
         reliability: reliable
       serialization_format: cdr
-      type: diagnostic_msgs/msg/DiagnosticArray
+      type: prr_msgs/msg/Classification
       type_description_hash: 
-        RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
-  - message_count: 2
+        RIHS01_c11988a2cf75732ab924e52524cfd1fe4ad7a8d2cd1973f2aaf620458626bdd0
+  - message_count: 3
     topic_metadata:
       name: /prr/planner/events
       offered_qos_profiles:
@@ -280,7 +326,7 @@ rosbag2_bagfile_information:
         deadline:
           nsec: 4294967295
           sec: 2147483647
-        depth: 100
+        depth: 2000
         durability: transient_local
         history: keep_last
         lifespan:
@@ -292,9 +338,9 @@ rosbag2_bagfile_information:
           sec: 2147483647
         reliability: reliable
       serialization_format: cdr
-      type: diagnostic_msgs/msg/DiagnosticArray
+      type: prr_msgs/msg/PlannerEvent
       type_description_hash: 
-        RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
+        RIHS01_c8356c327e685de1e03615c2535ebff98c631cad9f942993eca7d007cc9e2a38
   - message_count: 1
     topic_metadata:
       name: /prr/evaluation/contact_metrics
@@ -303,7 +349,7 @@ rosbag2_bagfile_information:
         deadline:
           nsec: 4294967295
           sec: 2147483647
-        depth: 100
+        depth: 2000
         durability: transient_local
         history: keep_last
         lifespan:
@@ -315,7 +361,7 @@ rosbag2_bagfile_information:
           sec: 2147483647
         reliability: reliable
       serialization_format: cdr
-      type: diagnostic_msgs/msg/DiagnosticArray
+      type: prr_msgs/msg/ContactMetrics
       type_description_hash: 
-        RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
+        RIHS01_71aaa0a11632943983e050d55de3ea8bad628f242da074a8a3adb0f7da223ef6
   version: 9
