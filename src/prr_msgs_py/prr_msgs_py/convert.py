@@ -784,7 +784,7 @@ METRIC_TIMES = ("start", "detection", "reaction_start", "end", "peak_time")
 """The times [s] of a ``ContactMetrics``; None (NaN on the wire) where it did not happen."""
 
 
-def _time_or_nan(value, field: str) -> float:
+def _finite_or_nan(value, field: str) -> float:
     if value is None:
         return math.nan
     try:
@@ -814,7 +814,7 @@ def metrics_to_msg(
     (further derived keys are ignored). Times [s], forces [N]; header stamp = ``start``,
     frame ``FRAME_FTS``; ``released`` is ``end is not None``."""
     times = {
-        k: _time_or_nan(v, k)
+        k: _finite_or_nan(v, k)
         for k, v in zip(
             METRIC_TIMES, (start, detection, reaction_start, end, peak_time), strict=True
         )
@@ -826,7 +826,7 @@ def metrics_to_msg(
     msg.index = int(index)
     for k, v in times.items():
         setattr(msg, k, v)
-    msg.peak_force = _time_or_nan(peak_force, "peak_force")
+    msg.peak_force = _finite_or_nan(peak_force, "peak_force")
     msg.body_region = str(body_region)
     msg.iso_transient_limit = float(iso_transient_limit)
     msg.below_iso = bool(below_iso)
