@@ -1,18 +1,19 @@
 """Imports follow the data flow: a package imports only packages of lower layers.
 
-The layers, lowest first (the README's "Packages" section lists them):
+The layers, lowest first (the README's "Layout" section lists them):
 
-0. ``prr_msgs_py``: the message contract (topics, QoS, frames, conversions, commands);
-1. ``prr_model``: the robot model, built from the one robot parameter file;
-2. ``prr_runtime``: the node runtime and the pure fault rules;
-3. the robot side, each on its own: ``prr_estimation``, ``prr_control``, ``prr_hardware``,
-   ``prr_reaction``, ``prr_fts``;
-4. ``prr_sim``: the MuJoCo plant, contact partners and scenarios (a scenario holds a task
-   and a reaction, which it checks with the planner's own parsers);
-5. ``prr_viz``: markers of a live run;
-6. ``prr_bag``: bags, replay and animation (drawn with ``prr_viz``'s markers);
-7. ``prr_bringup``: the graph, its launch, the container;
-8. ``prr_experiments``: the in-process loop, data sets, training, campaigns and demos.
+- ``prr_msgs``: the typed interfaces (rosidl);
+- ``prr_msgs_py``: the message contract (topics, QoS, frames, conversions, commands);
+- ``prr_model``: the robot model, built from the one robot parameter file;
+- ``prr_runtime``: the node runtime and the pure fault rules;
+- the robot side, each on its own: ``prr_estimation``, ``prr_control``, ``prr_hardware``,
+  ``prr_reaction``, ``prr_fts``;
+- ``prr_sim``: the MuJoCo plant, contact partners and scenarios (a scenario holds a task
+  and a reaction, which it checks with the planner's own parsers);
+- ``prr_viz``: markers of a live run;
+- ``prr_bag``: bags, replay and animation (drawn with ``prr_viz``'s markers);
+- ``prr_bringup``: the graph, its launch, the container;
+- ``prr_experiments``: the in-process loop, data sets, training, campaigns and demos.
 """
 
 import ast
@@ -21,6 +22,7 @@ from pathlib import Path
 import pytest
 
 LAYERS = [
+    {"prr_msgs"},
     {"prr_msgs_py"},
     {"prr_model"},
     {"prr_runtime"},
@@ -33,7 +35,7 @@ LAYERS = [
 ]
 LAYER = {pkg: i for i, layer in enumerate(LAYERS) for pkg in layer}
 SRC = Path(__file__).resolve().parents[1] / "src"
-ROBOT_SIDE = LAYERS[3]
+ROBOT_SIDE = LAYERS[4]
 
 
 def _prr_imports(pkg: str, root: Path = SRC) -> dict[str, list[str]]:

@@ -7,7 +7,6 @@
   <maintainer email="prr@example.org">prr developers</maintainer>
   <license>Apache-2.0</license>
 
-  <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>prr_msgs_py</exec_depend>
   <exec_depend>prr_runtime</exec_depend>
   <exec_depend>python3-numpy</exec_depend>

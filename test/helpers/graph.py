@@ -35,7 +35,11 @@ class SeparateGraph:
         scenario: str,
         overrides: dict | None = None,
         compose: bool = False,
+        listen: dict | None = None,
     ):
+        """``listen``: ``{topic: callback}`` subscribed (typed, the topic's QoS) before the
+        nodes start."""
+        self.listen = dict(listen or {})
         self.log_dir = Path(log_dir)
         over = {"mujoco_plant": {"duration": 0.0, "min_subscribers": 2}}
         for name, params in (overrides or {}).items():
@@ -65,6 +69,10 @@ class SeparateGraph:
             lambda m: setattr(self, "joint_state", m),
             topics.TOPIC_QOS[topics.JOINT_STATES],
         )
+        for topic, callback in self.listen.items():
+            self.node.create_subscription(
+                topics.TOPIC_TYPES[topic], topic, callback, topics.TOPIC_QOS[topic]
+            )
         try:
             for s in self.specs:
                 if s is not self.plant:
