@@ -1,109 +1,68 @@
-"""How well collision and clamping can be told apart at the samples the planner reads.
+"""How well the shipped classifiers do at each sample around detection, on held-out data.
 
-    python bench/classification_at_detection.py [--out results/classification]
+    python bench/classification_at_detection.py [--data results/classifier/dataset.npz]
+        [--out results/classification]
 
-Runs the classifier data set's contact cases (:func:`prr_reaction.dataset.make_cases`,
-training configurations 0-8, held-out 12-17) with the planner reacting (retraction), and
-keeps the features of the sample before detection (the class the planner uses at
-detection) and of the 40 ms after it, once from the 20 1/s estimate F^_ext and once from
-the detection residual F^_fast. A tanh network (3 x 30, the train module's training) is
-trained per feature set on configurations 0-8 and tested on the held-out ones at
-``since`` = -1 (the detection sample), 5, 10 and 20 ms. Prints the collision row and the
-clamping row of each.
+The data set of :mod:`prr_reaction.dataset` holds, for every contact run (the planner
+retracting), the classifier's raw inputs from the sample before detection to 20 samples
+after it. This runs the shipped networks (``ContactClassifier.classify``, the node's
+code) on the held-out configurations 12-17 at each of those samples, one sample per run,
+and prints the collision row, the clamping row, the head-on platform hits' row and the
+chain rows. The planner reads the class of the sample ``classify_delay`` - 1 ms after
+detection (marked); its classification before detection is the ``-1`` row.
 """
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
-import multiprocessing as mp
+import json
 from pathlib import Path
 
 import numpy as np
 
-from prr_reaction.classifier import inputs_from_matrix
-from prr_reaction.dataset import make_cases
-from prr_reaction.features import features
-from prr_reaction.loop import InProcessLoop
-from prr_reaction.train import balanced, train_net
-
-WINDOW = 40  # samples after detection
-TRAIN, TEST = range(9), range(12, 18)
-
-
-def _row(F, cfg) -> np.ndarray:
-    f = features(F, cfg)
-    return np.concatenate([f.F, f.d, f.d_base, f.d_elbow])
-
-
-def run_case(case) -> dict | None:
-    """Features (slow, fast) from the sample before detection on, or None if undetected."""
-    sc = dataclasses.replace(case.scenario, reaction={"strategy": "retraction"})
-    loop = InProcessLoop(sc)
-    kin = loop.observer.kin
-    rows, k_det, prev = [], None, None
-    for k in range(round(sc.duration / loop.plant.dt)):
-        _, obs, _ = loop.step()
-        cfg = kin.inverse(obs.x, check=False)
-        cur = (_row(obs.F_ext, cfg), _row(obs.F_fast, cfg))
-        if k_det is None and loop.planner.events and loop.planner.events[0].kind == "detection":
-            k_det = k
-            rows.append((-1, *prev))
-        elif k_det is not None:
-            if k - k_det > WINDOW:
-                break
-            rows.append((k - k_det, *cur))
-        prev = cur
-    if k_det is None:
-        return None
-    return {
-        "since": np.array([r[0] for r in rows]),
-        "slow": np.array([r[1] for r in rows]),
-        "fast": np.array([r[2] for r in rows]),
-        "clamp": int(case.clamping),
-        "config": case.config,
-    }
+from prr_model.kinematics import Kinematics
+from prr_model.params import load_params
+from prr_reaction.classifier import ContactClassifier
+from prr_reaction.dataset import TEST_CONFIGS
+from prr_reaction.train import PLANNER_SINCE
 
 
 def main(argv=None) -> int:
-    """Command line: generate, train, print the rows."""
-    from tqdm import tqdm
-
+    """Command line: classify the held-out samples, print and write the rows."""
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
+    ap.add_argument("--data", type=Path, default=Path("results/classifier/dataset.npz"))
     ap.add_argument("--out", type=Path, default=Path("results/classification"))
     a = ap.parse_args(argv)
-    cases = [c for c in make_cases() if c.config in (*TRAIN, *TEST)]
-    with mp.get_context("spawn").Pool(2) as pool:
-        res = list(
-            tqdm(pool.imap(run_case, cases, chunksize=4), total=len(cases), desc="contact runs")
+    d = dict(np.load(a.data))
+    clf = ContactClassifier.load(Kinematics(load_params()))
+    test = np.isin(d["config"], TEST_CONFIGS)
+    out, lines = {}, []
+    for s in np.unique(d["since_detection"]):
+        idx = np.nonzero(test & (d["since_detection"] == s))[0]
+        X = d["X"]
+        got = [clf.classify(0, X[i, 0:3], X[i, 6:9], X[i, 9:12], X[i, 3:6]) for i in idx]
+        p = np.array([c.clamping for c in got])
+        ch = np.array([c.chain for c in got])
+        y, chain, head_on = d["clamping"][idx], d["chain"][idx], d["head_on"][idx].astype(bool)
+        rows = {
+            "collision": float(np.mean(~p[y == 0])),
+            "clamping": float(np.mean(p[y == 1])),
+            "head_on": float(np.mean(~p[head_on])),
+            "chain": [float(np.mean(ch[(y == 1) & (chain == c)] == c)) for c in range(3)],
+            "runs": len(idx),
+        }
+        out[int(s)] = rows
+        mark = "  <- the planner's" if s == PLANNER_SINCE else ""
+        lines.append(
+            f"{int(s):>3} ms after detection: collision {rows['collision']:.3f}, clamping "
+            f"{rows['clamping']:.3f}, head-on {rows['head_on']:.3f}, chain "
+            f"{', '.join(f'{c:.3f}' for c in rows['chain'])} ({rows['runs']} runs){mark}"
         )
-    res = [r for r in res if r is not None]
-    print(f"{len(res)} of {len(cases)} contacts detected")
-    rng = np.random.default_rng(0)
+        print(lines[-1], flush=True)
     a.out.mkdir(parents=True, exist_ok=True)
-    lines = []
-    for source in ("slow", "fast"):
-        for fs in ("paper", "ours"):
-            tr = [r for r in res if r["config"] in TRAIN]
-            X = np.concatenate([r[source] for r in tr])
-            y = np.concatenate([np.full(len(r["since"]), r["clamp"]) for r in tr])
-            idx = balanced(np.arange(len(y)), y, rng)
-            net = train_net(inputs_from_matrix(X, fs, "clamp")[idx], y[idx], 2, 3, 30, 1e-4)
-            out = []
-            for s in (-1, 5, 10, 20):
-                te = [(r[source][r["since"] == s], r["clamp"]) for r in res if r["config"] in TEST]
-                te = [(x[0], c) for x, c in te if len(x)]
-                Xt, yt = np.array([x for x, _ in te]), np.array([c for _, c in te])
-                p = net.probabilities(inputs_from_matrix(Xt, fs, "clamp")).argmax(1)
-                out.append(
-                    f"since {s:>2} ms: collision {np.mean(p[yt == 0] == 0):.2f}, "
-                    f"clamping {np.mean(p[yt == 1] == 1):.2f} (n={len(yt)})"
-                )
-            lines.append(f"F^ {source}, {fs} features: " + "; ".join(out))
-            print(lines[-1], flush=True)
-    (a.out / "at_detection.txt").write_text("\n".join(lines) + "\n")
+    (a.out / "at_detection.json").write_text(json.dumps(out, indent=1))
     return 0
 
 

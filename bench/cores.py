@@ -23,8 +23,8 @@ from prr_estimation.observer import MomentumObserver
 from prr_model.fast import FastModel
 from prr_model.kinematics import Kinematics
 from prr_model.params import load_params
-from prr_reaction.classifier import ContactClassifier, inputs
-from prr_reaction.features import features
+from prr_reaction.classifier import ContactClassifier, raw_inputs
+from prr_reaction.features import FastFeatures
 from prr_reaction.loop import InProcessLoop
 from prr_sim.scenario import load_scenario
 
@@ -95,10 +95,11 @@ def main() -> None:
     }
     clf = ContactClassifier.load(fast_kin := Kinematics(params))
     res["classifier_classify"] = timed(
-        lambda o: clf.classify(0, o.F_ext, o.x), [(o,) for o in ests]
+        lambda o: clf.classify(0, o.F_ext, o.x, o.xd, o.F_fast), [(o,) for o in ests]
     )
-    f = features(ests[-1].F_ext, fast_kin.inverse(ests[-1].x, check=False))
-    xi = inputs(f, clf.clamp.feature_set, "clamp")
+    o = ests[-1]
+    raw = np.concatenate([o.F_ext, o.F_fast, o.x, o.xd])
+    xi = raw_inputs(raw, clf.clamp.feature_set, "clamp", FastFeatures(fast_kin)._args)
     res["fnn1_numpy_forward"] = timed(lambda: clf.clamp.probabilities(xi), [()] * a.samples)
     seq = torch_net(clf.clamp)
     xt = torch.tensor((xi - clf.clamp.mean) / clf.clamp.std, dtype=torch.float32)[None]

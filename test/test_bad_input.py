@@ -528,6 +528,20 @@ INPUTS = [
         {},
     ),
     (
+        "clamping_classifier",
+        topics.EST_PLATFORM_TWIST,
+        _classifier(topics.EST_PLATFORM_TWIST),
+        list(twist_faults()),
+        {},
+    ),
+    (
+        "clamping_classifier",
+        topics.EST_DETECTION_WRENCH,
+        _classifier(topics.EST_DETECTION_WRENCH),
+        list(wrench_faults("platform")),
+        {},
+    ),
+    (
         "reactive_planner",
         topics.EST_PLATFORM_POSE,
         _planner(topics.EST_PLATFORM_POSE),

@@ -12,6 +12,7 @@ from prr_model.params import load_params
 from prr_msgs_py import convert, status, topics
 from prr_reaction.classifier import MLP, MODEL_DIR, ContactClassifier
 from prr_reaction.classifier_node import ClassifierNode
+from prr_reaction.planner import ReactionConfig
 from prr_sim.scenario import load_scenario
 
 
@@ -20,14 +21,30 @@ def report():
     return json.loads((MODEL_DIR / "report.json").read_text())
 
 
-def test_held_out_accuracy_meets_the_targets(report):
-    ours = report["ours"]
-    clamp = np.array(ours["clamp"]["test_confusion"])
-    chain = np.array(ours["chain"]["test_confusion"])
-    print(f"held-out: clamp rows {np.diag(clamp)}, chain rows {np.diag(chain)}")
-    assert ours["clamp"]["test_balanced_accuracy"] >= 0.95
-    assert ours["chain"]["test_balanced_accuracy"] >= 0.97
+def test_shipped_networks_are_the_ones_chosen_on_validation(report):
+    for task in ("clamp", "chain"):
+        cands = report["candidates"][task]
+        chosen = report["chosen"][task]
+        assert MLP.load(MODEL_DIR / f"{task}_fnn.npz").feature_set == chosen
+        assert cands[chosen]["val_worst_row"] == max(c["val_worst_row"] for c in cands.values())
     assert set(report["dataset"]["test_configs"]).isdisjoint(report["dataset"]["train_configs"])
+
+
+def test_held_out_accuracy_at_the_planners_sample(report):
+    """The rows at the sample whose class the planner uses (issue 13's targets: 0.97)."""
+    clamp = report["candidates"]["clamp"][report["chosen"]["clamp"]]
+    chain = report["candidates"]["chain"][report["chosen"]["chain"]]
+    delay = round(ReactionConfig().classify_delay / load_params().sample_time)
+    assert clamp["planner_since_detection"] == chain["planner_since_detection"] == delay - 1
+    print(
+        f"held-out at the planner's sample: collision/clamping rows {clamp['test_rows']} "
+        f"({clamp['test_runs']} runs; head-on hits {clamp['test_head_on_collision_row']}), "
+        f"chain rows {chain['test_rows']}"
+    )
+    assert min(chain["test_rows"]) >= 0.97
+    assert min(clamp["test_rows"]) >= 0.95
+    assert clamp["test_head_on_collision_row"] >= 0.9
+    assert clamp["test_head_on_runs"] >= 30
 
 
 def test_numpy_forward_equals_torch():
@@ -53,37 +70,67 @@ def test_classifies_a_clamp_force_as_clamping(params):
     clf = ContactClassifier.load(kin)
     cfg = kin.inverse(np.zeros(3))
     for i in range(3):
-        # a force along A_i -> C_i through C_i: what a clamping of chain i looks like
+        # a force along A_i -> C_i through C_i, while the platform closes the elbow (moves
+        # toward A_i): what a clamping of chain i looks like
         u = (cfg.C[i] - cfg.A[i]) / np.linalg.norm(cfg.C[i] - cfg.A[i])
-        f = 20.0 * u
+        f = 10.0 * u
         rho = cfg.C[i] - cfg.x[:2]
         F = np.array([f[0], f[1], rho[0] * f[1] - rho[1] * f[0]])
-        c = clf.classify(0, F, np.zeros(3))
+        xd = np.array([*(-0.05 * u), 0.0])
+        c = clf.classify(0, F, np.zeros(3), xd, F)
         assert c.clamping and c.chain == i, (i, c)
 
 
 def test_node_publishes_the_class_of_the_sample_it_used(params):
     with InProcessNode(ClassifierNode) as n:
+        F, Ff, xd = (15.0, 0.0, 0.0), (6.0, -4.0, 0.2), (0.1, 0.0, 0.0)
         for k in (3, 4):
-            n.node.on_estimate(
-                "wrench",
-                convert.wrench_from_msg,
-                convert.wrench_to_msg(k * 1_000_000, (15.0, 0.0, 0.0)),
-            )
-            n.node.on_estimate(
-                "pose", convert.pose_from_msg, convert.pose_to_msg(k * 1_000_000, (0.0, 0.0, 0.0))
-            )
+            t = k * 1_000_000
+            n.node.on_estimate("wrench", convert.wrench_from_msg, convert.wrench_to_msg(t, F))
+            n.node.on_estimate("wrench_fast", convert.wrench_from_msg, convert.wrench_to_msg(t, Ff))
+            n.node.on_estimate("twist", convert.twist_from_msg, convert.twist_to_msg(t, xd))
+            n.node.on_estimate("pose", convert.pose_from_msg, convert.pose_to_msg(t, np.zeros(3)))
         out = [status.classification_from_msg(m) for m in n.sent[topics.CLASSIFICATION]]
         assert [o[0] for o in out] == [3_000_000, 4_000_000]
-        ref = ContactClassifier.load(Kinematics(params)).classify(4, (15.0, 0.0, 0.0), np.zeros(3))
+        ref = ContactClassifier.load(Kinematics(params)).classify(4, F, np.zeros(3), xd, Ff)
         assert out[1][1:4] == (ref.clamping, ref.p_clamping, ref.chain)
 
 
-def test_compiled_classify_equals_the_numpy_reference():
-    """classify (compiled features, IK and networks) = features() + MLP.probabilities."""
+def fast_reference(F, x, xd, kin):
+    """The fast feature set of classifier.FEATURE_SETS in plain numpy, from features()."""
+    from prr_reaction.features import features
+
+    cfg = kin.inverse(x, check=False)
+    f = features(F, cfg)
+    o = np.argsort(f.d)
+    n = np.asarray(F[:2]) / np.hypot(F[0], F[1])
+    i = o[0]
+    u = (cfg.C[i] - cfg.A[i]) / np.linalg.norm(cfg.C[i] - cfg.A[i])
+    w = (cfg.C[i] - cfg.B[i]) / np.linalg.norm(cfg.C[i] - cfg.B[i])
+    v = np.hypot(xd[0], xd[1])
+    return np.array(
+        [
+            f.d[i], f.d_base[i], f.d_elbow[i], n @ u, n @ w, f.d[o[1]], f.d[o[2]],
+            abs(F[2]) / np.hypot(F[0], F[1]), np.hypot(F[0], F[1]), abs(F[2]),
+            (xd[0] * n[0] + xd[1] * n[1]) / v, v,
+        ]
+    )  # fmt: skip
+
+
+def reference_inputs(F, Ff, x, xd, feature_set, task, kin):
     from prr_reaction.classifier import inputs
     from prr_reaction.features import features
 
+    if feature_set in ("paper", "ours"):
+        return inputs(features(F, kin.inverse(x, check=False)), feature_set, task)
+    if task == "chain":
+        return inputs(features(Ff, kin.inverse(x, check=False)), "paper", "chain")
+    row = fast_reference(Ff, x, xd, kin)
+    return row[:10] if feature_set == "fast" else row
+
+
+def test_compiled_classify_equals_the_numpy_reference():
+    """classify (compiled features, IK and networks) = numpy features + MLP.probabilities."""
     kin = Kinematics(load_params())
     clf = ContactClassifier.load(kin)
     rng = np.random.default_rng(3)
@@ -91,11 +138,13 @@ def test_compiled_classify_equals_the_numpy_reference():
     worst = 0.0
     for _ in range(300):
         x = home + rng.normal(0, [0.03, 0.03, 0.1])
-        F = rng.normal(0, [30, 30, 3])
-        f = features(F, kin.inverse(x, check=False))
-        p_ref = clf.clamp.probabilities(inputs(f, clf.clamp.feature_set, "clamp"))[1]
-        chain_ref = clf.chain.probabilities(inputs(f, clf.chain.feature_set, "chain"))
-        c = clf.classify(0, F, x)
+        F, Ff = rng.normal(0, [30, 30, 3]), rng.normal(0, [10, 10, 1])
+        xd = rng.normal(0, [0.2, 0.2, 0.5])
+        xc = reference_inputs(F, Ff, x, xd, clf.clamp.feature_set, "clamp", kin)
+        xh = reference_inputs(F, Ff, x, xd, clf.chain.feature_set, "chain", kin)
+        p_ref = clf.clamp.probabilities(xc)[1]
+        chain_ref = clf.chain.probabilities(xh)
+        c = clf.classify(0, F, x, xd, Ff)
         worst = max(worst, abs(c.p_clamping - p_ref), *np.abs(np.array(c.p_chain) - chain_ref))
         assert c.chain == int(np.argmax(chain_ref))
     assert worst < 1e-12, worst

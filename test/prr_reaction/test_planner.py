@@ -72,7 +72,7 @@ def test_per_axis_force_over_eps_r_after_a_reaction_gets_more_reaction():
 def test_structure_opening_at_a_zero_gradient_pose_adds_the_retraction():
     from prr_reaction.planner import Classification
 
-    p = _planner("structure_opening")
+    p = _planner("structure_opening", classify_delay=0.0)
     x = np.zeros(3)  # home: dq_p1/dx_r ~ 0
     assert abs(p.elbow_gradient(x)[0]) < 0.01
     for k in range(10):
@@ -92,7 +92,7 @@ def test_structure_opening_at_a_zero_gradient_pose_adds_the_retraction():
 def test_structure_opening_where_it_acts_rotates_and_goes_back_to_the_onset():
     from prr_reaction.planner import Classification
 
-    p = _planner("structure_opening")
+    p = _planner("structure_opening", classify_delay=0.0)
     x0 = np.array([0.061, 0.043, np.radians(-23.7)])  # dq_p2/dx_r = 0.12
     grad = p.elbow_gradient(x0)[1]
     assert abs(grad) >= 0.1
@@ -114,6 +114,42 @@ def test_structure_opening_where_it_acts_rotates_and_goes_back_to_the_onset():
     onset = path[79 - round(p.reaction.onset_lookback / p.dt)]
     np.testing.assert_allclose(target[:2], onset[:2], atol=1e-12)
     assert target[2] == pytest.approx(x0[2] - np.sign(grad) * p.reaction.gamma)
+
+
+@pytest.mark.parametrize("clamping", [True, False])
+def test_the_class_of_the_decision_sample_alone_decides_the_opening(clamping):
+    """classify_delay: retraction at detection whatever the class says then; the class the
+    planner reads at detection + delay (of the sample before) adds the opening, once."""
+    from prr_reaction.planner import Classification
+
+    p = _planner("retraction_opening")
+    delay = round(p.reaction.classify_delay / p.dt)
+    assert delay == 5
+    x0 = np.array([0.061, 0.043, np.radians(-23.7)])  # dq_p2/dx_r = 0.12: opening acts
+    for k in range(80):
+        p.step(k, np.zeros(3), x0, None, None, *QUIET)
+    F, Ff = np.array([-5.0, 1.0, 0.0]), np.array([-10.0, 0.0, 0.0])
+    wrong = Classification(0, not clamping, 0.9, 1, (0.005, 0.99, 0.005))
+    right = Classification(0, clamping, 0.9, 1, (0.005, 0.99, 0.005))
+    assert not p.needs_classification(F, None, Ff, np.zeros(3), 80)
+    for k in range(80, 120):
+        needed = p.needs_classification(F, None, Ff, np.zeros(3), k)
+        assert needed == (k == 80 + delay), k
+        p.step(k, F, x0, None, right if k == 80 + delay else wrong, Ff, np.zeros(3))
+        if k == 80:
+            retraction = p._segment.x1.copy()
+    (rs,) = [e for e in p.events if e.kind == "reaction_start"]
+    assert rs.sample == 80 and rs.detail.startswith("retraction") and "opening" not in rs.detail
+    added = [e for e in p.events if e.kind == "opening_added"]
+    assert p.decision_sample() == 80 + delay
+    if clamping:
+        assert [e.sample for e in added] == [80 + delay]
+        assert p._segment.x1[2] == pytest.approx(
+            x0[2] - np.sign(p.elbow_gradient(x0)[1]) * p.reaction.gamma
+        )
+    else:
+        assert added == []
+        assert p._segment.x1[2] == pytest.approx(retraction[2])
 
 
 def _released_planner():

@@ -79,7 +79,11 @@ def test_missing_classifier_degrades_to_retraction_with_a_log_line(caplog):
     from prr_msgs_py import status
 
     with InProcessNode(
-        PlannerNode, scenario="clamp_chain1", strategy="structure_opening", sync="latest"
+        PlannerNode,
+        scenario="clamp_chain1",
+        strategy="structure_opening",
+        sync="latest",
+        classify_delay=0.0,
     ) as n:
         feed_all(n.node, 0)
         feed_all(n.node, 1, F=(0.0, 25.0, 0.0))  # a reaction that needs the class of sample 0
@@ -100,7 +104,9 @@ def test_lockstep_waits_for_a_live_classifier_and_degrades_once_it_is_gone():
     planner degrades to retraction only."""
     from prr_msgs_py import status
 
-    with InProcessNode(PlannerNode, scenario="clamp_chain1", strategy="structure_opening") as n:
+    with InProcessNode(
+        PlannerNode, scenario="clamp_chain1", strategy="structure_opening", classify_delay=0.0
+    ) as n:
         node = n.node
         node.classifier_live.changed(topics.CLASSIFICATION, 1, time.monotonic())
         feed_all(node, 0)
@@ -120,7 +126,9 @@ def test_lockstep_waits_for_a_live_classifier_and_degrades_once_it_is_gone():
 def test_reaction_waits_for_the_classification_and_uses_it():
     from prr_msgs_py import status
 
-    with InProcessNode(PlannerNode, scenario="clamp_chain1", strategy="structure_opening") as n:
+    with InProcessNode(
+        PlannerNode, scenario="clamp_chain1", strategy="structure_opening", classify_delay=0.0
+    ) as n:
         feed_all(n.node, 0)
         feed_all(n.node, 1, F=(0.0, 25.0, 0.0))
         assert n.node.waiting is not None
@@ -138,7 +146,11 @@ def test_silent_classifier_is_declared_lost_only_while_estimates_flow():
     from prr_msgs_py import status
 
     with InProcessNode(
-        PlannerNode, scenario="clamp_chain1", strategy="structure_opening", sync="latest"
+        PlannerNode,
+        scenario="clamp_chain1",
+        strategy="structure_opening",
+        sync="latest",
+        classify_delay=0.0,
     ) as n:
         node = n.node
         feed_all(node, 0)
@@ -159,3 +171,26 @@ def test_silent_classifier_is_declared_lost_only_while_estimates_flow():
         assert kinds == ["detection", "degraded", "reaction_start"]
         node.on_classification(status.classification_to_msg(2 * MS, True, 0.9, 0, (1, 0, 0)))
         assert node.classifier_up and not node.cls_watch.lost
+
+
+def test_with_a_classify_delay_it_waits_for_the_class_of_the_decision_sample():
+    """Default classify_delay (5 ms): detection at sample 1 retracts without waiting; the
+    step of sample 6 waits for the class of sample 5 and uses it."""
+    from prr_msgs_py import status
+
+    with InProcessNode(PlannerNode, scenario="clamp_chain1", strategy="structure_opening") as n:
+        node = n.node
+        feed_all(node, 0)
+        for k in range(1, 6):
+            feed_all(node, k, F=(0.0, 25.0, 0.0))
+            assert node.waiting is None, k
+        feed_all(node, 6, F=(0.0, 25.0, 0.0))
+        assert node.waiting is not None and node.waiting[0] == 6
+        node.on_classification(status.classification_to_msg(5 * MS, True, 0.9, 0, (1, 0, 0)))
+        assert node.waiting is None
+        ev = [status.event_from_msg(m) for m in n.sent[topics.PLANNER_EVENTS]]
+        kinds = [e[1] for e in ev]
+        assert kinds[:2] == ["detection", "reaction_start"] and ev[1][2].startswith("retraction")
+        # the home pose: the opening of chain 1 cannot act, so the class was read and said so
+        (ineffective,) = [e for e in ev if e[1] == "opening_ineffective"]
+        assert "chain 1" in ineffective[2]

@@ -21,6 +21,7 @@ reactive_planner:
     min_opening_deg: 0.5               # least elbow opening of structure opening, else + retraction
     onset_lookback: 0.05               # s before detection: the onset pose (SO's translation target)
     max_lead: 0.005                    # m the task set-point may lead the measured pose
+    classify_delay: 0.005              # s after detection: the sample whose class decides the opening
     detection_mode: residual           # residual (ours) | per_axis (the paper's eps_r on F^_ext)
     detection_wrench: [5.1, 3.56, 0.46]      # thresholds of the detection residual (N, N, N m)
     detection_joint: [1.16, 1.34, 1.48]      # ... at the active joints (N m)

@@ -4,6 +4,10 @@ FNN 1 tells a collision from a clamping, FNN 2 names the clamping chain. The tra
 weights and feature scaling ship with this package (``models/*.npz``, written by
 :mod:`prr_reaction.train`); inference is a numpy forward pass (tanh hidden layers,
 softmax output), cheaper per sample than torch.
+
+A sample's raw input is F^_ext, F^_fast (the detection residual), the pose x and the
+twist xd (:data:`RAW_NAMES`); each network's ``feature_set`` says which inputs it takes
+(:data:`FEATURE_SETS`); :mod:`prr_reaction.train` chooses them on validation data.
 """
 
 from __future__ import annotations
@@ -17,10 +21,36 @@ import numpy as np
 
 from prr_model.kinematics import Kinematics
 
-from .features import FastFeatures, Features, ours_features, ours_row
+from .features import (
+    FastFeatures,
+    FastResidualFeatures,
+    Features,
+    _fast_row,
+    _feature_row,
+    ours_features,
+    ours_row,
+)
 from .planner import Classification
 
 MODEL_DIR = Path(__file__).resolve().parent / "models"
+RAW_NAMES = (
+    "Fx", "Fy", "Mz", "Fx_fast", "Fy_fast", "Mz_fast",
+    "x", "y", "phi", "vx", "vy", "omega",
+)  # fmt: skip
+FEATURE_SETS = {
+    # FNN 1 (collision or clamping)
+    "clamp": {
+        "paper": "F^_ext (the paper's)",
+        "ours": "LoA distances of F^_ext, sorted by chain (features.ours)",
+        "fast": "LoA distances, signed line cosines, lever, |f|, |m| of F^_fast",
+        "fast_motion": "fast, and the cosine of the platform velocity with f and the speed",
+    },
+    # FNN 2 (which chain)
+    "chain": {
+        "paper": "F^_ext and d (the paper's)",
+        "fast": "F^_fast and its d",
+    },
+}
 
 
 @dataclasses.dataclass
@@ -85,6 +115,40 @@ class MLP:
         return e / np.sum(e, axis=-1, keepdims=True)
 
 
+def raw_inputs(raw, feature_set: str, task: str, kin_args: tuple) -> np.ndarray:
+    """The network input of one raw row (12,) (:data:`RAW_NAMES`); kin_args are
+    :class:`FastFeatures` arguments (``FastFeatures(kin)._args``)."""
+    return _raw_inputs(
+        np.asarray(raw, dtype=float), _set_code(feature_set, task), task == "clamp", *kin_args
+    )
+
+
+def inputs_from_raw(R: np.ndarray, feature_set: str, task: str, kin: Kinematics) -> np.ndarray:
+    """Network inputs (n, d) from raw rows (n, 12)."""
+    args = FastFeatures(kin)._args
+    return np.array([raw_inputs(r, feature_set, task, args) for r in np.asarray(R, dtype=float)])
+
+
+def _set_code(feature_set: str, task: str) -> int:
+    if feature_set not in FEATURE_SETS[task]:
+        raise ValueError(f"unknown {task} feature set {feature_set!r}")
+    return list(FEATURE_SETS[task]).index(feature_set)
+
+
+@numba.njit(cache=True)
+def _raw_inputs(raw, code, clamp, A, psi, beta, l1, l2, r, sign):
+    F, Ff, x, xd = raw[0:3].copy(), raw[3:6].copy(), raw[6:9].copy(), raw[9:12].copy()
+    if clamp:
+        if code == 0:
+            return F
+        if code == 1:
+            return ours_row(_feature_row(F, x, A, psi, beta, l1, l2, r, sign))
+        row = _fast_row(Ff, x, xd, A, psi, beta, l1, l2, r, sign)
+        return row[:10].copy() if code == 2 else row
+    src = F if code == 0 else Ff
+    return _feature_row(src, x, A, psi, beta, l1, l2, r, sign)[:6].copy()
+
+
 def inputs(f: Features, feature_set: str, task: str) -> np.ndarray:
     """The network input of a feature set for a task (our FNN 2 keeps the paper's)."""
     if feature_set == "ours" and task == "clamp":
@@ -115,21 +179,31 @@ class ContactClassifier:
 
     def warm_up(self) -> None:
         """Load the compiled features and networks once, at the workspace centre."""
-        self.classify(0, np.zeros(3), np.zeros(3))
+        self.classify(0, np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3))
 
-    def classify(self, k: int, F, x, q=None) -> Classification:
-        """Classify the estimate F^_ext (3,) at estimated pose x (3,) of sample k."""
+    def classify(self, k: int, F, x, xd=None, F_fast=None) -> Classification:
+        """Classify sample k from the estimate F^_ext (3,), the estimated pose x (3,) and
+        twist xd (3,) and the detection residual F^_fast (3,) (zeros when not given)."""
         if self._fast is None:
-            self._fast = FastFeatures(self.kin)
-            self._nets = (self.clamp.compiled(), self.chain.compiled())
-        row = self._fast.row(F, x)
-        p_clamp, p_chain = _classify_row(
-            row,
-            self.clamp.feature_set == "ours",
-            *self._nets[0],
-            *self._nets[1],
+            self._fast = FastResidualFeatures(self.kin)
+            self._nets = (
+                _set_code(self.clamp.feature_set, "clamp"),
+                _set_code(self.chain.feature_set, "chain"),
+                self.clamp.compiled(),
+                self.chain.compiled(),
+            )
+        z = np.zeros(3)
+        raw = np.concatenate(
+            [
+                np.asarray(F, dtype=float),
+                z if F_fast is None else np.asarray(F_fast, dtype=float),
+                np.asarray(x, dtype=float),
+                z if xd is None else np.asarray(xd, dtype=float),
+            ]
         )
-        if not math.isfinite(p_clamp):
+        c1, c2, n1, n2 = self._nets
+        p_clamp, p_chain = _classify_raw(raw, c1, c2, self._fast._args, *n1, *n2)
+        if not math.isfinite(p_clamp) or not np.all(np.isfinite(p_chain)):
             raise ValueError("classifier input is not finite (or the pose is unreachable)")
         chain = int(np.argmax(p_chain))
         return Classification(k, p_clamp >= 0.5, p_clamp, chain, tuple(p_chain.tolist()))
@@ -149,10 +223,10 @@ def _mlp_probabilities(x, mean, std, Ws, bs):
     return e / np.sum(e)
 
 
-@numba.njit(cache=True)
-def _classify_row(row, clamp_ours, m1, s1, W1, b1, m2, s2, W2, b2):
-    """P(clamping) and P(chain) (3,) from a feature row F, d, d_A, d_B (12,), with the
-    inputs of :func:`inputs` (FNN 2 takes F^_ext and d in both feature sets)."""
-    xc = ours_row(row) if clamp_ours else row[:3].copy()
-    p = _mlp_probabilities(xc, m1, s1, W1, b1)
-    return p[1], _mlp_probabilities(row[:6].copy(), m2, s2, W2, b2)
+def _classify_raw(raw, c1, c2, kin_args, m1, s1, W1, b1, m2, s2, W2, b2):
+    """P(clamping) and P(chain) (3,) from a raw row (12,) and the two feature-set codes."""
+    xc = _raw_inputs(raw, c1, True, *kin_args)
+    xh = _raw_inputs(raw, c2, False, *kin_args)
+    if not (np.all(np.isfinite(xc)) and np.all(np.isfinite(xh))):
+        return math.nan, np.full(3, math.nan)
+    return _mlp_probabilities(xc, m1, s1, W1, b1)[1], _mlp_probabilities(xh, m2, s2, W2, b2)

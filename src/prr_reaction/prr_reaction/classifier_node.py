@@ -1,7 +1,7 @@
 """ROS node ``clamping_classifier``: collision or clamping, and the clamping chain.
 
-For the observer's estimate of sample k (pose and F^_ext, both stamped k) it publishes
-the classification of sample k on ``CLASSIFICATION`` (DiagnosticArray, see
+For the observer's estimate of sample k (pose, twist, F^_ext and the detection residual
+F^_fast, all stamped k) it publishes the classification of sample k on ``CLASSIFICATION`` (DiagnosticArray, see
 prr_msgs_py.status) with the networks' scores. The planner uses it one sample later.
 """
 
@@ -53,7 +53,7 @@ class ClassifierNode(Node):
             self.faults,
             lambda: {"last_stamp_ns": self.gate.last},
         )
-        self.sync = StampSync(("pose", "wrench"))
+        self.sync = StampSync(("pose", "twist", "wrench", "wrench_fast"))
         self.gate = sample_gate(self, self.faults)
         self.pub = publisher(self, topics.CLASSIFICATION)
         for kind in self.sync.names:
@@ -77,7 +77,7 @@ class ClassifierNode(Node):
         )
 
     def on_estimate(self, kind: str, conv, msg) -> None:
-        """Collect pose and wrench of a sample; classify when both are there."""
+        """Collect the estimates of a sample; classify when all are there."""
         done = self.sync.feed(kind, conv, msg, self.faults, self.gate)
         if done is None:
             return
@@ -91,7 +91,7 @@ class ClassifierNode(Node):
         if verdict is not Admit.NEW:
             return
         try:
-            c = self.classifier.classify(stamp, F, x)
+            c = self.classifier.classify(stamp, F, x, got["twist"], got["wrench_fast"])
         except ValueError as exc:
             self.faults("rejected estimate: cannot classify", str(exc))
             return

@@ -2,11 +2,17 @@
 
 For each robot configuration (a start pose) the generator makes contact cases: a
 collision on each of the 7 bodies (platform, links 1 and 2 of every chain) with an
-obstacle placed in the way of a random motion, and clampings at the 3 elbows with an
-object squeezed between link 1 and link 2 while the task closes that elbow. Contact
-points, directions, speeds (0.05-0.42 m/s) and stiffness (10-100 N/mm) vary; realism is
-on and its seed varies. Every sample from contact start on where some
-|F^_ext,j| > eps_r,j is kept, with its features and labels (paper III-C).
+obstacle placed in the way of a random motion; head-on platform hits while the platform
+moves toward a base joint A_i (their line of action runs near the chain's line A_i C_i,
+as a clamping's does); and clampings at the 3 elbows with an object squeezed between
+link 1 and link 2 while the task closes that elbow. Contact points, directions, speeds
+(0.05-0.42 m/s) and stiffness (10-100 N/mm) vary; realism is on and its seed varies.
+
+Each case runs with the planner reacting (retraction, the reaction every strategy starts
+with before the class is known) and its detection; the raw inputs of the classifier
+(:data:`prr_reaction.classifier.RAW_NAMES`) are kept for the sample before detection
+and the ``WINDOW`` samples after it, with ``since`` = sample - detection sample, and
+the labels (paper III-C, at the samples the planner reads).
 
     python -m prr_reaction.dataset --out results/classifier/dataset.npz
 """
@@ -28,21 +34,14 @@ from prr_sim.contact import ClampObject, Obstacle, clamp_center
 from prr_sim.plant import Realism
 from prr_sim.scenario import Scenario, Task
 
-from .features import features
+from .classifier import RAW_NAMES
 from .loop import InProcessLoop
-from .planner import ReactionConfig
 
 BODIES = ("platform", *[f"chain{i + 1}_link{j}" for i in range(3) for j in (1, 2)])
-EPS_R = np.array(ReactionConfig.eps_r)
 N_CONFIGS = 18
 TRAIN_CONFIGS = tuple(range(12))  # training and model selection
 TEST_CONFIGS = tuple(range(12, 18))  # never used before the final test
-FEATURE_NAMES = (
-    "Fx", "Fy", "Mz",
-    "d1", "d2", "d3",
-    "dA1", "dA2", "dA3",
-    "dB1", "dB2", "dB3",
-)  # fmt: skip
+WINDOW = 20  # samples kept after detection
 
 
 @dataclasses.dataclass(frozen=True)
@@ -53,6 +52,7 @@ class Case:
     index: int
     body: str  # a robot body for collisions, "clampN" for a clamping at chain N
     scenario: Scenario
+    head_on: bool = False  # a platform hit toward a base joint
 
     @property
     def clamping(self) -> bool:
@@ -188,8 +188,44 @@ def clamp_case(kin: Kinematics, x0, chain: int, rng, config: int, index: int) ->
     return None
 
 
+def head_on_case(kin: Kinematics, x0, chain: int, rng, config: int, index: int) -> Case | None:
+    """A platform hit while the platform moves toward base joint A_chain (within 0.15 rad)."""
+    p = kin.params
+    cfg = kin.inverse(x0)
+    for _ in range(50):
+        a = cfg.A[chain] - x0[:2]
+        theta = math.atan2(a[1], a[0]) + rng.uniform(-0.15, 0.15)
+        e = np.array([math.cos(theta), math.sin(theta)])
+        speed = rng.uniform(0.05, 0.42)
+        gap = rng.uniform(0.002, 0.01)
+        radius = rng.uniform(0.02, 0.06)
+        stiffness = rng.uniform(10e3, 100e3)
+        centre = x0[:2] + e * (p.platform_contact_radius + radius + gap)
+        wp = np.array([x0[0] + e[0] * (gap + 0.08), x0[1] + e[1] * (gap + 0.08), x0[2]])
+        if not kin.in_workspace(wp):
+            continue
+        obs = Obstacle(
+            center=tuple(centre), radius=radius, stiffness=stiffness, bodies=("platform",)
+        )
+        duration = min(1.5, 0.15 + gap / speed + 0.35)
+        sc = _scenario(
+            f"cfg{config}_headon{chain + 1}_{index}",
+            x0,
+            wp,
+            speed,
+            obs,
+            1000 * config + index,
+            duration,
+        )
+        return Case(config, index, "platform", sc, head_on=True)
+    return None
+
+
 def make_cases(
-    collisions_per_body: int = 3, clamps_per_chain: int = 7, seed: int = 7
+    collisions_per_body: int = 3,
+    clamps_per_chain: int = 7,
+    head_on_per_chain: int = 3,
+    seed: int = 7,
 ) -> list[Case]:
     """All cases of all configurations (deterministic)."""
     kin = Kinematics(load_params())
@@ -209,28 +245,35 @@ def make_cases(
                 idx += 1
                 if case is not None:
                     cases.append(case)
+        rng = np.random.default_rng(seed + 1000 + c)  # the other cases' draws stay as they were
+        idx = 900
+        for chain in range(3):
+            for _ in range(head_on_per_chain):
+                case = head_on_case(kin, x0, chain, rng, c, idx)
+                idx += 1
+                if case is not None:
+                    cases.append(case)
     return cases
 
 
-def run_case(case: Case, stride: int = 2) -> dict:
-    """Run one case; its samples from contact start on with |F^_j| > eps_r,j."""
-    loop = InProcessLoop(case.scenario)
-    kin = loop.observer.kin
-    n = round(case.scenario.duration / loop.plant.dt)
-    rows, started, first = [], False, None
-    for k in range(n):
-        touching = loop.plant.ground_truth().sensor.magnitude > 0
-        started = started or touching
+def run_case(case: Case) -> dict:
+    """Run one case with the planner retracting; the raw rows from the sample before
+    detection to ``WINDOW`` samples after it (none if the contact is not detected)."""
+    sc = dataclasses.replace(case.scenario, reaction={"strategy": "retraction"})
+    loop = InProcessLoop(sc)
+    rows, k_det, prev = [], None, None
+    for k in range(round(sc.duration / loop.plant.dt)):
         _, obs, _ = loop.step()
-        if not started or not np.any(np.abs(obs.F_ext) > EPS_R):
-            continue
-        first = k if first is None else first
-        if (k - first) % stride:
-            continue
-        cfg = kin.inverse(obs.x, check=False)
-        f = features(obs.F_ext, cfg)
-        rows.append(np.concatenate([f.F, f.d, f.d_base, f.d_elbow, [k - first]]))
-    X = np.array(rows).reshape(-1, len(FEATURE_NAMES) + 1)
+        cur = np.concatenate([obs.F_ext, obs.F_fast, obs.x, obs.xd])
+        if k_det is None and loop.planner.events and loop.planner.events[0].kind == "detection":
+            k_det = k
+            rows.append(np.concatenate([prev, [-1]]))
+        if k_det is not None:
+            if k - k_det > WINDOW:
+                break
+            rows.append(np.concatenate([cur, [k - k_det]]))
+        prev = cur
+    X = np.array(rows).reshape(-1, len(RAW_NAMES) + 1)
     return {
         "X": X[:, :-1],
         "since_detection": X[:, -1].astype(int),
@@ -239,6 +282,7 @@ def run_case(case: Case, stride: int = 2) -> dict:
         "config": np.full(len(X), case.config),
         "case": np.full(len(X), 1000 * case.config + case.index),
         "body": np.array([case.body] * len(X)),
+        "head_on": np.full(len(X), case.head_on),
     }
 
 
@@ -258,7 +302,7 @@ def generate(out: Path, workers: int = 2) -> dict:
             )
         )
     data = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
-    data["feature_names"] = np.array(FEATURE_NAMES)
+    data["raw_names"] = np.array(RAW_NAMES)
     data["generation_seconds"] = np.array(time.monotonic() - t0)
     data["n_cases"] = np.array(len(cases))
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -276,7 +320,8 @@ def main(argv=None) -> None:
     a = ap.parse_args(argv)
     d = generate(a.out, a.workers)
     print(
-        f"{len(d['X'])} samples from {int(d['n_cases'])} contact runs in {float(d['generation_seconds']):.0f} s "
+        f"{len(d['X'])} samples from {len(np.unique(d['case']))} of {int(d['n_cases'])} "
+        f"contact runs detected, in {float(d['generation_seconds']):.0f} s "
         f"({int(d['clamping'].sum())} clamping) -> {a.out}"
     )
 

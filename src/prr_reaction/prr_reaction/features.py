@@ -200,3 +200,74 @@ def ours_row(X):
     out[4] = X[3 + order[2]]
     out[5] = abs(X[2]) / max(math.hypot(X[0], X[1]), MIN_FORCE)
     return out
+
+
+FAST_NAMES = (
+    "d_near", "dA_near", "dB_near", "nu_near", "nw_near", "d_mid", "d_far",
+    "lever", "f", "m", "cos_vf", "v",
+)  # fmt: skip
+
+
+@numba.njit(cache=True)
+def _fast_row(F, x, xd, A, psi, beta, l1, l2, r, sign):
+    """Features of the detection residual F^_fast (3,) at pose x with twist xd (12,).
+
+    The chains sorted by the LoA's distance to their coupling joint C_i; for the nearest:
+    d, d_A, d_B and the signed cosines n_f . u and n_f . w of the force direction with
+    u = (C - A)/|C - A| (a clamping's line) and w = (C - B)/|C - B| (link 2, a link-1
+    collision's line); d of the other two; the lever |m|/|f|, |f|, |m|; the cosine of the
+    platform velocity with f and the speed |v_t|. NaN if a chain cannot reach the pose.
+    """
+    out = np.empty(12)
+    fx, fy, mz = F[0], F[1], F[2]
+    n = math.hypot(fx, fy)
+    if n < MIN_FORCE:
+        lx, ly, nx, ny = 0.0, 0.0, 0.0, 0.0
+    else:
+        lx, ly = mz * fy / (n * n), -mz * fx / (n * n)
+        nx, ny = fx / n, fy / n
+    per = np.empty((3, 5))
+    for i in range(3):
+        Cx = x[0] + r * math.cos(x[2] + beta[i])
+        Cy = x[1] + r * math.sin(x[2] + beta[i])
+        dx, dy = Cx - A[i, 0], Cy - A[i, 1]
+        cos_qp = (dx * dx + dy * dy - l1[i] ** 2 - l2[i] ** 2) / (2.0 * l1[i] * l2[i])
+        if abs(cos_qp) > 1.0:
+            out[:] = np.nan
+            return out
+        qp = sign * math.acos(cos_qp)
+        phi1 = math.atan2(dy, dx) - math.atan2(l2[i] * math.sin(qp), l1[i] + l2[i] * math.cos(qp))
+        Bx, By = A[i, 0] + l1[i] * math.cos(phi1), A[i, 1] + l1[i] * math.sin(phi1)
+        per[i, 0] = _point_distance(lx, ly, nx, ny, Cx - x[0], Cy - x[1])
+        per[i, 1] = _point_distance(lx, ly, nx, ny, A[i, 0] - x[0], A[i, 1] - x[1])
+        per[i, 2] = _point_distance(lx, ly, nx, ny, Bx - x[0], By - x[1])
+        la = math.hypot(dx, dy)
+        per[i, 3] = (nx * dx + ny * dy) / la
+        wx, wy = Cx - Bx, Cy - By
+        lw = math.hypot(wx, wy)
+        per[i, 4] = (nx * wx + ny * wy) / lw
+    order = np.argsort(per[:, 0])
+    for j in range(5):
+        out[j] = per[order[0], j]
+    out[5] = per[order[1], 0]
+    out[6] = per[order[2], 0]
+    out[7] = abs(mz) / max(n, MIN_FORCE)
+    out[8] = n
+    out[9] = abs(mz)
+    v = math.hypot(xd[0], xd[1])
+    out[10] = (xd[0] * nx + xd[1] * ny) / v if v > 1e-9 else 0.0
+    out[11] = v
+    return out
+
+
+class FastResidualFeatures(FastFeatures):
+    """:func:`_fast_row` with this robot's kinematics: ``row(F_fast, x, xd)`` (12,)."""
+
+    def row(self, F, x, xd) -> np.ndarray:  # type: ignore[override]
+        """The 12 features of :data:`FAST_NAMES` (m, 1, m, N, N m, 1, m/s)."""
+        return _fast_row(
+            np.asarray(F, dtype=float),
+            np.asarray(x, dtype=float),
+            np.asarray(xd, dtype=float),
+            *self._args,
+        )

@@ -82,7 +82,9 @@ class InProcessLoop:
             self.k, obs.F_ext, obs.x, obs.xd, self.classification, obs.F_fast, obs.tau_fast
         )
         if self.classifier is not None:
-            self.classification = self.classifier.classify(self.k, obs.F_ext, obs.x, meas.q)
+            self.classification = self.classifier.classify(
+                self.k, obs.F_ext, obs.x, obs.xd, obs.F_fast
+            )
         sp = self.setpoint
         out = self.controller.command(meas.q, meas.qd, sp.x, sp.xd, sp.xdd, sp.impedance)
         self.plant.step(out.tau)

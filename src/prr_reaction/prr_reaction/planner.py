@@ -41,6 +41,14 @@ the task from where it is; a contact while it waits is a new contact. Before a d
 runs on into the obstacle is bounded by K max_lead (not with strategy ``none``, the
 baseline without any safety). A classified collision, an unknown
 chain or a missing classifier fall back to retraction.
+
+Which sample's class decides the opening: with ``classify_delay`` = 0, the class of the
+sample before detection (the paper's order), and a later sample that says clamping
+still adds the opening. With ``classify_delay`` > 0 (the default, 5 ms), the opening
+strategies start with the retraction at detection, when the estimate is still small and
+noisy, and the class of the sample ``classify_delay`` s after detection (the classifier's
+output for the sample before it) decides, once, whether the opening of the classified
+chain is added; :meth:`ReactivePlanner.decision_sample` names that sample.
 """
 
 from __future__ import annotations
@@ -110,6 +118,7 @@ class ReactionConfig:
     min_opening: float = math.radians(0.5)
     onset_lookback: float = 0.05
     max_lead: float = 0.005
+    classify_delay: float = 0.005
 
     def __post_init__(self):
         if self.strategy not in STRATEGIES:
@@ -139,6 +148,7 @@ class ReactionConfig:
             ("min_opening", 0.0, math.radians(30)),
             ("onset_lookback", 0.0, 0.5),
             ("max_lead", 1e-4, 1.0),
+            ("classify_delay", 0.0, 0.05),
         ):
             v = getattr(self, name)
             if not lo <= v <= hi:
@@ -273,6 +283,7 @@ class ReactivePlanner:
         self._quiet = 0
         self._resume_requested = False
         self._react_k = 0
+        self._contact_k = 0  # detection sample of the current contact
         self._opened: int | None = None
         self._history: list[np.ndarray] = []  # measured poses of the task phase, newest last
         self._onset: np.ndarray | None = None  # measured pose at the contact's onset
@@ -331,11 +342,34 @@ class ReactivePlanner:
         xdd_d = self.last.xdd if self.last is not None else np.zeros(3)
         return self.detector(F_ext, F_fast, tau_fast, xd, xdd_d)
 
-    def needs_classification(self, F_ext, xd=None, F_fast=None, tau_fast=None) -> bool:
-        """True when :meth:`step` with this estimate starts a reaction that uses the class."""
+    def needs_classification(self, F_ext, xd=None, F_fast=None, tau_fast=None, k=None) -> bool:
+        """True when :meth:`step` of sample k with this estimate uses the class."""
         if self.reaction.strategy not in ("structure_opening", "retraction_opening"):
             return False
-        return self.detect(F_ext, xd, F_fast, tau_fast).contact
+        if self._delay_samples() == 0 or k is None:
+            return self.detect(F_ext, xd, F_fast, tau_fast).contact
+        return self._deciding(k)
+
+    def _deciding(self, k: int) -> bool:
+        """Sample k is the decision sample of a reaction that has not opened yet."""
+        return (
+            self._delay_samples() > 0
+            and self.reaction.strategy in ("structure_opening", "retraction_opening")
+            and self.phase == Phase.REACTING
+            and k == self._contact_k + self._delay_samples()
+            and self._opened is None
+            and self._steps == 0
+        )
+
+    def _delay_samples(self) -> int:
+        return round(self.reaction.classify_delay / self.dt)
+
+    def decision_sample(self) -> int | None:
+        """The sample whose step reads the class that decides the opening of the current
+        contact (it reads the class of the sample before); None before a contact."""
+        if not self.events or self.phase in (Phase.TASK, Phase.WAIT_RESUME):
+            return None
+        return self._contact_k + self._delay_samples()
 
     def step(
         self,
@@ -381,6 +415,8 @@ class ReactivePlanner:
                 self._enter_zero_g(k, F, x, "zero-g strategy")
             else:
                 self._start_reaction(k, F, x, xd, classification)
+        elif self._deciding(k):
+            self._decide_opening(k, x, classification)
         elif det.contact:
             self._escalate(k, F, x, xd, classification)
         elif (
@@ -400,6 +436,7 @@ class ReactivePlanner:
 
     def _new_contact(self, k: int, F: np.ndarray, det: Detection) -> None:
         self.events.append(Event(k, "detection", f"{_fmt(F)} ratio {det.ratio:.3g}"))
+        self._contact_k = k
         if self.phase == Phase.WAIT_RESUME:  # held outside the last contact: the onset
             self._onset = self._hold.x.copy()
         else:
@@ -450,7 +487,9 @@ class ReactivePlanner:
         retract = strategy in ("retraction", "retraction_opening", "retraction_measured")
         chain = None
         rotation = None
-        if opening:
+        if opening and self._delay_samples() > 0:
+            retract = True  # the class of a later sample decides the opening
+        elif opening:
             if cls is None:
                 self.events.append(Event(k, "degraded", "no classification: retraction only"))
                 retract = True
@@ -512,6 +551,7 @@ class ReactivePlanner:
             self.phase == Phase.REACTING
             and self._opened is None
             and self._steps == 0
+            and self._delay_samples() == 0
             and cfg.strategy in ("structure_opening", "retraction_opening")
             and cls is not None
             and cls.clamping
@@ -564,6 +604,28 @@ class ReactivePlanner:
                 k,
                 "escalation",
                 f"{self._steps}: contact persists, {what} to {_fmt(self._segment.x1)}",
+            )
+        )
+
+    def _decide_opening(self, k: int, x: np.ndarray, cls: Classification | None) -> None:
+        """The decision sample (classify_delay after detection): the class read now adds
+        the opening of the classified chain to the running retraction, or nothing."""
+        if cls is None:
+            self.events.append(Event(k, "degraded", "no classification: retraction only"))
+            return
+        if not cls.clamping:
+            return
+        rotation = self._opening(x, cls.chain, k)
+        if rotation is None:
+            return
+        target = self._segment.x1.copy()
+        target[2] = rotation
+        sp = self.last
+        self._plan(k, sp.x, target, sp.xd, sp.xdd)
+        self._opened = cls.chain
+        self.events.append(
+            Event(
+                k, "opening_added", f"opening of chain {cls.chain + 1} to {_fmt(self._segment.x1)}"
             )
         )
 

@@ -86,6 +86,7 @@ LIVE = {  # node parameter: (ReactionConfig field, conversion)
     "min_opening_deg": ("min_opening", lambda v: math.radians(float(v))),
     "onset_lookback": ("onset_lookback", float),
     "max_lead": ("max_lead", float),
+    "classify_delay": ("classify_delay", float),
     "detection_mode": ("detection.mode", str),
     "detection_wrench": ("detection.wrench", _floats),
     "detection_joint": ("detection.joint", _floats),
@@ -230,6 +231,15 @@ class PlannerNode(Node):
                 1e-4,
                 1.0,
                 apply=self._live("max_lead"),
+            ),
+            "classify_delay": declare(
+                self,
+                "classify_delay",
+                D.classify_delay,
+                "s after detection of the sample whose class decides the opening (0: before)",
+                0.0,
+                0.05,
+                apply=self._live("classify_delay"),
             ),
         }
         DD = D.detection
@@ -541,7 +551,7 @@ class PlannerNode(Node):
             cls is None
             and self.classifier_up
             and self.started
-            and self.planner.needs_classification(est[0], est[2], est[3], est[4])
+            and self.planner.needs_classification(est[0], est[2], est[3], est[4], k)
         ):
             self.waiting = (k, est, time.monotonic())
             return

@@ -113,12 +113,6 @@ def classifier(params):
 OPENABLE = {0: (0.009, -0.198, -0.303), 1: (0.2, 0.056, -0.3), 2: (-0.202, 0.05, -0.302)}
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="detection now comes 10-30 ms into a clamp, when the 20 1/s F^_ext that FNN 1 "
-    "reads is still small: it classifies a collision and the planner retracts without "
-    "opening (issue 13's classification part, open)",
-)
 @pytest.mark.parametrize("strategy", ["structure_opening", "retraction_opening"])
 @pytest.mark.parametrize("chain", [0, 1, 2])
 def test_clamping_structure_opening_opens_the_right_chain(params, classifier, chain, strategy):
