@@ -27,9 +27,9 @@ detection residuals):
 
 Structure opening acts only where it opens: the elbow of the clamped chain turns by
 |dq_p,i/dx_r| |gamma|; below ``min_opening`` the retraction is added, with an event. The
-translation target of SO alone is the measured pose at the contact's onset, taken
-``onset_lookback`` s before detection, where the contact force was still zero: a hold
-at the pose of detection would squeeze again.
+translation target of SO alone (with ``classify_delay`` = 0) is the measured pose at the
+contact's onset, taken ``onset_lookback`` s before detection, where the contact force was
+still zero: a hold at the pose of detection would squeeze again.
 
 A hold is released once the detector has been quiet for ``dwell`` s and the hold pose
 lies outside where the contact began: not deeper than the onset pose along the contact
