@@ -79,7 +79,9 @@ def feed_all(node, k, x=(0.0, 0.0, 0.0), F=(0.0, 0.0, 0.0)):
 
 def test_missing_classifier_degrades_to_retraction_with_a_log_line(caplog):
     with InProcessNode(
-        PlannerNode, **planner_params("clamp_chain1", strategy="structure_opening"), sync="latest"
+        PlannerNode,
+        **planner_params("clamp_chain1", strategy="structure_opening", classify_delay=0.0),
+        sync="latest",
     ) as n:
         feed_all(n.node, 0)
         feed_all(n.node, 1, F=(0.0, 25.0, 0.0))  # a reaction that needs the class of sample 0
@@ -99,7 +101,8 @@ def test_lockstep_waits_for_a_live_classifier_and_degrades_once_it_is_gone():
     alive (a loaded host), however long; once it has been gone for classifier_timeout the
     planner degrades to retraction only."""
     with InProcessNode(
-        PlannerNode, **planner_params("clamp_chain1", strategy="structure_opening")
+        PlannerNode,
+        **planner_params("clamp_chain1", strategy="structure_opening", classify_delay=0.0),
     ) as n:
         node = n.node
         node.classifier_live.changed(topics.CLASSIFICATION, 1, time.monotonic())
@@ -119,7 +122,8 @@ def test_lockstep_waits_for_a_live_classifier_and_degrades_once_it_is_gone():
 
 def test_reaction_waits_for_the_classification_and_uses_it():
     with InProcessNode(
-        PlannerNode, **planner_params("clamp_chain1", strategy="structure_opening")
+        PlannerNode,
+        **planner_params("clamp_chain1", strategy="structure_opening", classify_delay=0.0),
     ) as n:
         feed_all(n.node, 0)
         feed_all(n.node, 1, F=(0.0, 25.0, 0.0))
@@ -139,7 +143,9 @@ def test_reaction_waits_for_the_classification_and_uses_it():
 
 def test_silent_classifier_is_declared_lost_only_while_estimates_flow():
     with InProcessNode(
-        PlannerNode, **planner_params("clamp_chain1", strategy="structure_opening"), sync="latest"
+        PlannerNode,
+        **planner_params("clamp_chain1", strategy="structure_opening", classify_delay=0.0),
+        sync="latest",
     ) as n:
         node = n.node
         feed_all(node, 0)
@@ -160,3 +166,28 @@ def test_silent_classifier_is_declared_lost_only_while_estimates_flow():
         assert kinds == ["detection", "degraded", "reaction_start"]
         node.on_classification(convert.classification_to_msg(2 * MS, True, 0.9, 0, (1, 0, 0)))
         assert node.cls.up and not node.cls_watch.lost
+
+
+def test_with_a_classify_delay_it_waits_for_the_class_of_the_decision_sample():
+    """Default classify_delay (5 ms): detection at sample 1 retracts without waiting; the
+    step of sample 6 waits for the class of sample 5 and uses it."""
+    with InProcessNode(
+        PlannerNode, **planner_params("clamp_chain1", strategy="structure_opening")
+    ) as n:
+        node = n.node
+        feed_all(node, 0)
+        for k in range(1, 6):
+            feed_all(node, k, F=(0.0, 25.0, 0.0))
+            assert node.cls.waiting is None, k
+        feed_all(node, 6, F=(0.0, 25.0, 0.0))
+        assert node.cls.waiting is not None and node.cls.waiting[0] == 6
+        node.on_classification(convert.classification_to_msg(5 * MS, True, 0.9, 0, (1, 0, 0)))
+        assert node.cls.waiting is None
+        ev = [convert.event_from_msg(m) for m in n.sent[topics.PLANNER_EVENTS]]
+        kinds = [e.kind for e in ev]
+        assert kinds[:2] == ["detection", "reaction_start"] and ev[1].detail.startswith(
+            "retraction"
+        )
+        # the home pose: the opening of chain 1 cannot act, so the class was read and said so
+        (ineffective,) = [e for e in ev if e.kind == "opening_ineffective"]
+        assert "chain 1" in ineffective.detail

@@ -1,8 +1,9 @@
 """ROS node ``clamping_classifier``: collision or clamping, and the clamping chain.
 
-For the observer's estimate of sample k (pose and F^_ext, both stamped k) it publishes
-the classification of sample k on ``CLASSIFICATION`` (prr_msgs/Classification) with the
-networks' probabilities and the line of action's distances to the joints. The planner uses it one sample later.
+For the observer's estimate of sample k (pose, twist, F^_ext and the detection residual
+F^_fast, all stamped k) it publishes the classification of sample k on ``CLASSIFICATION``
+(prr_msgs/Classification) with the networks' probabilities and the line of action's
+distances to the joints. The planner uses it one sample later.
 """
 
 from __future__ import annotations
@@ -53,7 +54,7 @@ class ClassifierNode(Node):
             self.faults,
             lambda: {"last_stamp_ns": self.gate.last},
         )
-        self.sync = StampSync(("pose", "wrench"))
+        self.sync = StampSync(("pose", "twist", "wrench", "wrench_fast"))
         self.gate = sample_gate(self, self.faults)
         self.pub = publisher(self, topics.CLASSIFICATION)
         for kind in self.sync.names:
@@ -78,7 +79,7 @@ class ClassifierNode(Node):
         )
 
     def on_estimate(self, kind: str, conv, msg) -> None:
-        """Collect pose and wrench of a sample; classify when both are there."""
+        """Collect the estimates of a sample; classify when all are there."""
         done = self.sync.feed(kind, conv, msg, self.faults, self.gate)
         if done is None:
             return
@@ -93,7 +94,7 @@ class ClassifierNode(Node):
         if verdict is not Admit.NEW:
             return
         try:
-            c = self.classifier.classify(stamp, F, x)
+            c = self.classifier.classify(stamp, F, x, got["twist"], got["wrench_fast"])
             row = self._distances.row(F, x)  # F^_ext, d, d_A, d_B as the classifier has them
             raw = wire.classification_to_raw(
                 stamp, c.clamping, c.p_clamping, c.chain, c.p_chain, row[3:6], row[6:9], row[9:12]
