@@ -15,13 +15,13 @@ import math
 
 import numpy as np
 
-DEFAULT_SPEED = 0.25
-"""Translational speed of the task (m/s) when none is given."""
-DEFAULT_ANGULAR_SPEED_DEG = 60.0
-"""Rotational speed of the task (deg/s) when none is given."""
-DEFAULT_ACCELERATION = 2.0
+from prr_reaction.trajectory import DEFAULT_ANGULAR_SPEED_DEG, Limits
+
+DEFAULT_SPEED = Limits.speed
+"""Translational speed of the task (m/s) when none is given: the trajectory's default."""
+DEFAULT_ACCELERATION = Limits.acceleration
 """Acceleration limit of the task (m/s^2) when none is given."""
-DEFAULT_JERK = 100.0
+DEFAULT_JERK = Limits.jerk
 """Jerk limit of the task (m/s^3) when none is given."""
 MAX_SPEED = 2.0
 """Largest task speed accepted (m/s)."""
@@ -33,7 +33,7 @@ class Task:
 
     waypoints: np.ndarray
     speed: float = DEFAULT_SPEED
-    angular_speed: float = math.radians(DEFAULT_ANGULAR_SPEED_DEG)  # rad/s
+    angular_speed: float = Limits.angular_speed  # rad/s
     acceleration: float = DEFAULT_ACCELERATION  # m/s^2
     jerk: float = DEFAULT_JERK  # m/s^3
 

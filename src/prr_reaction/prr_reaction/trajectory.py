@@ -12,6 +12,9 @@ import dataclasses
 import numpy as np
 from ruckig import InputParameter, Result, Ruckig, Trajectory
 
+DEFAULT_ANGULAR_SPEED_DEG = 60.0
+"""The default rotational speed limit (deg/s)."""
+
 
 @dataclasses.dataclass(frozen=True)
 class Limits:
@@ -20,7 +23,7 @@ class Limits:
     speed: float = 0.25
     acceleration: float = 2.0
     jerk: float = 100.0
-    angular_speed: float = np.deg2rad(60.0)
+    angular_speed: float = np.deg2rad(DEFAULT_ANGULAR_SPEED_DEG)
     angular_acceleration: float = np.deg2rad(600.0)
     angular_jerk: float = np.deg2rad(30000.0)
 
