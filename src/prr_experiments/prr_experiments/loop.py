@@ -19,6 +19,7 @@ from prr_estimation.observer import MomentumObserver
 from prr_model.params import RobotParams, load_params
 from prr_msgs_py.commands import Mode
 from prr_reaction.classification import Classification
+from prr_reaction.classifier_gate import ClassifierGate
 from prr_reaction.planner import ReactivePlanner, Setpoint, reaction_from_dict
 from prr_reaction.trajectory import task_limits
 from prr_sim.plant import Plant, Realism
@@ -77,18 +78,25 @@ class InProcessLoop:
         self.setpoint: Setpoint = self.planner.initial(0)
         # the controller node's pairing of joint states and set-points (sample numbers)
         self.pairing = SetpointSync(LOCKSTEP, timeout=0.0, startup_timeout=0.0)
+        # and the planner node's wait for a needed classification
+        self.cls_gate = ClassifierGate(lockstep=True, timeout=0.0)
 
     def step(self):
         """One sample; returns (measurement, observer output, control output)."""
         meas = self.plant.measure()
         obs = self.observer.update(meas.q, meas.qd, meas.tau)
-        nxt = self.planner.step(
-            self.k, obs.F_ext, obs.x, obs.xd, self.classification, obs.F_fast, obs.tau_fast
-        )
+        k, est = self.k, (obs.F_ext, obs.x, obs.xd, obs.F_fast, obs.tau_fast)
+        self.cls_gate.up = self.classifier is not None  # no classifier: nothing to wait for
+
+        def needs() -> bool:
+            return self.planner.needs_classification(obs.F_ext, obs.xd, obs.F_fast, obs.tau_fast, k)
+
+        # the class of k - 1 is in hand here, so the gate plans sample k now, as in the graph
+        ((_, _, cls),) = self.cls_gate.sample(k, est, needs, started=k > 0, now=0.0)
+        nxt = self.planner.step(k, obs.F_ext, obs.x, obs.xd, cls, obs.F_fast, obs.tau_fast)
         if self.classifier is not None:
-            self.classification = self.classifier.classify(
-                self.k, obs.F_ext, obs.x, obs.xd, obs.F_fast
-            )
+            self.classification = self.classifier.classify(k, obs.F_ext, obs.x, obs.xd, obs.F_fast)
+            self.cls_gate.classification(self.classification)
         self.pairing.store(self.k, self.setpoint, 0.0)
         sp = self.pairing.joint_state(self.k, meas.q, meas.qd, 0.0).setpoint
         out = self.controller.command(meas.q, meas.qd, sp.x, sp.xd, sp.xdd, sp.impedance)
