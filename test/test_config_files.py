@@ -94,7 +94,7 @@ def test_recording_puts_the_recorder_into_the_estimation_container(tmp_path):
     est = process_of(specs, RECORDER)
     assert est.label == "prr_estimation" and est.names[-1] == RECORDER
     assert f"{RECORDER}:output:={tmp_path / 'bag'}" in est.ros_args()
-    assert "prr_bag.bag:RecorderNode" in est.ros_args()
+    assert "prr_bag.recorder:RecorderNode" in est.ros_args()
     with pytest.raises(ValueError, match="composed"):
         load_graph("platform_collision", record=tmp_path / "bag", compose=False)
 

@@ -4,9 +4,8 @@ typestore."""
 
 from __future__ import annotations
 
-from rosbags.rosbag2 import StoragePlugin, Writer
-
-from prr_bag import bag
+from prr_bag import typestore
+from prr_bag.writer import BagWriter
 from prr_msgs_py import convert, topics, wire
 
 MS = 1_000_000
@@ -33,7 +32,7 @@ METRICS = dict(
 
 def write_typed_bag(path) -> None:
     """One message of each typed topic, as the recorder writes them."""
-    store = bag.typestore()
+    store = typestore.typestore()
     data = {
         topics.DESIRED_TRAJECTORY: wire.setpoint_to_raw(3 * MS, *SETPOINT),
         topics.CLASSIFICATION: wire.classification_to_raw(4 * MS, *CLASSIFICATION),
@@ -44,13 +43,13 @@ def write_typed_bag(path) -> None:
         ),
         topics.CONTACT_METRICS: wire.serialize(convert.metrics_to_msg(**METRICS)),
     }
-    with Writer(path, version=bag.WRITER_VERSION, storage_plugin=StoragePlugin.MCAP) as w:
+    with BagWriter(path) as w:
         for i, (name, raw) in enumerate(data.items()):
             cls, q = topics.TOPIC_TYPES[name], topics.TOPIC_QOS[name]
             conn = w.add_connection(
                 name,
-                bag.msgtype_name(cls),
+                typestore.msgtype_name(cls),
                 typestore=store,
-                offered_qos_profiles=[bag.rosbags_qos(q)],
+                offered_qos_profiles=[typestore.rosbags_qos(q)],
             )
             w.write(conn, i, raw)

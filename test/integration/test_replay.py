@@ -18,7 +18,7 @@ from helpers import ros
 from helpers.graph import SeparateGraph
 from rclpy.executors import SingleThreadedExecutor
 
-from prr_bag.bag import read_bag
+from prr_bag.reader import read_bag
 from prr_bringup.graph import executable_path
 from prr_msgs_py import stamps, topics
 

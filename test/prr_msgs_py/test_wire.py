@@ -172,7 +172,7 @@ def test_stamp_and_yaw_round_trip():
 def test_bytes_through_dds_take_the_fast_path():
     """Fast DDS delivers exactly the layout's bytes: message objects published by any node
     and our serialized ones both read fast, and rosbags (the recorder's reader) reads both."""
-    from prr_bag.bag import typestore
+    from prr_bag.typestore import typestore
 
     store = typestore()  # Jazzy's types and prr_msgs'
     ctx = rclpy.Context()
@@ -207,7 +207,7 @@ def test_bytes_through_dds_take_the_fast_path():
 def test_cdr_walk_ends_where_the_data_ends():
     """The alignment model (padding and end of the data) matches rosbags' CDR serializer,
     which writes no reserved tail, for the layouts and for other shapes."""
-    from prr_bag.bag import typestore
+    from prr_bag.typestore import typestore
     from prr_msgs_py.wire import _cdr_padding
 
     store = typestore()

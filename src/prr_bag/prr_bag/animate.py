@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from prr_bag.bag import read_bag, series
+from prr_bag.reader import read_bag, series
 from prr_model.kinematics import Kinematics
 from prr_model.params import load_params
 from prr_msgs_py import convert, topics

@@ -110,7 +110,7 @@ def executable_path(package: str, executable: str) -> Path:
 
 
 RECORDER = "prr_bag_recorder"
-"""Node name of the composed bag recorder (``prr_bag.bag:RecorderNode``)."""
+"""Node name of the composed bag recorder (``prr_bag.recorder:RecorderNode``)."""
 
 
 def process_of(specs: list[NodeSpec | ContainerSpec], executable: str) -> NodeSpec | ContainerSpec:
@@ -150,7 +150,11 @@ def load_graph(
         if not compose or box is None:
             raise ValueError("record= needs the composed graph (start prr_bag record otherwise)")
         raw["nodes"].append(
-            {"package": "prr_bag", "executable": RECORDER, "plugin": "prr_bag.bag:RecorderNode"}
+            {
+                "package": "prr_bag",
+                "executable": RECORDER,
+                "plugin": "prr_bag.recorder:RecorderNode",
+            }
         )
         box["nodes"] = [*box["nodes"], RECORDER]
     overrides = dict(overrides or {})

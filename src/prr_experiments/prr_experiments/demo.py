@@ -134,7 +134,7 @@ def report(res: dict, strategy: str) -> str:
 
 def main(argv=None) -> int:
     """Run the demo and print the result."""
-    from prr_bag.bag import main as bag_main
+    from prr_bag.cli import main as bag_main
     from prr_sim.scenario import load_scenario
 
     ap = argparse.ArgumentParser(

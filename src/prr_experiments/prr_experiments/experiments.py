@@ -159,7 +159,7 @@ def execute(run: Run, params, classifier, bag_dir: Path | None) -> Run:
     """Run one scenario through the in-process loop; metrics, bound, bag."""
     loop = InProcessLoop(run.scenario, params, classifier=classifier)
     n = round(run.scenario.duration / loop.plant.dt)
-    t, f, F, x_est, mode = [], [], [], [], []
+    t, f, F, x_est = [], [], [], []
     partner = run.scenario.partner
     k_partner = partner.stiffness
     for _ in range(n):
@@ -169,10 +169,9 @@ def execute(run: Run, params, classifier, bag_dir: Path | None) -> Run:
             run.bound = run.approach_speed * math.sqrt(k_partner * run.m_eff)
         t.append(loop.plant.time)
         f.append(gt.sensor.magnitude)
-        _, obs, out = loop.step()
+        _, obs, _ = loop.step()
         F.append(obs.F_ext)
         x_est.append(obs.x)
-        mode.append(int(out.mode))
     run.t, run.f = np.array(t), np.array(f)
     events = [(e.sample * loop.plant.dt, e.kind) for e in loop.planner.events]
     contacts = evaluate(run.t, run.f, events, loop.plant.dt, partner.body_region)
@@ -184,10 +183,10 @@ def execute(run: Run, params, classifier, bag_dir: Path | None) -> Run:
         run.monotonic = bool(np.all(np.diff(seg) <= 1e-9))
         run.released = bool(np.all(run.f[i_end:] == 0.0))
     if bag_dir is not None:
-        from prr_bag.bag import write_loop_bag
+        from prr_bag.loop_bag import write_loop_bag
 
         run.path = str(bag_dir / run.scenario.name)
-        write_loop_bag(run.path, run.t, run.f, np.array(F), np.array(x_est), np.array(mode), events)
+        write_loop_bag(run.path, run.t, run.f, np.array(F), np.array(x_est), events)
     return run
 
 

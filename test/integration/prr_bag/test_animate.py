@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 from PIL import Image, ImageChops
 
-from prr_bag import animate, bag
+from prr_bag import animate, cli
+from prr_bag.loop_bag import write_loop_bag
 
 ROOT = __import__("pathlib").Path(__file__).resolve().parents[3]
 
@@ -20,13 +21,13 @@ def loop_bag(tmp_path_factory):
     F = np.column_stack([np.zeros_like(t), -f, np.zeros_like(t)])
     events = [(0.105, "detection"), (0.106, "reaction_start"), (0.25, "released")]
     path = tmp_path_factory.mktemp("anim") / "loop"
-    return bag.write_loop_bag(path, t, f, F, x, np.zeros(len(t), dtype=int), events)
+    return write_loop_bag(path, t, f, F, x, events)
 
 
 def test_gif_of_a_loop_bag_has_the_frames_and_size(loop_bag, tmp_path):
     out = tmp_path / "run.gif"
     assert (
-        bag.main(["animate", str(loop_bag), "-o", str(out), "--fps", "10", "--speed", "0.5"]) == 0
+        cli.main(["animate", str(loop_bag), "-o", str(out), "--fps", "10", "--speed", "0.5"]) == 0
     )
     with Image.open(out) as im:
         assert im.n_frames == 7  # 0.3 s at 0.5 sim s per s and 10 frames per s, both ends
@@ -54,10 +55,10 @@ def test_the_example_bag_with_its_partner_in_a_few_frames(tmp_path):
 def test_a_window_of_the_run_in_slow_motion(loop_bag, tmp_path):
     out = tmp_path / "window.gif"
     args = ["animate", str(loop_bag), "-o", str(out), "--start", "0.1", "--end", "0.2"]
-    assert bag.main([*args, "--fps", "10", "--speed", "0.05"]) == 0
+    assert cli.main([*args, "--fps", "10", "--speed", "0.05"]) == 0
     with Image.open(out) as im:
         assert im.n_frames == 21  # 0.1 s at 0.05 sim s per s and 10 frames per s
-    assert bag.main([*args[:4], "--start", "5.0"]) == 1  # after the end of the run
+    assert cli.main([*args[:4], "--start", "5.0"]) == 1  # after the end of the run
 
 
 def test_a_reaction_shows_the_classification_the_planner_had():
@@ -83,10 +84,10 @@ def test_events_close_together_share_a_label(loop_bag):
 
 
 def test_unknown_format_and_missing_writer_are_refused(loop_bag, tmp_path, capsys):
-    assert bag.main(["animate", str(loop_bag), "-o", str(tmp_path / "run.avi")]) == 1
+    assert cli.main(["animate", str(loop_bag), "-o", str(tmp_path / "run.avi")]) == 1
     assert ".gif or .mp4" in capsys.readouterr().err
     from matplotlib import animation as mpl_animation
 
     if not mpl_animation.writers.is_available("ffmpeg"):
-        assert bag.main(["animate", str(loop_bag), "-o", str(tmp_path / "run.mp4")]) == 1
+        assert cli.main(["animate", str(loop_bag), "-o", str(tmp_path / "run.mp4")]) == 1
         assert "ffmpeg" in capsys.readouterr().err

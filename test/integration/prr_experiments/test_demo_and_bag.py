@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from prr_bag import bag
+from prr_bag import cli, reader
 from prr_experiments.demo import run_demo
 from prr_msgs_py import topics
 
@@ -28,7 +28,7 @@ def test_contact_detected_terminated_and_evaluated(demo):
 
 
 def test_bag_holds_every_sample_the_plant_published(demo):
-    msgs = bag.read_bag(demo["bag"])  # every message of every topic deserializes
+    msgs = reader.read_bag(demo["bag"])  # every message of every topic deserializes
     for topic in (topics.JOINT_COMMAND, topics.DESIRED_TRAJECTORY, topics.GT_PLATFORM_POSE):
         assert len(msgs[topic]) > 1000, topic  # serialized publishers (prr_msgs_py.wire) too
     n = round(DURATION / 1e-3) + 1  # samples 0..N
@@ -45,11 +45,11 @@ def test_bag_holds_every_sample_the_plant_published(demo):
 
 
 def test_info_and_plot(demo, capsys, tmp_path):
-    assert bag.main(["info", demo["bag"]]) == 0
+    assert cli.main(["info", demo["bag"]]) == 0
     out = capsys.readouterr().out
     assert "mcap" in out and topics.JOINT_STATES in out and "sensor_msgs/msg/JointState" in out
     png = tmp_path / "plot.png"
-    assert bag.main(["plot", demo["bag"], "-o", str(png)]) == 0
+    assert cli.main(["plot", demo["bag"], "-o", str(png)]) == 0
     assert png.stat().st_size > 10_000
 
 
@@ -102,4 +102,4 @@ def test_recorder_closes_the_bag_on_signal(tmp_path, sig):
     p.send_signal(getattr(signal, sig))
     assert p.wait(20) == 0
     assert (out / "metadata.yaml").is_file()
-    assert bag.main(["info", str(out)]) == 0
+    assert cli.main(["info", str(out)]) == 0

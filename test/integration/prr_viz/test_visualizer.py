@@ -11,7 +11,7 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from visualization_msgs.msg import Marker, MarkerArray
 
-from prr_bag.bag import read_bag
+from prr_bag.reader import read_bag
 from prr_bringup.bringup import start
 from prr_bringup.graph import RECORDER, load_graph, process_of
 from prr_model.kinematics import Kinematics, unit

@@ -1,6 +1,6 @@
 """Bags of the typed prr_msgs topics: written as the recorder writes them (the bytes DDS
 delivers, rosbags' MCAP storage with the schemas of the typestore) and read back by
-``prr_bag``. ``test/integration/prr_sim/test_bag_schemas.py`` reads them without the
+``prr_bag``. ``test/integration/prr_bag/test_typestore.py`` reads them without the
 workspace."""
 
 from __future__ import annotations
@@ -8,13 +8,13 @@ from __future__ import annotations
 import numpy as np
 from helpers.bags import CLASSIFICATION, METRICS, MS, SETPOINT, write_typed_bag
 
-from prr_bag import bag
+from prr_bag import reader
 from prr_msgs_py import convert, topics
 
 
 def test_prr_bag_reads_the_typed_messages(tmp_path):
     write_typed_bag(tmp_path / "b")
-    msgs = {t: m for t, ((_, m),) in bag.read_bag(tmp_path / "b").items()}
+    msgs = {t: m for t, ((_, m),) in reader.read_bag(tmp_path / "b").items()}
     stamp, x, xd, xdd, imp = convert.setpoint_from_msg(msgs[topics.DESIRED_TRAJECTORY])
     assert stamp == 3 * MS and np.array_equal(x, SETPOINT[0]) and np.array_equal(xd, SETPOINT[1])
     assert np.array_equal(xdd, SETPOINT[2])
@@ -25,5 +25,5 @@ def test_prr_bag_reads_the_typed_messages(tmp_path):
     ev = convert.event_from_msg(msgs[topics.PLANNER_EVENTS])
     assert (ev.kind, ev.chain, ev.target.tolist()) == ("reaction_start", 1, [0.05, 0.04, -0.5])
     assert convert.metrics_from_msg(msgs[topics.CONTACT_METRICS]) == {**METRICS, "released": True}
-    s = bag.series(tmp_path / "b")
+    s = reader.series(tmp_path / "b")
     assert s["mode"].tolist() == [1.0] and s["events"] == [(0.005, "reaction_start")]

@@ -20,7 +20,7 @@ from rclpy.duration import Duration
 from rclpy.executors import SingleThreadedExecutor
 from rosbags.rosbag2 import Reader
 
-from prr_bag import bag
+from prr_bag import cli, recorder, repair, writer
 from prr_msgs_py import convert, topics
 
 RATE = 1000.0  # joint states per wall s, the plant's target rate
@@ -125,25 +125,25 @@ def samples(path: Path) -> list[int]:
 def test_sigterm_leaves_a_complete_bag_with_every_sample(publisher, tmp_path):
     out = tmp_path / "bag"
     sent, _ = record(publisher, out, 1500, signal.SIGTERM, delivered=True)
-    assert bag.is_closed(out)
+    assert repair.is_closed(out)
     assert samples(out) == list(range(len(sent)))
-    assert bag.main(["info", str(out)]) == 0
+    assert cli.main(["info", str(out)]) == 0
 
 
 def test_sigkill_loses_at_most_the_last_flush_interval(publisher, tmp_path, capsys):
     out = tmp_path / "bag"
     n = 3000
     sent, t_kill = record(publisher, out, n, signal.SIGKILL)
-    assert not bag.is_closed(out)
+    assert not repair.is_closed(out)
     meta = (out / "metadata.yaml").read_text()  # the provisional one, written at open
     assert topics.JOINT_STATES in meta and "unclosed" in meta
 
-    assert bag.main(["info", str(out)]) == 0  # reads the complete records of a killed bag
+    assert cli.main(["info", str(out)]) == 0  # reads the complete records of a killed bag
     text = capsys.readouterr().out
     assert "NOT CLOSED" in text and "prr_bag recover" in text
 
-    assert bag.main(["recover", str(out)]) == 0
-    assert bag.is_closed(out)
+    assert cli.main(["recover", str(out)]) == 0
+    assert repair.is_closed(out)
     got = samples(out)
     assert got == list(range(len(got))), "the recovered bag is a prefix, without gaps"
     must_have = sum(t <= t_kill - FLUSH - SLACK for t in sent)
@@ -155,7 +155,7 @@ def test_sigkill_loses_at_most_the_last_flush_interval(publisher, tmp_path, caps
         )
     assert len(got) >= must_have
     assert lost <= RATE * (FLUSH + SLACK)
-    assert bag.main(["info", str(out)]) == 0
+    assert cli.main(["info", str(out)]) == 0
     assert "NOT CLOSED" not in capsys.readouterr().out
     assert (out / f"{out.name}.mcap.damaged").is_file()  # the original is kept beside it
 
@@ -168,7 +168,7 @@ def test_killed_before_the_first_message_recovers_an_empty_bag_with_its_topics(t
     proc.send_signal(signal.SIGKILL)
     proc.wait(10)
     recovered = tmp_path / "recovered"
-    assert bag.main(["recover", str(out), "-o", str(recovered)]) == 0
+    assert cli.main(["recover", str(out), "-o", str(recovered)]) == 0
     with Reader(recovered) as reader:
         assert reader.message_count == 0
         assert {c.topic for c in reader.connections} == set(topics.TOPIC_TYPES)
@@ -181,7 +181,7 @@ def test_recover_tolerates_a_file_cut_anywhere(publisher, tmp_path):
     )
     full = samples(whole)
     assert full == list(range(len(sent)))
-    data = bag.mcap_path(whole).read_bytes()
+    data = writer.mcap_path(whole).read_bytes()
     cuts = sorted({8, 100, len(data) // 3, len(data) // 2, len(data) - 30, len(data) - 1})
     previous = -1
     for cut in cuts:
@@ -189,8 +189,8 @@ def test_recover_tolerates_a_file_cut_anywhere(publisher, tmp_path):
         damaged.mkdir()
         (damaged / f"{damaged.name}.mcap").write_bytes(data[:cut])
         shutil.copy(whole / "metadata.yaml", damaged)
-        assert not bag.is_closed(damaged)
-        assert bag.main(["recover", str(damaged)]) == 0
+        assert not repair.is_closed(damaged)
+        assert cli.main(["recover", str(damaged)]) == 0
         got = samples(damaged)
         assert got == full[: len(got)], f"cut at {cut} bytes"
         assert len(got) >= previous  # a longer file never gives fewer messages
@@ -226,7 +226,7 @@ def test_a_stopping_recorder_takes_what_dds_had_delivered(tmp_path):
     ctx = rclpy.Context()
     rclpy.init(context=ctx)
     out = tmp_path / "bag"
-    rec = bag.make_recorder(out, [topics.JOINT_STATES], 0.0)(context=ctx)
+    rec = recorder.RecorderNode(out, [topics.JOINT_STATES], 0.0, context=ctx)
     node = rclpy.create_node("drain_publisher", context=ctx)
     pub = node.create_publisher(
         topics.TOPIC_TYPES[topics.JOINT_STATES],
@@ -241,7 +241,7 @@ def test_a_stopping_recorder_takes_what_dds_had_delivered(tmp_path):
             pub.publish(convert.joint_state_to_msg(k * 1_000_000, zero, zero, zero))
         assert pub.wait_for_all_acked(Duration(seconds=10.0))
         assert sum(rec.counts.values()) == 0  # delivered to its reader, nothing taken yet
-        bag.spin_then_drain(rec, stop_now=True)  # the signal came before any spin
+        recorder.spin_then_drain(rec, stop_now=True)  # the signal came before any spin
         assert rec.counts == {topics.JOINT_STATES: n}
         rec.close()
     finally:
