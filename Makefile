@@ -7,7 +7,7 @@ PKGS := $(wildcard src/*/package.xml)
 SRC := $(shell find src -type f -not -path '*/__pycache__/*')
 ROS_ENV := source $(VENV)/bin/activate && source install/setup.bash
 
-.PHONY: all setup build test test-fast lint demo bench experiments clean
+.PHONY: all setup build test test-fast lint demo example-bag bench experiments clean
 
 all: build
 
@@ -45,6 +45,9 @@ test-fast: build lint  # the unit tests: no processes, no graph, no closed loop
 
 demo: build
 	$(ROS_ENV) && export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST && python -m prr_experiments.demo
+
+example-bag: build  # bags/example from the current code (lockstep, deterministic)
+	$(ROS_ENV) && export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST && python -m prr_experiments.example_bag --out bags/example
 
 experiments: build
 	$(ROS_ENV) && export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST && python -m prr_experiments.experiments --graph-check

@@ -1,20 +1,24 @@
-"""The demo graph with FTS evaluator and recorder: contact metrics, a complete bag."""
+"""The demo graph with FTS evaluator and recorder: contact metrics, a complete bag, and the
+committed example bag is what this run records (``make example-bag`` regenerates it)."""
 
 import json
+from pathlib import Path
 
 import pytest
 
 from prr_bag import cli, reader
+from prr_experiments import example_bag
 from prr_experiments.demo import run_demo
-from prr_msgs_py import topics
+from prr_msgs_py import qos, topics
 
-DURATION = 1.2
+DURATION = example_bag.DURATION
+EXAMPLE = Path(__file__).resolve().parents[3] / "bags" / "example"
 
 
 @pytest.fixture(scope="module")
 def demo(tmp_path_factory):
     out = tmp_path_factory.mktemp("demo") / "bag"
-    return run_demo("platform_collision", DURATION, out)
+    return run_demo(example_bag.SCENARIO, DURATION, out)
 
 
 def test_contact_detected_terminated_and_evaluated(demo):
@@ -63,13 +67,18 @@ def test_qos_is_in_the_metadata(demo):
         for t in meta["topics_with_message_count"]
         if t["topic_metadata"]["name"] == topics.JOINT_STATES
     )
-    (qos,) = js["topic_metadata"]["offered_qos_profiles"]
-    assert (qos["reliability"], qos["durability"], qos["history"], qos["depth"]) == (
-        "reliable",
-        "volatile",
-        "keep_last",
-        2000,  # prr_msgs_py.qos.DEPTH
+    (offer,) = js["topic_metadata"]["offered_qos_profiles"]  # the plant's publisher
+    state = qos.STATE_QOS
+    assert (offer["reliability"], offer["durability"], offer["liveliness"]) == (
+        state.reliability.name.lower(),
+        state.durability.name.lower(),
+        state.liveliness.name.lower(),
     )
+    lease = offer["liveliness_lease_duration"]
+    assert lease["sec"] * 10**9 + lease["nsec"] == state.liveliness_lease_duration.nanoseconds
+    assert (offer["history"], offer["depth"]) == ("unknown", 0)  # not in DDS discovery
+    assert js["topic_metadata"]["type_description_hash"].startswith("RIHS01_")
+    assert meta["ros_distro"] == "jazzy"
     assert js["message_count"] >= round(DURATION / 1e-3) + 1
 
 
@@ -103,3 +112,18 @@ def test_recorder_closes_the_bag_on_signal(tmp_path, sig):
     assert p.wait(20) == 0
     assert (out / "metadata.yaml").is_file()
     assert cli.main(["info", str(out)]) == 0
+
+
+def test_the_committed_example_bag_is_what_the_code_records(demo):
+    committed, current = example_bag.decoded(EXAMPLE), example_bag.decoded(demo["bag"])
+    assert sorted(committed) == sorted(current)
+    stale = []
+    for topic, msgs in current.items():
+        old = committed[topic]
+        if old != msgs:
+            i = next(
+                (i for i, (a, b) in enumerate(zip(old, msgs, strict=False)) if a != b),
+                min(len(old), len(msgs)),
+            )
+            stale.append(f"{topic}: {len(old)} vs {len(msgs)} messages, first differs at {i}")
+    assert not stale, "bags/example is stale, run `make example-bag`: " + "; ".join(stale)
