@@ -19,11 +19,12 @@ INFINITE = {"sec": 9223372036, "nsec": 854775807}
 
 
 def _record(tmp_path):
-    """Record 20 joint states from a publisher offering its own QoS, and no events."""
+    """Record 20 joint states from a publisher offering its own QoS; an events publisher
+    that sends nothing, and no contact metrics publisher."""
     ctx = rclpy.Context()
     rclpy.init(context=ctx)
     out = tmp_path / "bag"
-    names = [topics.JOINT_STATES, topics.PLANNER_EVENTS]
+    names = [topics.JOINT_STATES, topics.PLANNER_EVENTS, topics.CONTACT_METRICS]
     rec = recorder.RecorderNode(out, names, 0.0, context=ctx)
     node = rclpy.create_node("metadata_publisher", context=ctx)
     offered = qos.asserted(qos.STATE_QOS)  # MANUAL_BY_TOPIC: not what the recorder asks for
@@ -31,24 +32,31 @@ def _record(tmp_path):
     pub = node.create_publisher(
         topics.TOPIC_TYPES[topics.JOINT_STATES], topics.JOINT_STATES, offered
     )
+    events = node.create_publisher(
+        topics.TOPIC_TYPES[topics.PLANNER_EVENTS], topics.PLANNER_EVENTS, qos.EVENT_QOS
+    )
     try:
+        ros.wait_for(lambda: events.get_subscription_count() > 0, 30.0, what="the recorder")
         ros.wait_for(lambda: pub.get_subscription_count() > 0, 30.0, what="the recorder")
         zero = np.zeros(6)
         for k in range(20):
             pub.publish(convert.joint_state_to_msg(k * 1_000_000, zero, zero, zero))
         assert pub.wait_for_all_acked(Duration(seconds=10.0))
         recorder.spin_then_drain(rec, stop_now=True)
-        (info,) = rec.get_publishers_info_by_topic(topics.JOINT_STATES)
+        hashes = {
+            name: str(rec.get_publishers_info_by_topic(name)[0].topic_type_hash)
+            for name in (topics.JOINT_STATES, topics.PLANNER_EVENTS)
+        }
         rec.close()
     finally:
         node.destroy_node()
         rec.destroy_node()
         rclpy.try_shutdown(context=ctx)
-    return out, str(info.topic_type_hash)
+    return out, hashes
 
 
 def test_metadata_holds_the_publishers_offer_type_hash_and_distro(tmp_path):
-    out, announced_hash = _record(tmp_path)
+    out, announced = _record(tmp_path)
     meta = yaml.safe_load((out / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     assert meta["ros_distro"] == "jazzy"
     entries = {t["topic_metadata"]["name"]: t for t in meta["topics_with_message_count"]}
@@ -68,11 +76,16 @@ def test_metadata_holds_the_publishers_offer_type_hash_and_distro(tmp_path):
         "avoid_ros_namespace_conventions": False,
     }
     digest = js["topic_metadata"]["type_description_hash"]
-    assert digest == announced_hash and digest.startswith("RIHS01_") and len(digest) == 71
-    events = entries[topics.PLANNER_EVENTS]  # subscribed, never published
+    assert digest == announced[topics.JOINT_STATES]
+    assert digest.startswith("RIHS01_") and len(digest) == 71
+    events = entries[topics.PLANNER_EVENTS]  # a publisher, no message: its offer at close
     assert events["message_count"] == 0
-    assert events["topic_metadata"]["offered_qos_profiles"] == []
-    assert events["topic_metadata"]["type_description_hash"].startswith("RIHS01_")
+    (offer,) = events["topic_metadata"]["offered_qos_profiles"]
+    assert (offer["reliability"], offer["durability"]) == ("reliable", "transient_local")
+    assert events["topic_metadata"]["type_description_hash"] == announced[topics.PLANNER_EVENTS]
+    metrics = entries[topics.CONTACT_METRICS]  # subscribed, no publisher
+    assert metrics["message_count"] == 0 and metrics["topic_metadata"]["offered_qos_profiles"] == []
+    assert metrics["topic_metadata"]["type_description_hash"].startswith("RIHS01_")
 
 
 def test_the_bag_reads_and_its_mcap_names_jazzy(tmp_path):
