@@ -32,11 +32,6 @@ start_pose: [0.0, 0.0, 0.0]
 task: {speed: 0.25, waypoints: [[0.1, 0.0, 0.0]]}
 contact: {type: obstacle, center: [0.2, 0.0], stiffness: -40000.0}
 """,
-    "eps_g_below_eps_r": """
-start_pose: [0.0, 0.0, 0.0]
-task: {speed: 0.25, waypoints: [[0.1, 0.0, 0.0]]}
-reaction: {strategy: retraction, eps_r: [10.0, 10.0, 1.0], eps_g: [40.0, 8.0, 4.0]}
-""",
     "start_outside_workspace": """
 start_pose: [0.5, 0.0, 0.0]
 task: {speed: 0.25, waypoints: [[0.1, 0.0, 0.0]]}
@@ -218,10 +213,10 @@ CASES = [
         needle="eps_g",
     ),
     Case(
-        "planner-scenario-eps_g-below-eps_r",
+        "planner-eps_g-below-a-raised-eps_r",
         "prr_reaction",
         "reactive_planner",
-        {"scenario": "{dir}/eps_g_below_eps_r.yaml"},
+        {"eps_r": "[50.0,10.0,1.0]"},
         needle="eps_g",
     ),
     Case(
@@ -267,18 +262,32 @@ CASES = [
         needle="d_react",
     ),
     Case(
-        "planner-scenario-file-missing",
+        "planner-waypoints-not-in-threes",
         "prr_reaction",
         "reactive_planner",
-        {"scenario": "{dir}/no_such_scenario.yaml"},
-        needle="scenario",
+        {"waypoints": "[0.1,0.0]"},
+        needle="waypoints",
     ),
     Case(
-        "planner-scenario-start-outside-workspace",
+        "planner-start-outside-workspace",
         "prr_reaction",
         "reactive_planner",
-        {"scenario": "{dir}/start_outside_workspace.yaml"},
+        {"start_pose": "[0.4,0.3,0.0]"},
         needle="start_pose",
+    ),
+    Case(
+        "planner-path-outside-workspace",
+        "prr_reaction",
+        "reactive_planner",
+        {"waypoints": "[0.3,-0.3,0.0,0.0,0.0,0.0]"},
+        needle="waypoints",
+    ),
+    Case(
+        "planner-speed-above-range",
+        "prr_reaction",
+        "reactive_planner",
+        {"speed": 5.0},
+        needle="speed",
     ),
     Case(
         "planner-strategy-unknown",
@@ -288,13 +297,6 @@ CASES = [
         needle="strategy",
     ),
     # ------------------------------------------------------------ fts_evaluator
-    Case(
-        "fts-scenario-file-missing",
-        "prr_fts",
-        "fts_evaluator",
-        {"scenario": "{dir}/no_such_scenario.yaml"},
-        needle="scenario",
-    ),
     Case(
         "fts-body_region-unknown",
         "prr_fts",

@@ -10,18 +10,8 @@ import numpy as np
 import pytest
 
 from prr_model.kinematics import Kinematics
-from prr_sim.scenario import (
-    PATH_STEP,
-    PATH_TURN,
-    ScenarioError,
-    Task,
-    _path_points,
-    check_scenario,
-    load_scenario,
-    path_problem,
-    pose_problem,
-    scenario_dir,
-)
+from prr_reaction.task import PATH_STEP, PATH_TURN, Task, _path_points, path_problem, pose_problem
+from prr_sim.scenario import ScenarioError, check_scenario, load_scenario, scenario_dir
 
 GOOD_TASK = "task: {speed: 0.25, waypoints: [[0.1, 0.0, 0.0]]}\n"
 

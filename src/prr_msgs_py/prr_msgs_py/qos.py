@@ -19,8 +19,8 @@ from rclpy.qos import (
 
 DEPTH = 2000
 """Samples a writer keeps for a slow reader: 2 s at 1 kHz (about 0.6 MB per joint-state
-writer). With 100 the 10-minute soak once lost 34 samples of every topic when the recorder
-stalled on a loaded machine (``test/prr_sim/test_bag_kill.py``)."""
+writer), so that a recorder that stalls for a moment loses nothing
+(``test/integration/prr_bag/test_recorder.py``)."""
 
 LEASE = 1.0
 """s of DDS liveliness lease on the sample streams: a writer whose process is killed or

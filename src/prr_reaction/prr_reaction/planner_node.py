@@ -55,8 +55,11 @@ from prr_reaction.task import (
     DEFAULT_JERK,
     DEFAULT_SPEED,
     MAX_SPEED,
+    path_problem,
     pose_from_deg,
+    pose_problem,
     pose_to_deg,
+    shown,
     task_from_values,
 )
 from prr_reaction.trajectory import task_limits
@@ -365,6 +368,15 @@ class PlannerNode(Node):
             )
         except ValueError as exc:
             raise ParameterError(f"parameter {exc}") from exc
+        kin = Kinematics(params)
+        problem = pose_problem(kin, start)
+        if problem is not None:
+            raise ParameterError(
+                f"parameter 'start_pose' {shown(start)} is outside the workspace: {problem}"
+            )
+        problem = path_problem(kin, start, task)
+        if problem is not None:
+            raise ParameterError(f"parameter 'waypoints': {problem}")
         try:
             reaction = reaction_from_dict({**base, "detection": detection, "strategy": strategy})
         except ValueError as exc:
@@ -377,7 +389,7 @@ class PlannerNode(Node):
             stiffness,
             damping,
             reaction=reaction,
-            kinematics=Kinematics(params),
+            kinematics=kin,
         )
         self.faults = FaultCounter(self.get_logger())
         diagnostics(

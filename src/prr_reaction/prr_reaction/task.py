@@ -15,7 +15,8 @@ import math
 
 import numpy as np
 
-from prr_reaction.trajectory import DEFAULT_ANGULAR_SPEED_DEG, Limits
+from prr_model.kinematics import Kinematics, WorkspaceError
+from prr_reaction.trajectory import DEFAULT_ANGULAR_SPEED_DEG, Limits, Segment, task_limits
 
 DEFAULT_SPEED = Limits.speed
 """Translational speed of the task (m/s) when none is given: the trajectory's default."""
@@ -88,6 +89,115 @@ def task_from_values(
         acceleration=float(acceleration),
         jerk=float(jerk),
     )
+
+
+PATH_STEP = 0.001
+"""Largest translation (m) between two checked points of the task path."""
+PATH_TURN = math.radians(0.5)
+"""Largest rotation (rad) between two checked points of the task path."""
+
+
+def shown(x: np.ndarray) -> str:
+    """A pose (m, m, rad) as ``(x, y, x_r deg)`` for messages."""
+    return f"({x[0]:.3f}, {x[1]:.3f}, {math.degrees(x[2]):.1f} deg)"
+
+
+def _violation(kin: Kinematics, x: np.ndarray, exc: WorkspaceError) -> str:
+    """What pose ``x`` (m, m, rad) breaks, in the limit's own units, from ``exc``."""
+    deg = math.degrees
+    if exc.limit == "max_translation":
+        return f"{exc.value:.3f} m from the workspace centre, limit {exc.bound:g} m"
+    if exc.limit == "max_rotation":
+        return f"turned {deg(exc.value):.1f} deg, limit +-{deg(exc.bound):.4g} deg"
+    if exc.limit in ("active_min", "active_max"):
+        qa = kin.inverse(x, check=False).qa
+        chain = int(np.argmin(qa) if exc.limit == "active_min" else np.argmax(qa))
+        return (
+            f"active joint {chain + 1} reaches {deg(exc.value):.1f} deg, "
+            f"limit {deg(exc.bound):.4g} deg"
+        )
+    if exc.limit == "type1_singularity":
+        return (
+            f"near a serial (type I) singularity: min |sin q_p| {exc.value:.3f}, "
+            f"limit {exc.bound:g}"
+        )
+    if exc.limit == "type2_singularity":
+        return (
+            f"near a parallel (type II) singularity: |det N| {exc.value:.3f}, limit {exc.bound:g}"
+        )
+    if exc.limit == "self_collision":
+        return f"links of two chains {exc.value:.3f} m apart, limit {exc.bound:g} m"
+    return str(exc)
+
+
+def pose_problem(kin: Kinematics, x: np.ndarray) -> str | None:
+    """Why the plant cannot be at pose ``x`` (m, m, rad), or None when it can.
+
+    The limits are those of :meth:`Kinematics.inverse` with ``check``: workspace radius and
+    rotation, active joint limits, singularity margins and link distance.
+    """
+    try:
+        kin.inverse(x, check=True)
+    except WorkspaceError as exc:
+        return _violation(kin, x, exc)
+    return None
+
+
+def path_problem(kin: Kinematics, start_pose: np.ndarray, task: Task) -> str | None:
+    """The first pose of ``task`` from ``start_pose`` (m, m, rad) outside the workspace of
+    ``kin``, described, or None.
+
+    Checks every waypoint, then the path of each segment (start pose to waypoint 0, then
+    waypoint i - 1 to waypoint i) as the task trajectory of ``prr_reaction.trajectory``
+    follows it, sampled in time so that consecutive points are at most :data:`PATH_STEP`
+    m and :data:`PATH_TURN` rad apart.
+    """
+    for i, w in enumerate(task.waypoints):
+        problem = pose_problem(kin, w)
+        if problem is not None:
+            return f"task.waypoints[{i}] {shown(w)} is outside the workspace: {problem}"
+    limits = task_limits(task)
+    prev = np.asarray(start_pose, dtype=float)
+    for i, w in enumerate(task.waypoints):
+        try:
+            seg = Segment(prev, w, limits)
+        except ValueError as exc:
+            return f"task: no trajectory to task.waypoints[{i}]: {exc}"
+        for t, x in _path_points(seg, limits):
+            problem = pose_problem(kin, x)
+            if problem is not None:
+                frm = "start_pose" if i == 0 else f"task.waypoints[{i - 1}]"
+                along = float(np.linalg.norm(x[:2] - prev[:2]))
+                return (
+                    f"task: path from {frm} to task.waypoints[{i}], at {shown(x)} "
+                    f"({along:.3f} m along it, t {t:.3f} s), is outside the workspace: {problem}"
+                )
+        prev = w
+    return None
+
+
+def _path_points(seg, limits) -> list[tuple[float, np.ndarray]]:
+    """Poses (m, m, rad) of a trajectory segment, with their times (s), at most
+    :data:`PATH_STEP` m and :data:`PATH_TURN` rad apart, both ends included.
+
+    The segment is evaluated on a time grid on which no step can exceed a quarter of
+    those bounds at the limits' speeds; of its points, those are kept that keep the
+    kept ones within the bounds of each other.
+    """
+    dt = 0.25 * min(PATH_STEP / limits.speed, PATH_TURN / limits.angular_speed)
+    times = np.linspace(0.0, seg.duration, max(2, math.ceil(seg.duration / dt) + 1))
+    poses = [seg.at(float(t))[0] for t in times]
+    kept = [(0.0, poses[0])]
+    for k in range(1, len(poses)):
+        last = kept[-1][1]
+        x = poses[k] if k + 1 == len(poses) else poses[k + 1]
+        if (
+            k + 1 == len(poses)
+            or np.linalg.norm(x[:2] - last[:2]) > PATH_STEP
+            or abs(x[2] - last[2]) > PATH_TURN
+        ):
+            kept.append((float(times[k]), poses[k]))
+    return kept
 
 
 REACTION_DETECTION_PREFIX = "detection_"

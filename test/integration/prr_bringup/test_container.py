@@ -35,7 +35,7 @@ def test_priority_options_are_checked_before_anything_starts():
 def test_priority_options_reach_the_process():
     # in a child, so this process keeps its own priority
     code = (
-        "import os, sys; from prr_sim import container; "
+        "import os, sys; from prr_bringup import container; "
         "container.set_priority('--nice', 3); container.set_priority('--fifo', 7); "
         "print(os.nice(0), os.sched_getscheduler(0) == os.SCHED_FIFO, "
         "os.sched_getparam(0).sched_priority)"

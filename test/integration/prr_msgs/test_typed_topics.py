@@ -39,18 +39,22 @@ def test_a_second_process_reads_the_typed_topics_of_a_lockstep_graph(tmp_path):
     params = load_params()
     classifier = ContactClassifier.load(Kinematics(params), MODEL_DIR)
     loop = InProcessLoop(load_scenario(SCENARIO), params, classifier=classifier)
-    log = loop.run(DURATION)
+    obs_log = [loop.step()[1] for _ in range(round(DURATION / loop.plant.dt))]
     heard: dict[str, list] = {
         t: []
         for t in (
             topics.CLASSIFICATION,
             topics.PLANNER_EVENTS,
             topics.EST_PLATFORM_POSE,
+            topics.EST_PLATFORM_TWIST,
             topics.EST_EXTERNAL_WRENCH,
+            topics.EST_DETECTION_WRENCH,
         )
     }
     listen = {t: heard[t].append for t in heard}
-    with SeparateGraph(tmp_path, SCENARIO, {"mujoco_plant": {"duration": DURATION}}, listen) as g:
+    with SeparateGraph(
+        tmp_path, SCENARIO, {"mujoco_plant": {"duration": DURATION}}, listen=listen
+    ) as g:
         ros.wait_for(lambda: g.procs["mujoco_plant"].poll() is not None, 600.0, g.spin, "the plant")
         for _ in range(100):
             g.spin()
@@ -66,19 +70,23 @@ def test_a_second_process_reads_the_typed_topics_of_a_lockstep_graph(tmp_path):
 
     cls = by_stamp(topics.CLASSIFICATION)
     poses, wrenches = by_stamp(topics.EST_PLATFORM_POSE), by_stamp(topics.EST_EXTERNAL_WRENCH)
+    twists, fast = by_stamp(topics.EST_PLATFORM_TWIST), by_stamp(topics.EST_DETECTION_WRENCH)
     dt_ns = round(params.sample_time * 1e9)
-    n = len(log.x_est)  # the graph also classifies the plant's last state, sample n
+    n = len(obs_log)  # the graph also classifies the plant's last state, sample n
     ks = sorted(s // dt_ns for s in cls if s < n * dt_ns)
     assert ks == list(range(n)), logs
     clamped = 0
     for k in ks[::25] + ks[-300:]:
         x = convert.pose_from_msg(poses[k * dt_ns])[1]
         F = convert.wrench_from_msg(wrenches[k * dt_ns])[1]
-        ref = classifier.classify(k, F, x)
+        xd = convert.twist_from_msg(twists[k * dt_ns])[1]
+        F_fast = convert.wrench_from_msg(fast[k * dt_ns])[1]
+        ref = classifier.classify(k, F, x, xd, F_fast)
         stamp, clamping, p, chain, p_chain = convert.classification_from_msg(cls[k * dt_ns])
         assert (stamp, clamping, chain) == (k * dt_ns, ref.clamping, ref.chain)
         assert p == ref.p_clamping and p_chain == ref.p_chain  # bit for bit
-        loop_ref = classifier.classify(k, log.F_est[k], log.x_est[k])
+        o = obs_log[k]
+        loop_ref = classifier.classify(k, o.F_ext, o.x, o.xd, o.F_fast)
         assert (clamping, chain) == (loop_ref.clamping, loop_ref.chain)
         assert abs(p - loop_ref.p_clamping) < 1e-9
         clamped += clamping

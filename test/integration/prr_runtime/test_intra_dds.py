@@ -16,7 +16,8 @@ import sys
 
 CHILD = r"""
 import json, time
-from prr_msgs_py import intra, topics, wire
+from prr_msgs_py import topics, wire
+from prr_runtime import intra
 why = intra.ignore_local_endpoints()
 import rclpy
 from rclpy.experimental import EventsExecutor
