@@ -66,8 +66,9 @@ PLANAR_TOL = 1e-9
 UNIT_QUATERNION_TOL = 1e-6
 
 Vec = NDArray[np.float64]
-Impedance = tuple[int, Vec, Vec]
-"""``(mode, stiffness (3,) [N/m, N/m, N m/rad], damping_ratio (3,) [-])``."""
+ImpedanceFields = tuple[int, Vec, Vec]
+"""``(mode, stiffness (3,) [N/m, N/m, N m/rad], damping_ratio (3,) [-])`` as a set-point
+message carries them; the validated command is :class:`prr_msgs_py.commands.Impedance`."""
 
 _JOINT_NAMES_LIST = list(JOINT_NAMES)
 _ACTIVE_JOINT_NAMES_LIST = list(ACTIVE_JOINT_NAMES)
@@ -570,7 +571,7 @@ def _fixed3(value, field: str, labels: Sequence[str] | None = None) -> Vec:
 
 def setpoint_from_msg(
     msg: ImpedanceSetpoint, frame_id: str | None = None
-) -> tuple[int, Vec, Vec, Vec, Impedance]:
+) -> tuple[int, Vec, Vec, Vec, ImpedanceFields]:
     """Return ``(stamp_ns, x, xd, xdd, (mode, stiffness, damping_ratio))`` of a set-point.
 
     Units as in ``setpoint_to_msg``; arrays (3,) float64, ``mode`` an int in
