@@ -100,7 +100,7 @@ def event(k: int, kind: str = "detection"):
 
 def deliver(node, topic: str, msg) -> None:
     """Hand ``msg`` to the node's subscription(s) of ``topic``, as the executor does."""
-    subs = [s for s in node.subscriptions if s.topic_name == topic]
+    subs = [s for s in node.subscriptions if s.topic_name == node.resolve_topic_name(topic)]
     assert subs, f"{node.get_name()} has no subscription to {topic}"
     for s in subs:
         s.callback(serialize_message(msg) if s.raw else msg)
@@ -366,7 +366,7 @@ def _estimates(node, k: int, bad_topic: str | None = None, mutate=None) -> None:
         (topics.EST_DETECTION_WRENCH, wrench),
         (topics.EST_DETECTION_JOINT_TORQUE, residual_torque),
     ):
-        if any(s.topic_name == topic for s in node.subscriptions):
+        if any(s.topic_name == node.resolve_topic_name(topic) for s in node.subscriptions):
             deliver(node, topic, bad(make, mutate, k) if topic == bad_topic else make(k))
 
 
@@ -580,5 +580,5 @@ def test_every_subscribed_topic_is_covered():
         ("fts_evaluator", FtsNode),
     ):
         with InProcessNode(cls) as n:
-            subscribed = {s.topic_name for s in n.node.subscriptions}
+            subscribed = {topics.graph_name(s.topic_name) for s in n.node.subscriptions}
         assert {(name, t) for t in subscribed} <= covered, name

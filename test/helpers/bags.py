@@ -48,7 +48,7 @@ def write_typed_bag(path) -> None:
         for i, (name, raw) in enumerate(data.items()):
             cls, q = topics.TOPIC_TYPES[name], topics.TOPIC_QOS[name]
             conn = w.add_connection(
-                name,
+                topics.resolve(name),  # as a recorder at the root names it
                 bag.msgtype_name(cls),
                 typestore=store,
                 offered_qos_profiles=[bag.rosbags_qos(q)],

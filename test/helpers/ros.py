@@ -70,8 +70,9 @@ def stop(proc, timeout: float = 10.0) -> int:
 class InProcessNode:
     """A node class built in this process with its own context; publishes are captured.
 
-    Use as a context manager: ``with InProcessNode(ObserverNode, gain=[1.0, 1, 1]) as n:``;
-    ``n.node`` is the node, ``n.sent[topic]`` the list of messages it published.
+        Use as a context manager: ``with InProcessNode(ObserverNode, gain=[1.0, 1, 1]) as n:``;
+        ``n.node`` is the node, ``n.sent[topic]`` the list of messages it published (``topic``: the
+    graph's name, ``topics.JOINT_COMMAND``, or the resolved name of another topic).
     """
 
     def __init__(self, cls, **params):
@@ -100,8 +101,12 @@ class InProcessNode:
             else:  # nodes reuse their messages: keep a copy as DDS would serialise it
                 sent.append(copy.deepcopy(msg))
 
-        for pub in list(self.node.publishers):
-            sent = self.sent.setdefault(pub.topic_name, [])
+        from prr_msgs_py import topics
+
+        ns = self.node.get_namespace()
+        for pub in list(self.node.publishers):  # keyed by graph name (or the resolved one)
+            key = topics.graph_name(pub.topic_name, ns) or pub.topic_name
+            sent = self.sent.setdefault(key, [])
             pub.publish = lambda msg, sent=sent, t=pub.msg_type: capture(msg, sent, t)
         return self
 

@@ -19,38 +19,39 @@ from sensor_msgs.msg import JointState
 
 import prr_msgs_py as pm
 from prr_msgs.msg import Classification, ContactMetrics, ImpedanceSetpoint, PlannerEvent
+from prr_msgs_py import topics as tp
 from prr_msgs_py.qos import EVENT_QOS
 
 EXPECTED_TOPICS = {
     "/clock": (Clock, pm.CLOCK_QOS),
-    "/prr/joint_states": (JointState, pm.STATE_QOS),
-    "/prr/joint_torque_command": (JointState, pm.COMMAND_QOS),
-    "/prr/ground_truth/platform_pose": (PoseStamped, pm.STATE_QOS),
-    "/prr/ground_truth/platform_twist": (TwistStamped, pm.STATE_QOS),
-    "/prr/ground_truth/contact_wrench": (WrenchStamped, pm.STATE_QOS),
-    "/prr/estimation/platform_pose": (PoseStamped, pm.STATE_QOS),
-    "/prr/estimation/platform_twist": (TwistStamped, pm.STATE_QOS),
-    "/prr/estimation/external_wrench": (WrenchStamped, pm.STATE_QOS),
-    "/prr/estimation/detection_wrench": (WrenchStamped, pm.STATE_QOS),
-    "/prr/estimation/detection_joint_torque": (JointState, pm.STATE_QOS),
-    "/prr/planner/desired_trajectory": (ImpedanceSetpoint, pm.COMMAND_QOS),
-    "/prr/reaction/classification": (Classification, pm.STATE_QOS),
-    "/prr/planner/events": (PlannerEvent, EVENT_QOS),
-    "/prr/evaluation/contact_metrics": (ContactMetrics, EVENT_QOS),
+    "prr/joint_states": (JointState, pm.STATE_QOS),
+    "prr/joint_torque_command": (JointState, pm.COMMAND_QOS),
+    "prr/ground_truth/platform_pose": (PoseStamped, pm.STATE_QOS),
+    "prr/ground_truth/platform_twist": (TwistStamped, pm.STATE_QOS),
+    "prr/ground_truth/contact_wrench": (WrenchStamped, pm.STATE_QOS),
+    "prr/estimation/platform_pose": (PoseStamped, pm.STATE_QOS),
+    "prr/estimation/platform_twist": (TwistStamped, pm.STATE_QOS),
+    "prr/estimation/external_wrench": (WrenchStamped, pm.STATE_QOS),
+    "prr/estimation/detection_wrench": (WrenchStamped, pm.STATE_QOS),
+    "prr/estimation/detection_joint_torque": (JointState, pm.STATE_QOS),
+    "prr/planner/desired_trajectory": (ImpedanceSetpoint, pm.COMMAND_QOS),
+    "prr/reaction/classification": (Classification, pm.STATE_QOS),
+    "prr/planner/events": (PlannerEvent, EVENT_QOS),
+    "prr/evaluation/contact_metrics": (ContactMetrics, EVENT_QOS),
 }
 
 
 def test_topic_constants():
     assert pm.CLOCK == "/clock"
-    assert pm.JOINT_STATES == "/prr/joint_states"
-    assert pm.JOINT_COMMAND == "/prr/joint_torque_command"
-    assert pm.GT_PLATFORM_POSE == "/prr/ground_truth/platform_pose"
-    assert pm.GT_PLATFORM_TWIST == "/prr/ground_truth/platform_twist"
-    assert pm.GT_CONTACT_WRENCH == "/prr/ground_truth/contact_wrench"
-    assert pm.EST_PLATFORM_POSE == "/prr/estimation/platform_pose"
-    assert pm.EST_PLATFORM_TWIST == "/prr/estimation/platform_twist"
-    assert pm.EST_EXTERNAL_WRENCH == "/prr/estimation/external_wrench"
-    assert pm.DESIRED_TRAJECTORY == "/prr/planner/desired_trajectory"
+    assert pm.JOINT_STATES == "prr/joint_states"
+    assert pm.JOINT_COMMAND == "prr/joint_torque_command"
+    assert pm.GT_PLATFORM_POSE == "prr/ground_truth/platform_pose"
+    assert pm.GT_PLATFORM_TWIST == "prr/ground_truth/platform_twist"
+    assert pm.GT_CONTACT_WRENCH == "prr/ground_truth/contact_wrench"
+    assert pm.EST_PLATFORM_POSE == "prr/estimation/platform_pose"
+    assert pm.EST_PLATFORM_TWIST == "prr/estimation/platform_twist"
+    assert pm.EST_EXTERNAL_WRENCH == "prr/estimation/external_wrench"
+    assert pm.DESIRED_TRAJECTORY == "prr/planner/desired_trajectory"
 
 
 def test_every_topic_has_type_and_qos():
@@ -161,3 +162,39 @@ def test_import_creates_no_node_and_no_context():
     )
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip() == "clean"
+
+
+def test_names_are_relative_but_the_clock():
+    # One namespace moves the graph: every topic and service but /clock is relative.
+    names = [*tp.TOPIC_TYPES, tp.VISUALIZATION, tp.RESUME_SERVICE, tp.REARM_SERVICE]
+    assert [n for n in names if n.startswith("/")] == ["/clock"]
+
+
+def test_resolve_and_back():
+    assert tp.resolve(tp.JOINT_STATES) == "/prr/joint_states"
+    assert tp.resolve(tp.JOINT_STATES, "/left") == "/left/prr/joint_states"
+    assert tp.resolve(tp.JOINT_STATES, "left/") == "/left/prr/joint_states"
+    assert tp.resolve(tp.RESUME_SERVICE, "/a/b") == "/a/b/prr/planner/resume"
+    assert tp.resolve(tp.CLOCK, "/left") == "/clock"  # absolute: remapped, not expanded
+    assert tp.clock_of("/left") == "/left/clock" and tp.clock_of("/") == "/clock"
+    for name in [*tp.TOPIC_TYPES, tp.VISUALIZATION, tp.RESUME_SERVICE]:
+        for ns in ("/", "/left"):
+            assert tp.graph_name(tp.resolve(name, ns), ns) == name
+    assert tp.graph_name("/left/prr/joint_states") is None  # not the root graph's
+    assert tp.graph_name("/prr/joint_states", "/left") is None
+    assert tp.graph_name("/tf") is None
+
+
+def test_resolve_matches_rcl():
+    # The pure expansion agrees with rclpy's for a node in a namespace.
+    import rclpy
+
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    try:
+        node = rclpy.create_node("n", namespace="/left", context=ctx)
+        for name in [*tp.TOPIC_TYPES, tp.VISUALIZATION]:
+            assert node.resolve_topic_name(name) == tp.resolve(name, "/left"), name
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=ctx)

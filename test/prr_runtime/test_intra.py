@@ -58,7 +58,7 @@ def test_local_and_remote_subscribers_get_the_same_message(two_processes):
     dds_reader(remote, topics.EST_EXTERNAL_WRENCH, got_remote)
     bus.link()
     bus.attach(ex_in)
-    assert bus.local_topics() == [topics.EST_EXTERNAL_WRENCH]
+    assert bus.local_topics() == [topics.resolve(topics.EST_EXTERNAL_WRENCH)]  # resolved
     ros.wait_for(lambda: pub.get_subscription_count() == 3, 10.0, spin, "the remote reader")
     assert remote.count_subscribers(topics.EST_EXTERNAL_WRENCH) == 1  # b, c are not DDS
     data = [wire.wrench_to_raw(k * 1_000_000, [k, 2.0, 3.0]) for k in range(5)]
@@ -116,11 +116,10 @@ def test_a_second_publisher_in_another_process_is_named_once(two_processes):
     bus.link()
     assert bus.check_publishers() == []
     publisher(node("intruder", outside), topics.DESIRED_TRAJECTORY)
-    ros.wait_for(
-        lambda: bus.check_publishers() == [topics.DESIRED_TRAJECTORY], 10.0, spin, "discovery"
-    )
-    assert bus.check_publishers() == [topics.DESIRED_TRAJECTORY]  # said once, still listed
-    assert bus._warned == {topics.DESIRED_TRAJECTORY}
+    name = topics.resolve(topics.DESIRED_TRAJECTORY)
+    ros.wait_for(lambda: bus.check_publishers() == [name], 10.0, spin, "discovery")
+    assert bus.check_publishers() == [name]  # said once, still listed
+    assert bus._warned == {name}
 
 
 def test_deliveries_run_after_what_the_executor_already_queued(two_processes):
@@ -157,3 +156,41 @@ def test_a_message_object_changed_after_publishing_is_delivered_as_published(two
     ros.wait_for(lambda: len(got) == 2, 5.0, spin, "two events")
     assert [m.header.stamp.nanosec for m in got] == [1_000_000, 2_000_000]
     assert got[0] is not msg and got[1] is not msg
+
+
+def test_nodes_in_two_namespaces_meet_only_in_their_own(two_processes):
+    # The bus keys by the resolved name, as DDS does: /left's set-point reaches /left's
+    # subscriber and not /right's, whose own publisher it gets instead.
+    bus, _node, inside, _outside, ex_in, spin = two_processes
+    made = {}
+    for ns in ("/left", "/right"):
+        made[ns] = (
+            rclpy.create_node("planner", namespace=ns, context=inside),
+            rclpy.create_node("controller", namespace=ns, context=inside),
+        )
+        for n in made[ns]:
+            ex_in.add_node(n)
+    got = {"/left": [], "/right": []}
+    pubs = {}
+    for ns, (planner, controller) in made.items():
+        pubs[ns] = publisher(planner, topics.EST_PLATFORM_POSE)
+        subscription(controller, topics.EST_PLATFORM_POSE, got[ns].append, raw=True)
+    bus.link()
+    bus.attach(ex_in)
+    assert bus.local_topics() == [
+        "/left/prr/estimation/platform_pose",
+        "/right/prr/estimation/platform_pose",
+    ]
+    left, right = wire.pose_to_raw(1_000_000, [0.1, 0, 0]), wire.pose_to_raw(2_000_000, [0.2, 0, 0])
+    pubs["/left"].publish(left)
+    pubs["/right"].publish(right)
+    try:
+        ros.wait_for(lambda: got["/left"] and got["/right"], 5.0, spin, "local delivery")
+        for _ in range(20):
+            spin()
+        assert got == {"/left": [left], "/right": [right]}
+    finally:
+        for pair in made.values():
+            for n in pair:
+                ex_in.remove_node(n)
+                n.destroy_node()

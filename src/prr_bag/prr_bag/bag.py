@@ -201,7 +201,13 @@ def make_recorder(
                 cfg = self._read_parameters()
             out, names, self.wait, flush_interval_, flush_messages_ = cfg
             self.output = out
-            names = names or list(topics.TOPIC_TYPES)
+            names = [  # graph names; a name given absolute or relative, in our namespace
+                topics.graph_name(
+                    self.resolve_topic_name(t, only_expand=True), self.get_namespace()
+                )
+                or t
+                for t in names or topics.TOPIC_TYPES
+            ]
             known = _known_topics()
             unknown = [t for t in names if t not in known]
             if unknown:
@@ -217,8 +223,11 @@ def make_recorder(
             self.conns = {}
             for name in names:
                 cls, q = known[name]
-                self.conns[name] = self.writer.add_connection(
-                    name, msgtype_name(cls), typestore=store, offered_qos_profiles=[rosbags_qos(q)]
+                self.conns[name] = self.writer.add_connection(  # the resolved name
+                    self.resolve_topic_name(name),
+                    msgtype_name(cls),
+                    typestore=store,
+                    offered_qos_profiles=[rosbags_qos(q)],
                 )
                 self.counts[name] = 0
             provisional_metadata(self.writer, out)
@@ -370,8 +379,10 @@ def record(args) -> int:
     from prr_runtime.node_tools import run_node
 
     out = Path(args.output or f"bags/run_{time.strftime('%Y%m%d_%H%M%S')}")
+    from prr_msgs_py import topics
+
     known = _known_topics()
-    unknown = [t for t in args.topics if t not in known]
+    unknown = [t for t in args.topics if (topics.graph_name(t) or t) not in known]
     problem = None
     if unknown:
         problem = f"unknown topics {unknown}; known: {sorted(known)}"
@@ -666,16 +677,27 @@ def recover_cmd(args) -> int:
 
 
 # ---------------------------------------------------------------------------- read
-def read_bag(path: str | Path, names: list[str] | None = None) -> dict[str, list]:
-    """Deserialised messages per topic: {topic: [(bag time ns, msg), ...]}."""
+def read_bag(
+    path: str | Path, names: list[str] | None = None, namespace: str = "/"
+) -> dict[str, list]:
+    """Deserialised messages per topic: {topic: [(bag time ns, msg), ...]}, keyed by the
+    graph's names (``topics.JOINT_STATES``) for the graph's topics recorded in
+    ``namespace``, by the recorded name for the others."""
     from rosbags.rosbag2 import Reader
+
+    from prr_msgs_py import topics
 
     store = typestore()
     out: dict[str, list] = {}
     with Reader(path) as reader:
-        conns = [c for c in reader.connections if names is None or c.topic in names]
+        key = {
+            c.topic: topics.graph_name(c.topic, namespace) or c.topic for c in reader.connections
+        }
+        conns = [c for c in reader.connections if names is None or key[c.topic] in names]
         for conn, t, raw in reader.messages(connections=conns):
-            out.setdefault(conn.topic, []).append((t, store.deserialize_cdr(raw, conn.msgtype)))
+            out.setdefault(key[conn.topic], []).append(
+                (t, store.deserialize_cdr(raw, conn.msgtype))
+            )
     return out
 
 
@@ -993,7 +1015,10 @@ def write_loop_bag(path, t, f, F, x_est, mode, events) -> Path:
         def conn(name):
             cls, q = topics.TOPIC_TYPES[name], topics.TOPIC_QOS[name]
             return w.add_connection(
-                name, msgtype_name(cls), typestore=store, offered_qos_profiles=[rosbags_qos(q)]
+                topics.resolve(name),
+                msgtype_name(cls),
+                typestore=store,
+                offered_qos_profiles=[rosbags_qos(q)],
             )
 
         c_f, c_F, c_x, c_ev = (

@@ -76,8 +76,9 @@ def play(
             conns = [c for c in reader.connections if not topic_names or c.topic in topic_names]
             pubs = {}
             for c in conns:
-                cls = topics.TOPIC_TYPES.get(c.topic) or _message_class(c.msgtype)
-                qos = topics.TOPIC_QOS.get(c.topic, QoSProfile(depth=100))
+                name = topics.graph_name(c.topic) or c.topic  # a graph topic recorded at /
+                cls = topics.TOPIC_TYPES.get(name) or _message_class(c.msgtype)
+                qos = topics.TOPIC_QOS.get(name, QoSProfile(depth=100))
                 pubs[c.id] = node.create_publisher(cls, prefix + c.topic, qos)
             t0 = time.monotonic()
             while time.monotonic() - t0 < wait and not any(

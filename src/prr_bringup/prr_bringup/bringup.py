@@ -11,7 +11,10 @@ a non-zero code or by a signal) before the plant's normal end; bringup then stop
 at once and names the process. The nodes listed under
 ``container`` in graph.yaml (the plant among them) run in one ``prr_container`` process
 (``--separate``: one process per node). ``--record BAG`` adds the bag recorder to the
-container: it gets every message from the first sample on.
+container: it gets every message from the first sample on. ``--namespace NAME`` moves the
+whole graph into ``/NAME`` on its own clock ``/NAME/clock``, so two graphs share a ROS domain;
+``--only PROCESS`` starts one container (or lone node) of it, for a graph over two machines
+(without the plant it runs until Ctrl-C or ``--timeout``, exit 0 unless a process failed).
 
     ros2 run prr_bringup bringup --scenario platform_collision \\
         --set mujoco_plant.duration=2.0 --set momentum_observer.gain=[30.0,30.0,30.0]
@@ -41,6 +44,7 @@ from prr_bringup.graph import (
     executable_path,
     load_graph,
     process_of,
+    select,
 )
 
 
@@ -128,6 +132,8 @@ def run_graph(
     the graph at once. When the plant says its run is over (``END_LINE``) the others are
     stopped at once; at ``timeout`` every process is stopped, the plant's code is that of
     its stop (0: a normal end)."""
+    if not any(s.label == plant or plant in getattr(s, "names", ()) for s in specs):
+        return _run_without_plant(specs, timeout, quiet)
     procs = {s.label: start(s, quiet) for s in specs}
     plant = process_of(specs, plant).label
     failed: list[str] = []
@@ -189,6 +195,42 @@ def run_graph(
     return code
 
 
+def _run_without_plant(specs: list[NodeSpec | ContainerSpec], timeout: float | None, quiet) -> int:
+    """Part of a graph whose plant runs elsewhere (``--only``): until Ctrl-C, ``timeout``
+    or the end of every process. 0, or 1 when a process failed (a non-zero code or a
+    signal) before it was stopped."""
+    procs = {s.label: start(s, quiet) for s in specs}
+    failed: list[str] = []
+    deadline = None if timeout is None else time.monotonic() + timeout
+    try:
+        while procs and not failed:
+            for n, p in list(procs.items()):
+                code = p.poll()
+                if code is None:
+                    continue
+                print(f"[bringup] {n} {describe_exit(code)}", flush=True)
+                if code != 0:
+                    failed.append(n)
+                procs.pop(n)
+            if deadline is not None and time.monotonic() > deadline:
+                print("[bringup] timeout: stopping the graph", flush=True)
+                break
+            time.sleep(0.05)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        _stop(list(procs.values()))
+        for n, p in procs.items():
+            try:
+                p.wait(10)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                failed.append(n)
+    if failed:
+        print(f"[bringup] failed: {', '.join(failed)}", flush=True)
+    return 1 if failed else 0
+
+
 def check_scenarios(scenario: str | None, overrides: dict[str, dict]) -> str | None:
     """Why a scenario that bringup would pass to a node is refused, or None.
 
@@ -245,12 +287,21 @@ def check_overrides(specs: list[NodeSpec | ContainerSpec]) -> str | None:
 
 
 def hardware_graph(
-    specs: list[NodeSpec | ContainerSpec], bridge_params: dict
+    specs: list[NodeSpec | ContainerSpec], bridge_params: dict, namespace: str = ""
 ) -> list[NodeSpec | ContainerSpec]:
     """``specs`` (loaded on wall time, without the plant) and ``hardware_bridge``, its own
     process, in the plant's place."""
 
-    return [bridge_spec(bridge_params), *specs]
+    return [bridge_spec(bridge_params, namespace), *specs]
+
+
+def _unknown_process(specs: list[NodeSpec | ContainerSpec], only: list[str] | None) -> str | None:
+    """Why ``--only`` names no process of ``specs``, or None."""
+    try:
+        select(specs, only)
+    except ValueError as exc:
+        return f"--only: {exc}"
+    return None
 
 
 def dump_params(specs: list[NodeSpec], directory: str | Path) -> list[Path]:
@@ -302,6 +353,22 @@ def main(argv=None) -> int:
         help="hardware_bridge instead of mujoco_plant: wall time, controller sync latest",
     )
     ap.add_argument(
+        "--namespace",
+        default="",
+        metavar="NAME",
+        help="run the graph in namespace /NAME (its topics, services and nodes), on its own "
+        "clock /NAME/clock: two graphs side by side on one ROS domain",
+    )
+    ap.add_argument(
+        "--only",
+        action="append",
+        default=None,
+        metavar="PROCESS",
+        help="start only this container (prr_loop, prr_estimation) or lone node (with "
+        "--separate: any node); repeatable. The rest of the graph runs elsewhere on the "
+        "same ROS domain, e.g. on another machine (README: a graph over two machines)",
+    )
+    ap.add_argument(
         "--dump-params",
         default=None,
         metavar="DIR",
@@ -329,12 +396,13 @@ def main(argv=None) -> int:
             compose=not a.separate,
             record=a.record,
             visualize=a.visualize,
+            namespace=a.namespace,
         )
-        refused = check_overrides(specs)
+        refused = check_overrides(specs) or _unknown_process(specs, a.only)
         if refused is not None:
             print(f"[bringup] refused, nothing started: {refused}", file=sys.stderr, flush=True)
             return 2
-        return run_graph(specs, timeout=a.timeout, quiet=a.quiet)
+        return run_graph(select(specs, a.only), timeout=a.timeout, quiet=a.quiet)
     bridge = overrides.pop("hardware_bridge", {})
     overrides.setdefault("impedance_controller", {}).setdefault("sync", "latest")
     overrides.setdefault("reactive_planner", {}).setdefault("sync", "latest")
@@ -346,12 +414,14 @@ def main(argv=None) -> int:
         compose=not a.separate,
         plant=False,
         record=a.record,
+        namespace=a.namespace,
     )
-    specs = hardware_graph(specs, bridge)
-    refused = check_overrides(specs)
+    specs = hardware_graph(specs, bridge, a.namespace)
+    refused = check_overrides(specs) or _unknown_process(specs, a.only)
     if refused is not None:
         print(f"[bringup] refused, nothing started: {refused}", file=sys.stderr, flush=True)
         return 2
+    specs = select(specs, a.only)
     return run_graph(specs, plant="hardware_bridge", timeout=a.timeout, quiet=a.quiet)
 
 

@@ -3,12 +3,32 @@
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import os
+import tempfile
 from pathlib import Path
 
 import yaml
 
 from prr_bringup.expand import node_parameters
+from prr_msgs_py import topics
+
+
+def namespace_of(name: str) -> str:
+    """``left``, ``/left`` or ``/left/`` as a ROS namespace (``/left``); ``""`` or ``/``:
+    the root, ``""``."""
+    name = name.strip("/")
+    return f"/{name}" if name else ""
+
+
+def namespace_args(namespace: str) -> list[str]:
+    """ROS arguments that move a process's nodes into ``namespace``: ``-r __ns:=/NAME``
+    (every relative name of ``prr_msgs_py.topics`` follows) and ``-r /clock:=/NAME/clock``
+    (the graph's own clock, for its plant and every time source). ``[]`` at the root."""
+    ns = namespace_of(namespace)
+    if not ns:
+        return []
+    return ["-r", f"__ns:={ns}", "-r", f"{topics.CLOCK}:={topics.clock_of(ns)}"]
 
 
 def _param_args(params: dict, node: str | None = None) -> list[str]:
@@ -25,6 +45,34 @@ def _param_args(params: dict, node: str | None = None) -> list[str]:
     return out
 
 
+def _namespaced_file(spec: NodeSpec) -> Path:
+    """One ``--params-file`` for ``spec`` in its namespace: its package file's parameters
+    and its overrides, keyed by its fully qualified name (``/left/mujoco_plant``). rcl
+    matches a file's ``mujoco_plant:`` and a ``-p mujoco_plant:key:=value`` only in the root
+    namespace. Named by its content, so concurrent graphs never share a half-written one."""
+    values = {}
+    if spec.params_file is not None:
+        data = yaml.safe_load(spec.params_file.read_text(encoding="utf-8")) or {}
+        values = dict(
+            (data.get(spec.executable) or data.get("/**") or {}).get("ros__parameters", {})
+        )
+    values.update(spec.params)
+    doc = {f"{spec.namespace}/{spec.executable}": {"ros__parameters": values}}
+    text = yaml.safe_dump(doc, sort_keys=False)
+    digest = hashlib.sha1(text.encode()).hexdigest()[:16]
+    path = (
+        Path(tempfile.gettempdir())
+        / f"prr_params_{os.getuid()}"
+        / f"{spec.executable}-{digest}.yaml"
+    )
+    if not path.is_file():
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(f".{os.getpid()}")
+        tmp.write_text(text, encoding="utf-8")
+        tmp.replace(path)
+    return path
+
+
 @dataclasses.dataclass
 class NodeSpec:
     """One node of the graph: what to start and with which parameters."""
@@ -33,6 +81,7 @@ class NodeSpec:
     executable: str
     params_file: Path | None
     params: dict
+    namespace: str = ""  # "" (the root) or "/NAME"
 
     @property
     def label(self) -> str:
@@ -40,8 +89,10 @@ class NodeSpec:
         return self.executable
 
     def ros_args(self) -> list[str]:
-        """``--ros-args`` for this node (parameter file, then single overrides)."""
-        args = ["--ros-args"]
+        """``--ros-args`` for this node (namespace, parameter file, then single overrides)."""
+        args = ["--ros-args", *namespace_args(self.namespace)]
+        if self.namespace:
+            return [*args, "--params-file", str(_namespaced_file(self))]
         if self.params_file is not None:
             args += ["--params-file", str(self.params_file)]
         return args + _param_args(self.params)
@@ -58,6 +109,7 @@ class ContainerSpec:
     executable: str = "prr_container"
     nice: int = 0
     fifo: int = 0  # SCHED_FIFO priority, 0 for the ordinary scheduler
+    namespace: str = ""  # "" (the root) or "/NAME", for every member
 
     @property
     def label(self) -> str:
@@ -74,7 +126,11 @@ class ContainerSpec:
         args = ["--nice", str(self.nice)] if self.nice else []
         if self.fifo:
             args += ["--fifo", str(self.fifo)]
-        args += [*self.plugins, "--ros-args"]
+        args += [*self.plugins, "--ros-args", *namespace_args(self.namespace)]
+        if self.namespace:
+            return args + [
+                a for m in self.members for a in ("--params-file", str(_namespaced_file(m)))
+            ]
         for m in self.members:
             if m.params_file is not None:
                 args += ["--params-file", str(m.params_file)]
@@ -130,6 +186,8 @@ def load_graph(
     plant: bool = True,
     record: str | os.PathLike | None = None,
     visualize: bool = False,
+    namespace: str = "",
+    only: list[str] | None = None,
 ) -> list[NodeSpec | ContainerSpec]:
     """The graph's nodes with their parameter files, scenario and per-node overrides.
 
@@ -138,7 +196,11 @@ def load_graph(
     process. ``plant`` False leaves ``mujoco_plant`` out (a hardware bridge takes its place).
     ``record``: a bag directory; the recorder joins the container (``compose`` only).
     ``visualize``: also the nodes marked ``optional`` (the visualizer), each its own process.
+    ``namespace``: every node's (``left``: ``/left/prr/joint_states``, ``/left/clock``).
+    ``only``: just these processes (container names, or the nodes that run alone), for a
+    graph split over machines (:func:`select`).
     """
+    ns = namespace_of(namespace)
     path = Path(path) if path else share_dir("prr_bringup") / "config" / "graph.yaml"
     raw = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
     if not visualize:
@@ -166,13 +228,14 @@ def load_graph(
         if scenario and n.get("scenario"):
             params.update(node_parameters(scenario, exe))
         params.update(overrides.get(exe, {}))
-        out.append(NodeSpec(pkg, exe, params_file if params_file.is_file() else None, params))
+        file = params_file if params_file.is_file() else None
+        out.append(NodeSpec(pkg, exe, file, params, ns))
     unknown = set(overrides) - {s.executable for s in out}
     if unknown:
         raise ValueError(f"overrides for nodes not in the graph: {sorted(unknown)}")
     boxes = raw.get("containers") or []
     if not compose or not boxes:
-        return out
+        return select(out, only)
     plugins = {n["executable"]: n.get("plugin") for n in raw["nodes"]}
     for box in boxes:
         members = [s for s in out if s.executable in box["nodes"]]
@@ -192,12 +255,32 @@ def load_graph(
             [plugins[s.executable] for s in members],
             nice=box.get("nice", 0),
             fifo=box.get("fifo", 0),
+            namespace=ns,
         )
         out = rest[:first] + [spec] + rest[first:]
-    return out
+    return select(out, only)
 
 
-def bridge_spec(params: dict) -> NodeSpec:
+def select(
+    specs: list[NodeSpec | ContainerSpec], only: list[str] | None
+) -> list[NodeSpec | ContainerSpec]:
+    """The processes of ``specs`` labelled in ``only`` (all for None), in graph order.
+    Raises ValueError for a name that is no process (a composed node names its container).
+    """
+    if only is None:
+        return specs
+    labels = [s.label for s in specs]
+    for name in only:
+        if name in labels:
+            continue
+        box = next((s.label for s in specs if isinstance(s, ContainerSpec) and name in s.names), "")
+        where = f"; it runs in container {box}" if box else ""
+        raise ValueError(f"no process {name!r} in the graph{where}; processes: {labels}")
+    return [s for s in specs if s.label in only]
+
+
+def bridge_spec(params: dict, namespace: str = "") -> NodeSpec:
     """The ``hardware_bridge`` node with its parameter file and overrides."""
     cfg = share_dir("prr_hardware") / "config" / "hardware_bridge.yaml"
-    return NodeSpec("prr_hardware", "hardware_bridge", cfg if cfg.is_file() else None, params)
+    file = cfg if cfg.is_file() else None
+    return NodeSpec("prr_hardware", "hardware_bridge", file, params, namespace_of(namespace))

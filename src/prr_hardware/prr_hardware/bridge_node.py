@@ -53,7 +53,7 @@ from prr_runtime.node_tools import (
     subscription,
 )
 
-REARM_SERVICE = "/prr/hardware_bridge/rearm"
+REARM_SERVICE = topics.REARM_SERVICE
 """std_srvs/Trigger: release the safe stop latched by a watchdog trip."""
 DIAGNOSTICS_NAME = "prr_hardware/hardware_bridge"
 _RING = 4096  # samples whose receive time is kept, for the round-trip statistics

@@ -1,5 +1,14 @@
 """Topic names of the prr graph, with their message types and QoS profiles.
 
+The names are relative, as ROS nodes' are by convention: a node in namespace ``/left``
+(``--ros-args -r __ns:=/left``, or a launch namespace) publishes ``prr/joint_states`` as
+``/left/prr/joint_states``, so one namespace moves the whole graph. ``CLOCK`` is absolute:
+rclpy's time source reads ``/clock`` whatever the namespace, so a graph beside another
+remaps it to its own (``-r /clock:=/left/clock``, :func:`clock_of`). ``/diagnostics``
+stays global too, as ROS's aggregators expect (``prr_runtime.node_tools.DIAGNOSTICS``).
+:func:`resolve` gives the fully qualified name of a graph name, :func:`graph_name` the way
+back (for bags and the graph API, which use fully qualified names).
+
 Stamps are simulated time; all quantities are SI (m, rad, s, N, N m).
 
 - ``CLOCK`` (rosgraph_msgs/Clock): simulated time.
@@ -29,6 +38,7 @@ Stamps are simulated time; all quantities are SI (m, rad, s, N, N m).
   zero-g, release, resume, degraded, hold moved, with their target pose, wrench and counts,
   stamped with the sample whose estimate triggered them.
 - ``RESUME_SERVICE`` (std_srvs/Trigger): continue the task after a reaction.
+- ``REARM_SERVICE`` (std_srvs/Trigger): the hardware bridge leaves its latched safe state.
 - ``CONTACT_METRICS`` (prr_msgs/ContactMetrics): one message per contact from the FTS
   evaluator (start, detection, reaction start, end, peak force and time, ISO limit, released).
 """
@@ -42,21 +52,22 @@ from prr_msgs.msg import Classification, ContactMetrics, ImpedanceSetpoint, Plan
 from prr_msgs_py.qos import CLOCK_QOS, COMMAND_QOS, EVENT_QOS, STATE_QOS
 
 CLOCK = "/clock"
-JOINT_STATES = "/prr/joint_states"
-JOINT_COMMAND = "/prr/joint_torque_command"
-GT_PLATFORM_POSE = "/prr/ground_truth/platform_pose"
-GT_PLATFORM_TWIST = "/prr/ground_truth/platform_twist"
-GT_CONTACT_WRENCH = "/prr/ground_truth/contact_wrench"
-EST_PLATFORM_POSE = "/prr/estimation/platform_pose"
-EST_PLATFORM_TWIST = "/prr/estimation/platform_twist"
-EST_EXTERNAL_WRENCH = "/prr/estimation/external_wrench"
-EST_DETECTION_WRENCH = "/prr/estimation/detection_wrench"
-EST_DETECTION_JOINT_TORQUE = "/prr/estimation/detection_joint_torque"
-DESIRED_TRAJECTORY = "/prr/planner/desired_trajectory"
-CLASSIFICATION = "/prr/reaction/classification"
-PLANNER_EVENTS = "/prr/planner/events"
-RESUME_SERVICE = "/prr/planner/resume"
-CONTACT_METRICS = "/prr/evaluation/contact_metrics"
+JOINT_STATES = "prr/joint_states"
+JOINT_COMMAND = "prr/joint_torque_command"
+GT_PLATFORM_POSE = "prr/ground_truth/platform_pose"
+GT_PLATFORM_TWIST = "prr/ground_truth/platform_twist"
+GT_CONTACT_WRENCH = "prr/ground_truth/contact_wrench"
+EST_PLATFORM_POSE = "prr/estimation/platform_pose"
+EST_PLATFORM_TWIST = "prr/estimation/platform_twist"
+EST_EXTERNAL_WRENCH = "prr/estimation/external_wrench"
+EST_DETECTION_WRENCH = "prr/estimation/detection_wrench"
+EST_DETECTION_JOINT_TORQUE = "prr/estimation/detection_joint_torque"
+DESIRED_TRAJECTORY = "prr/planner/desired_trajectory"
+CLASSIFICATION = "prr/reaction/classification"
+PLANNER_EVENTS = "prr/planner/events"
+RESUME_SERVICE = "prr/planner/resume"
+REARM_SERVICE = "prr/hardware_bridge/rearm"
+CONTACT_METRICS = "prr/evaluation/contact_metrics"
 
 TOPIC_TYPES: dict[str, type] = {
     CLOCK: Clock,
@@ -94,7 +105,7 @@ TOPIC_QOS: dict[str, QoSProfile] = {
     CONTACT_METRICS: EVENT_QOS,
 }
 
-VISUALIZATION = "/prr/visualization"
+VISUALIZATION = "prr/visualization"
 """visualization_msgs/MarkerArray in ``FRAME_WORLD`` from the visualizer (``prr_sim``): the
 robot, the partner, the line of action and the force, the classified chain, the planner's
 phase, the desired pose and the reaction target (``prr_viz.markers``), at its ``rate``
@@ -116,3 +127,29 @@ def display_topics() -> dict[str, tuple[type, QoSProfile]]:
     from visualization_msgs.msg import MarkerArray
 
     return {VISUALIZATION: (MarkerArray, VISUALIZATION_QOS)}
+
+
+def resolve(name: str, namespace: str = "/") -> str:
+    """The fully qualified name of topic or service ``name`` in ``namespace``, as rcl
+    expands it (no remapping): an absolute name stays, a relative one gets the namespace.
+    ``resolve(JOINT_STATES, "/left") == "/left/prr/joint_states"``."""
+    if name.startswith("/"):
+        return name
+    if not namespace.startswith("/"):
+        namespace = "/" + namespace
+    return f"{namespace.rstrip('/')}/{name}"
+
+
+def clock_of(namespace: str) -> str:
+    """The clock topic of the graph in ``namespace``: ``/clock`` at the root, else
+    ``/<namespace>/clock`` (what its ``/clock`` is remapped to)."""
+    return resolve(CLOCK.lstrip("/"), namespace)
+
+
+def graph_name(resolved: str, namespace: str = "/") -> str | None:
+    """The graph's name (a ``TOPIC_TYPES`` or display key, or a service) whose
+    fully qualified name in ``namespace`` is ``resolved``, or None for another topic."""
+    for name in (*TOPIC_TYPES, VISUALIZATION, RESUME_SERVICE, REARM_SERVICE):
+        if resolve(name, namespace) == resolved:
+            return name
+    return None

@@ -165,7 +165,9 @@ class LocalPublisher:
 
 class Bus:
     """The intra-process wiring of one rclpy context: topic -> local publishers and
-    subscribers. Build the nodes, then :meth:`link`; later entities are wired at once."""
+    subscribers, keyed by the fully qualified (resolved) topic name, so that nodes in
+    different namespaces, or remapped, meet only where DDS would join them. Build the
+    nodes, then :meth:`link`; later entities are wired at once."""
 
     def __init__(self, dds_readers: bool = False) -> None:
         self.dds_readers = dds_readers  # subscriptions stay DDS readers (local ones ignored)
@@ -181,10 +183,12 @@ class Bus:
     def publisher(self, node: Node, msg_type: type, topic: str, qos: QoSProfile):
         """A :class:`LocalPublisher` on ``topic``."""
         volatile = qos.durability == DurabilityPolicy.VOLATILE
-        pub = LocalPublisher(node.create_publisher(msg_type, topic, qos), self, volatile)
-        self.pubs.setdefault(topic, []).append(pub)
+        rclpy_pub = node.create_publisher(msg_type, topic, qos)
+        pub = LocalPublisher(rclpy_pub, self, volatile)
+        key = rclpy_pub.topic_name  # resolved: the node's namespace and remaps applied
+        self.pubs.setdefault(key, []).append(pub)
         if self.linked:
-            self._wire(topic)
+            self._wire(key)
         return pub
 
     def subscription(
@@ -202,13 +206,15 @@ class Bus:
         ``events``), and once a publisher of the process appears, a local one too (the DDS
         one hears only other processes then; without :attr:`dds_readers` it is destroyed);
         then ``on_local(number of local publishers)``."""
-        sub = _Sub(node, msg_type, topic, callback, qos, raw, events=events, on_local=on_local)
-        sub.dds = node.create_subscription(
+        dds = node.create_subscription(
             msg_type, topic, callback, qos, raw=raw, event_callbacks=events
         )
-        self.subs.setdefault(topic, []).append(sub)
+        key = dds.topic_name  # resolved, as the publishers' keys
+        sub = _Sub(node, msg_type, key, callback, qos, raw, events=events, on_local=on_local)
+        sub.dds = dds
+        self.subs.setdefault(key, []).append(sub)
         if self.linked:
-            self._wire(topic)
+            self._wire(key)
         return sub
 
     def link(self, nodes: list[Node] = ()) -> None:
@@ -223,15 +229,16 @@ class Bus:
             for node in nodes:
                 clock = node.get_clock()
                 if getattr(clock, "ros_time_is_active", False):
+                    key = node.resolve_topic_name(CLOCK)  # what its time source reads
                     sub = _Sub(
                         node,
                         TOPIC_TYPES[CLOCK],
-                        CLOCK,
+                        key,
                         lambda msg, c=clock: c.set_ros_time_override(Time.from_msg(msg.clock)),
                         TOPIC_QOS[CLOCK],
                         raw=False,
                     )
-                    self.subs.setdefault(CLOCK, []).append(sub)
+                    self.subs.setdefault(key, []).append(sub)
         else:
             first = next(iter(nodes), None) or next(
                 (s[0].node for s in self.subs.values() if s), None

@@ -711,7 +711,7 @@ def source_guard(node: Node, topic: str, parameter: str, default: str = "") -> S
             f"the only node that may publish on {topic} (node name or /namespace/name; "
             "empty: any one publisher)",
         )
-    guard = SourceGuard(topic, expected)
+    guard = SourceGuard(node.resolve_topic_name(topic), expected)  # as the graph names it
     guards = getattr(node, "_prr_guards", None)
     if guards is None:
         guards = node._prr_guards = []

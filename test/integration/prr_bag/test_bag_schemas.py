@@ -44,7 +44,7 @@ def test_rosbags_alone_decodes_them_from_the_schemas_in_the_mcap(tmp_path):
         env=env, capture_output=True, text=True, timeout=60, cwd=tmp_path,
     )  # fmt: skip
     assert run.returncode == 0, run.stderr
-    got = json.loads(run.stdout)
+    got = {topics.graph_name(t): v for t, v in json.loads(run.stdout).items()}
     assert {t: v[0] for t, v in got.items()} == {
         topics.DESIRED_TRAJECTORY: "prr_msgs/msg/ImpedanceSetpoint",
         topics.CLASSIFICATION: "prr_msgs/msg/Classification",

@@ -61,7 +61,7 @@ def test_qos_is_in_the_metadata(demo):
     js = next(
         t
         for t in meta["topics_with_message_count"]
-        if t["topic_metadata"]["name"] == topics.JOINT_STATES
+        if t["topic_metadata"]["name"] == topics.resolve(topics.JOINT_STATES)
     )
     (qos,) = js["topic_metadata"]["offered_qos_profiles"]
     assert (qos["reliability"], qos["durability"], qos["history"], qos["depth"]) == (

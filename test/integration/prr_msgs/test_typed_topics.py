@@ -57,7 +57,8 @@ def test_a_second_process_reads_the_typed_topics_of_a_lockstep_graph(tmp_path):
         found = dict(g.node.get_topic_names_and_types())
         logs = g.logs()
     for topic, type_name in TYPES.items():
-        assert found.get(topic) == [type_name], (topic, found.get(topic))
+        name = topics.resolve(topic)  # the graph API names topics fully
+        assert found.get(name) == [type_name], (name, found.get(name))
 
     # the classifications: exactly what the classifier computes from the graph's estimates,
     # and the loop's to round-off (the poses travel as quaternions)
