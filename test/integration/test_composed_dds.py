@@ -58,7 +58,7 @@ def test_composed_nodes_are_in_dds_and_hear_other_processes(tmp_path):
             subs = [n for n in _subscribers(g.node, topic) if n != "outside_tool"]
             assert subs == [n for n in names if n != "outside_tool"], topic  # each once
         plant_subs = dict(g.node.get_subscriber_names_and_types_by_node("mujoco_plant", "/"))
-        assert topics.JOINT_COMMAND in plant_subs
+        assert topics.resolve(topics.JOINT_COMMAND) in plant_subs
 
         diag: list[DiagnosticStatus] = []
         g.node.create_subscription(

@@ -1,8 +1,10 @@
 """The graph's namespace and its split into processes (``--namespace``, ``--only``)."""
 
 import pytest
+from rosgraph_msgs.msg import Clock
 
 from prr_bringup.graph import ContainerSpec, load_graph, namespace_args, namespace_of, select
+from prr_msgs_py import topics
 
 
 def test_namespace_spelling():
@@ -60,3 +62,23 @@ def test_parameters_reach_the_nodes_in_their_namespace():
     values = plant["/left/mujoco_plant"]["ros__parameters"]
     assert values["duration"] == 1.0 and values["scenario"] == "platform_collision"
     assert values["expected_command_publisher"] == "impedance_controller"  # the package file
+
+
+def test_the_time_source_follows_the_clock_remap():
+    # rclpy's time source subscribes to the absolute /clock: the remap of namespace_args
+    # moves it to the graph's own clock, as the plant's publisher.
+    import rclpy
+    from rclpy.parameter import Parameter
+
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, args=["--ros-args", *namespace_args("left")])
+    try:
+        node = rclpy.create_node(
+            "n", context=ctx, parameter_overrides=[Parameter("use_sim_time", value=True)]
+        )
+        assert node.get_namespace() == "/left"
+        assert [s.topic_name for s in node.subscriptions] == ["/left/clock"]
+        assert node.create_publisher(Clock, topics.CLOCK, 1).topic_name == "/left/clock"
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=ctx)

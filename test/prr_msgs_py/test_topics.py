@@ -183,6 +183,7 @@ def test_resolve_and_back():
     assert tp.graph_name("/left/prr/joint_states") is None  # not the root graph's
     assert tp.graph_name("/prr/joint_states", "/left") is None
     assert tp.graph_name("/tf") is None
+    assert tp.graph_name("/left/clock", "/left") == tp.CLOCK  # its own, remapped
 
 
 def test_resolve_matches_rcl():

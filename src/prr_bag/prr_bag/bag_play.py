@@ -73,7 +73,8 @@ def play(
                 "it anyway, and its nodes then treat the player as a stranger"
             )
         with Reader(bag) as reader:
-            conns = [c for c in reader.connections if not topic_names or c.topic in topic_names]
+            wanted = {topics.resolve(t) for t in topic_names or ()}  # graph or recorded names
+            conns = [c for c in reader.connections if not wanted or c.topic in wanted]
             pubs = {}
             for c in conns:
                 name = topics.graph_name(c.topic) or c.topic  # a graph topic recorded at /

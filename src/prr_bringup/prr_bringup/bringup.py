@@ -306,13 +306,15 @@ def _unknown_process(specs: list[NodeSpec | ContainerSpec], only: list[str] | No
 
 def dump_params(specs: list[NodeSpec], directory: str | Path) -> list[Path]:
     """Each node's parameters, the ones bring-up gives it on the command line, as a
-    ``--params-file`` YAML ``DIR/<node>.yaml`` (its package's file still comes first)."""
+    ``--params-file`` YAML ``DIR/<node>.yaml`` (its package's file still comes first; in a
+    namespace keyed by the node's full name, and the package's file must be too)."""
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)
     paths = []
     for spec in specs:
         path = out / f"{spec.executable}.yaml"
-        doc = {spec.executable: {"ros__parameters": dict(spec.params)}}
+        key = f"{spec.namespace}/{spec.executable}" if spec.namespace else spec.executable
+        doc = {key: {"ros__parameters": dict(spec.params)}}  # as rcl matches it
         path.write_text(yaml.safe_dump(doc, sort_keys=False), encoding="utf-8")
         paths.append(path)
     return paths
@@ -384,7 +386,9 @@ def main(argv=None) -> int:
         print(f"[bringup] refused, nothing started: {refused}", file=sys.stderr, flush=True)
         return 2
     if a.dump_params:
-        specs = load_graph(a.scenario, overrides, a.graph, compose=False, visualize=True)
+        specs = load_graph(
+            a.scenario, overrides, a.graph, compose=False, visualize=True, namespace=a.namespace
+        )
         for path in dump_params(specs, a.dump_params):
             print(path)
         return 0

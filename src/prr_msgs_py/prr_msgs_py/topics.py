@@ -148,7 +148,10 @@ def clock_of(namespace: str) -> str:
 
 def graph_name(resolved: str, namespace: str = "/") -> str | None:
     """The graph's name (a ``TOPIC_TYPES`` or display key, or a service) whose
-    fully qualified name in ``namespace`` is ``resolved``, or None for another topic."""
+    fully qualified name in ``namespace`` is ``resolved``, or None for another topic.
+    The namespace's own clock (:func:`clock_of`) is ``CLOCK``."""
+    if resolved == clock_of(namespace):
+        return CLOCK
     for name in (*TOPIC_TYPES, VISUALIZATION, RESUME_SERVICE, REARM_SERVICE):
         if resolve(name, namespace) == resolved:
             return name

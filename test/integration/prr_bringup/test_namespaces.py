@@ -155,6 +155,24 @@ def test_two_graphs_in_two_namespaces_on_one_domain_do_not_talk(alone, tmp_path)
     assert listen.cmds["/"] == {} and listen.metrics["/"] == [] and listen.clock["/"] == 0
 
 
+def test_the_recorder_in_a_namespace_records_the_resolved_names(tmp_path):
+    from prr_bag.bag import read_bag
+
+    bag = tmp_path / "bag"
+    _, codes, logs = _run(tmp_path, {"rec": ["--namespace", "r", "--record", str(bag)]}, [])
+    assert codes == {"rec": 0}, logs["rec"][-3000:]
+    from rosbags.rosbag2 import Reader
+
+    with Reader(bag) as reader:
+        names = {c.topic for c in reader.connections}
+    assert names == {topics.clock_of("/r")} | {
+        topics.resolve(t, "/r") for t in topics.TOPIC_TYPES if t != topics.CLOCK
+    }
+    msgs = read_bag(bag, [topics.JOINT_STATES, topics.CLOCK], namespace="/r")
+    assert len(msgs[topics.JOINT_STATES]) == STEPS + 1  # the initial state and every step
+    assert msgs[topics.CLOCK]
+
+
 def _node_names(node) -> set[str]:
     return {f"{ns.rstrip('/')}/{n}" for n, ns in node.get_node_names_and_namespaces()}
 
