@@ -28,11 +28,12 @@ from prr_bag.writer import mcap_path
 def record(args) -> int:
     """``prr_bag record``: exit 1 with one line on stderr if it cannot start."""
     from prr_bag.recorder import RecorderNode, known_topics, spin_then_drain
+    from prr_msgs_py import topics
     from prr_runtime.node_tools import run_node
 
     out = Path(args.output or f"bags/run_{time.strftime('%Y%m%d_%H%M%S')}")
     known = known_topics()
-    unknown = [t for t in args.topics if t not in known]
+    unknown = [t for t in args.topics if (topics.graph_name(t) or t) not in known]
     problem = None
     if unknown:
         problem = f"unknown topics {unknown}; known: {sorted(known)}"

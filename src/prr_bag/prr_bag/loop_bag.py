@@ -34,7 +34,7 @@ def write_loop_bag(path, t, f, F, x_est, events) -> Path:
     with BagWriter(path) as w:
         conns = {
             name: w.add_connection(
-                name,
+                topics.resolve(name),
                 msgtype_name(topics.TOPIC_TYPES[name]),
                 typestore=store,
                 offered_qos_profiles=[rosbags_qos(topics.TOPIC_QOS[name])],

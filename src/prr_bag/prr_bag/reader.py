@@ -9,16 +9,27 @@ import numpy as np
 from prr_bag.typestore import typestore
 
 
-def read_bag(path: str | Path, names: list[str] | None = None) -> dict[str, list]:
-    """Deserialised messages per topic: {topic: [(bag time ns, msg), ...]}."""
+def read_bag(
+    path: str | Path, names: list[str] | None = None, namespace: str = "/"
+) -> dict[str, list]:
+    """Deserialised messages per topic: {topic: [(bag time ns, msg), ...]}, keyed by the
+    graph's names (``topics.JOINT_STATES``) for the graph's topics recorded in
+    ``namespace``, by the recorded name for the others."""
     from rosbags.rosbag2 import Reader
+
+    from prr_msgs_py import topics
 
     store = typestore()
     out: dict[str, list] = {}
     with Reader(path) as reader:
-        conns = [c for c in reader.connections if names is None or c.topic in names]
+        key = {
+            c.topic: topics.graph_name(c.topic, namespace) or c.topic for c in reader.connections
+        }
+        conns = [c for c in reader.connections if names is None or key[c.topic] in names]
         for conn, t, raw in reader.messages(connections=conns):
-            out.setdefault(conn.topic, []).append((t, store.deserialize_cdr(raw, conn.msgtype)))
+            out.setdefault(key[conn.topic], []).append(
+                (t, store.deserialize_cdr(raw, conn.msgtype))
+            )
     return out
 
 

@@ -76,7 +76,11 @@ class RecorderNode(Node):
             cfg = self._read_parameters()
         out, names, self.wait, flush_interval, flush_messages = cfg
         self.output = Path(out)
-        names = names or list(topics.TOPIC_TYPES)
+        names = [  # graph names; a name given absolute or relative, in our namespace
+            topics.graph_name(self.resolve_topic_name(t, only_expand=True), self.get_namespace())
+            or t
+            for t in names or topics.TOPIC_TYPES
+        ]
         known = known_topics()
         unknown = [t for t in names if t not in known]
         if unknown:
@@ -199,8 +203,11 @@ class RecorderNode(Node):
         from rosbags.rosbag2.metadata import dump_qos_v9
 
         qos = self.offered_qos(name)
-        conn = self.writer.add_connection(
-            name, self.types[name], typestore=self.store, offered_qos_profiles=qos
+        conn = self.writer.add_connection(  # the resolved name, as the graph sees it
+            self.resolve_topic_name(name),
+            self.types[name],
+            typestore=self.store,
+            offered_qos_profiles=qos,
         )
         self.conns[name] = conn
         self._entries[name]["offered_qos_profiles"] = dump_qos_v9(qos)

@@ -52,16 +52,16 @@ def test_a_second_process_reads_the_typed_topics_of_a_lockstep_graph(tmp_path):
         )
     }
     listen = {t: heard[t].append for t in heard}
-    with SeparateGraph(
-        tmp_path, SCENARIO, {"mujoco_plant": {"duration": DURATION}}, listen=listen
-    ) as g:
+    over = {"mujoco_plant": {"duration": DURATION}}
+    with SeparateGraph(tmp_path, SCENARIO, over, listen=listen) as g:
         ros.wait_for(lambda: g.procs["mujoco_plant"].poll() is not None, 600.0, g.spin, "the plant")
         for _ in range(100):
             g.spin()
         found = dict(g.node.get_topic_names_and_types())
         logs = g.logs()
     for topic, type_name in TYPES.items():
-        assert found.get(topic) == [type_name], (topic, found.get(topic))
+        name = topics.resolve(topic)  # the graph API names topics fully
+        assert found.get(name) == [type_name], (name, found.get(name))
 
     # the classifications: exactly what the classifier computes from the graph's estimates,
     # and the loop's to round-off (the poses travel as quaternions)
