@@ -97,7 +97,7 @@ class RecorderNode(Node):
         self.conns: dict[str, object] = {}
         self._entries = {
             name: {
-                "name": name,
+                "name": self.resolve_topic_name(name),
                 "type": msgtype,
                 "serialization_format": "cdr",
                 "offered_qos_profiles": [],

@@ -333,6 +333,12 @@ class ReactivePlanner:
         """Waypoints of the current task trajectory."""
         return np.array([s.x1 for s in self.task.segments]).reshape(-1, 3)
 
+    def release(self) -> None:
+        """Drop the trajectories (ruckig's extension objects) at shutdown; the planner
+        plans nothing after this."""
+        self.task = None
+        self._segment = None
+
     def resume(self) -> bool:
         """Ask to continue the task after a reaction; True if the planner was waiting."""
         if self.phase != Phase.WAIT_RESUME:

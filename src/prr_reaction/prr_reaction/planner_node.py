@@ -535,6 +535,11 @@ class PlannerNode(Node):
         self.planner.configure(new)
         self.get_logger().info(f"applied {', '.join(f'{k} = {v}' for k, v in staged.items())}")
 
+    def close(self) -> None:
+        """At shutdown (before the node is destroyed): free the planner's trajectories, so
+        that none is alive when the interpreter exits."""
+        self.planner.release()
+
     def on_resume(self, request, response):
         """std_srvs/Trigger: continue the task after a reaction."""
         response.success = self.planner.resume()

@@ -4,6 +4,7 @@ tally, and a Jazzy-style main() that shuts down cleanly."""
 from __future__ import annotations
 
 import dataclasses
+import gc
 import math
 import os
 import signal
@@ -573,6 +574,10 @@ def run_nodes(
             node.destroy_node()
         intra.disable(context)
         rclpy.try_shutdown()
+        # free the nodes (and the extension objects they hold, e.g. ruckig trajectories)
+        # now: left to interpreter exit, nanobind reports them as leaked
+        nodes.clear()
+        gc.collect()
     return code
 
 

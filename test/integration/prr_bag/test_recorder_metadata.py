@@ -60,7 +60,7 @@ def test_metadata_holds_the_publishers_offer_type_hash_and_distro(tmp_path):
     meta = yaml.safe_load((out / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     assert meta["ros_distro"] == "jazzy"
     entries = {t["topic_metadata"]["name"]: t for t in meta["topics_with_message_count"]}
-    js = entries[topics.JOINT_STATES]
+    js = entries[topics.resolve(topics.JOINT_STATES)]  # recorded at the root
     assert js["message_count"] == 20
     (offer,) = js["topic_metadata"]["offered_qos_profiles"]
     # DDS discovery carries no history or depth: rosbag2 records them as unknown and 0
@@ -78,12 +78,14 @@ def test_metadata_holds_the_publishers_offer_type_hash_and_distro(tmp_path):
     digest = js["topic_metadata"]["type_description_hash"]
     assert digest == announced[topics.JOINT_STATES]
     assert digest.startswith("RIHS01_") and len(digest) == 71
-    events = entries[topics.PLANNER_EVENTS]  # a publisher, no message: its offer at close
+    events = entries[
+        topics.resolve(topics.PLANNER_EVENTS)
+    ]  # a publisher, no message: its offer at close
     assert events["message_count"] == 0
     (offer,) = events["topic_metadata"]["offered_qos_profiles"]
     assert (offer["reliability"], offer["durability"]) == ("reliable", "transient_local")
     assert events["topic_metadata"]["type_description_hash"] == announced[topics.PLANNER_EVENTS]
-    metrics = entries[topics.CONTACT_METRICS]  # subscribed, no publisher
+    metrics = entries[topics.resolve(topics.CONTACT_METRICS)]  # subscribed, no publisher
     assert metrics["message_count"] == 0 and metrics["topic_metadata"]["offered_qos_profiles"] == []
     assert metrics["topic_metadata"]["type_description_hash"].startswith("RIHS01_")
 
@@ -92,7 +94,7 @@ def test_the_bag_reads_and_its_mcap_names_jazzy(tmp_path):
     out, _ = _record(tmp_path)
     with Reader(out) as reader:
         assert reader.message_count == 20
-        (conn,) = [c for c in reader.connections if c.topic == topics.JOINT_STATES]
+        (conn,) = [c for c in reader.connections if c.topic == topics.resolve(topics.JOINT_STATES)]
         (offer,) = conn.ext.offered_qos_profiles
         assert offer.depth == 0 and offer.liveliness.name == "MANUAL_BY_TOPIC"
     data = writer.mcap_path(out).read_bytes()

@@ -156,7 +156,7 @@ def test_two_graphs_in_two_namespaces_on_one_domain_do_not_talk(alone, tmp_path)
 
 
 def test_the_recorder_in_a_namespace_records_the_resolved_names(tmp_path):
-    from prr_bag.bag import read_bag
+    from prr_bag.reader import read_bag
 
     bag = tmp_path / "bag"
     _, codes, logs = _run(tmp_path, {"rec": ["--namespace", "r", "--record", str(bag)]}, [])
@@ -169,7 +169,11 @@ def test_the_recorder_in_a_namespace_records_the_resolved_names(tmp_path):
         topics.resolve(t, "/r") for t in topics.TOPIC_TYPES if t != topics.CLOCK
     }
     msgs = read_bag(bag, [topics.JOINT_STATES, topics.CLOCK], namespace="/r")
-    assert len(msgs[topics.JOINT_STATES]) == STEPS + 1  # the initial state and every step
+    # the initial state and every step (a sample the plant sent again is recorded again)
+    stamps_ = {
+        m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for _, m in msgs[topics.JOINT_STATES]
+    }
+    assert stamps_ == {k * 1_000_000 for k in range(STEPS + 1)}
     assert msgs[topics.CLOCK]
 
 
