@@ -65,3 +65,50 @@ def test_rosbags_alone_decodes_them_from_the_schemas_in_the_mcap(tmp_path):
     assert (ev["kind"], ev["target"], ev["chain"]) == (1, [0.05, 0.04, -0.5], 2)
     m = got[topics.CONTACT_METRICS][1]
     assert (m["reaction_start"], m["peak_force"], m["released"]) == (1.265, 87.5, True)
+
+
+MCAP_READER = textwrap.dedent(
+    """
+    import importlib.util, json, sys
+    from pathlib import Path
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    assert importlib.util.find_spec("prr_msgs") is None, "the workspace is on the path"
+    (path,) = Path(sys.argv[1]).glob("*.mcap")
+    out = {}
+    with open(path, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        for schema, channel, _, m in reader.iter_decoded_messages():
+            out[channel.topic] = (schema.name, {
+                k: (list(getattr(m, k)) if isinstance(getattr(m, k), (list, tuple))
+                    else getattr(m, k))
+                for k in ("pose", "mode", "stiffness", "contact", "chain", "p_clamping",
+                          "p_chain", "d_elbow", "kind", "target", "reaction_start",
+                          "peak_force", "released") if hasattr(m, k)
+            })
+    print(json.dumps(out))
+    """
+)
+
+
+def test_the_mcap_ros2_reader_alone_decodes_them_too(tmp_path):
+    """The ``mcap`` + ``mcap-ros2-support`` readers (Foxglove's), from the MCAP's schemas."""
+    write_typed_bag(tmp_path / "b")
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "AMENT_PREFIX_PATH")}
+    run = subprocess.run(
+        [sys.executable, "-c", MCAP_READER, str(tmp_path / "b")],
+        env=env, capture_output=True, text=True, timeout=60, cwd=tmp_path,
+    )  # fmt: skip
+    assert run.returncode == 0, run.stderr
+    got = {topics.graph_name(t): v for t, v in json.loads(run.stdout).items()}
+    assert got[topics.DESIRED_TRAJECTORY][0] == "prr_msgs/msg/ImpedanceSetpoint"
+    sp = got[topics.DESIRED_TRAJECTORY][1]
+    assert (sp["pose"], sp["mode"], sp["stiffness"]) == ([0.1, -0.2, 0.3], 1, [800.0, 900.0, 35.0])
+    c = got[topics.CLASSIFICATION][1]
+    assert (c["contact"], c["chain"], c["p_clamping"]) == (1, 3, 0.875)
+    assert c["p_chain"] == [0.0625, 0.125, 0.8125] and c["d_elbow"] == [0.0, 0.5, 0.25]
+    ev = got[topics.PLANNER_EVENTS][1]
+    assert (ev["kind"], ev["target"], ev["chain"]) == (1, [0.05, 0.04, -0.5], 2)
+    m = got[topics.CONTACT_METRICS][1]
+    assert (m["reaction_start"], m["peak_force"], m["released"]) == (1.265, 87.5, True)
