@@ -222,10 +222,11 @@ def test_killing_an_upstream_node_brings_the_safe_state(listener, tmp_path, vict
     hops = 2 if victim == "momentum_observer" else 1
     assert took - waited < 1.0 + 0.5 + hops * LEASE + LEASE / 5
     # after the first timeout the controller answers at once: many safe samples, all zero
-    # (waiting a timeout for each, it would answer 40 in the 20 s the listener waits)
+    # (waiting a timeout for each, it would answer 40 in the 20 s the listener waits for
+    # 101 safe samples: the first and 100 later)
     t_first = safe[0][0]
     later = [tau for t, _, tau in after if t > t_first]
-    assert len(later) > 100 and all(np.all(tau == 0.0) for tau in later)
+    assert len(later) >= 100 and all(np.all(tau == 0.0) for tau in later)
     if victim == "momentum_observer":
         assert "lost the observer's estimates" in logs["reactive_planner"]
         assert "lost the observer's estimates" in logs["clamping_classifier"]
