@@ -49,7 +49,7 @@ def graph_file(four: bool) -> str:
 
     from prr_bringup.graph import share_dir
 
-    src = share_dir("prr_sim") / "config" / "graph.yaml"
+    src = share_dir("prr_bringup") / "config" / "graph.yaml"
     if not four:
         return str(src)
     g = yaml.safe_load(src.read_text())

@@ -46,7 +46,7 @@ def edited_graph(fifo: int, loop_only: bool) -> str:
 
     from prr_bringup.graph import share_dir
 
-    g = yaml.safe_load((share_dir("prr_sim") / "config" / "graph.yaml").read_text())
+    g = yaml.safe_load((share_dir("prr_bringup") / "config" / "graph.yaml").read_text())
     loop = next(c for c in g["containers"] if c["name"] == "prr_loop")
     if fifo:
         loop["fifo"] = fifo
