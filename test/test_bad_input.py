@@ -63,24 +63,10 @@ def setpoint(k: int):
     )
 
 
-def pose(k: int):
-    """The observer's pose estimate of sample k (home)."""
-    return convert.pose_to_msg(k * MS, (0.0, 0.0, 0.0))
-
-
-def twist(k: int):
-    """The observer's twist estimate of sample k (at rest)."""
-    return convert.twist_to_msg(k * MS, (0.0, 0.0, 0.0))
-
-
-def residual_torque(k: int):
-    """The observer's detection residual at the active joints of sample k (N m)."""
-    return convert.torque_command_to_msg(k * MS, (0.0, 0.0, 0.0))
-
-
-def wrench(k: int):
-    """The observer's F^_ext of sample k (no contact)."""
-    return convert.wrench_to_msg(k * MS, (0.0, 0.0, 0.0))
+def estimate(k: int):
+    """The observer's estimate of sample k (prr_msgs/Estimate): home, at rest, no contact."""
+    z = (0.0, 0.0, 0.0)
+    return convert.estimate_to_msg(k * MS, z, z, z, z, z)
 
 
 def classification(k: int):
@@ -233,14 +219,38 @@ def twist_faults() -> Iterator[Fault]:
     yield "frame-platform", _set("header.frame_id", "platform")
 
 
-def wrench_faults(frame: str) -> Iterator[Fault]:
-    """Faults of a WrenchStamped (the unused components must be finite too)."""
-    yield from xyz_faults("wrench.force.x", "f_x")
-    yield "m_z-nan", _set("wrench.torque.z", NAN)
-    yield "f_z-nan", _set("wrench.force.z", NAN)
-    yield "t_x-inf", _set("wrench.torque.x", INF)
+def wrench_faults(frame: str, field: str = "wrench", header: bool = True) -> Iterator[Fault]:
+    """Faults of a WrenchStamped, or of the wrench ``field`` of another message (the
+    unused components must be finite too); ``header``: with the stamp and frame faults."""
+    yield from xyz_faults(f"{field}.force.x", "f_x")
+    yield "m_z-nan", _set(f"{field}.torque.z", NAN)
+    yield "f_z-nan", _set(f"{field}.force.z", NAN)
+    yield "t_x-inf", _set(f"{field}.torque.x", INF)
+    if header:
+        yield _stamp_fault()
+        yield f"frame-{frame}", _set("header.frame_id", frame)
+
+
+def estimate_faults(checks_reach: bool) -> Iterator[Fault]:
+    """Faults of a prr_msgs/Estimate: of its pose, twist, both wrenches and the joint
+    residual, and of its header (stamp, a frame other than world); ``checks_reach``: with an
+    unreachable pose (the classifier checks it, the planner plans from it)."""
+    for part, faults in (
+        ("pose", pose_faults()),
+        ("twist", twist_faults()),
+        ("wrench", wrench_faults("platform", header=False)),
+        ("detection_wrench", wrench_faults("platform", "detection_wrench", header=False)),
+    ):
+        for fault, mutate in faults:
+            if fault.startswith(("stamp", "frame")) or (
+                fault == "unreachable-pose" and not checks_reach
+            ):
+                continue
+            yield f"{part}-{fault}", mutate
+    for label, v in (("nan", NAN), ("+inf", INF), ("-inf", -INF)):
+        yield f"detection_joint_torque-{label}", _set("detection_joint_torque.1", v)
     yield _stamp_fault()
-    yield f"frame-{frame}", _set("header.frame_id", frame)
+    yield "frame-platform_aligned", _set("header.frame_id", "platform_aligned")
 
 
 def classification_faults() -> Iterator[Fault]:
@@ -357,47 +367,33 @@ def _plant_commands(mode: str) -> Callable:
     return run
 
 
-def _estimates(node, k: int, bad_topic: str | None = None, mutate=None) -> None:
-    """Pose, twist and wrench of sample k (one of them broken), in the observer's order."""
-    for topic, make in (
-        (topics.EST_PLATFORM_POSE, pose),
-        (topics.EST_PLATFORM_TWIST, twist),
-        (topics.EST_EXTERNAL_WRENCH, wrench),
-        (topics.EST_DETECTION_WRENCH, wrench),
-        (topics.EST_DETECTION_JOINT_TORQUE, residual_torque),
-    ):
-        if any(s.topic_name == node.resolve_topic_name(topic) for s in node.subscriptions):
-            deliver(node, topic, bad(make, mutate, k) if topic == bad_topic else make(k))
+def _estimates(node, k: int, mutate=None) -> None:
+    """The estimate of sample k (broken by ``mutate``, if given)."""
+    deliver(node, topics.EST_ESTIMATE, estimate(k) if mutate is None else bad(estimate, mutate, k))
 
 
-def _classifier(topic: str) -> Callable:
-    def run(mutate, stamp_fault: bool) -> None:
-        with InProcessNode(ClassifierNode) as n:
-            _estimates(n.node, 0)
-            _estimates(n.node, 1, topic, mutate)
-            _estimates(n.node, 2)
-            rejected_once(n.node)
-            out = n.sent[topics.CLASSIFICATION]
-            assert stamps(out) == [0, 2 * MS]
-            for m in out:
-                convert.classification_from_msg(m)
-
-    return run
+def classifier_estimates(mutate, stamp_fault: bool) -> None:
+    with InProcessNode(ClassifierNode) as n:
+        _estimates(n.node, 0)
+        _estimates(n.node, 1, mutate)
+        _estimates(n.node, 2)
+        rejected_once(n.node)
+        out = n.sent[topics.CLASSIFICATION]
+        assert stamps(out) == [0, 2 * MS]
+        for m in out:
+            convert.classification_from_msg(m)
 
 
-def _planner(topic: str) -> Callable:
-    def run(mutate, stamp_fault: bool) -> None:
-        with InProcessNode(PlannerNode) as n:
-            _estimates(n.node, 0)
-            _estimates(n.node, 1, topic, mutate)
-            _estimates(n.node, 2)
-            rejected_once(n.node)
-            out = n.sent[topics.DESIRED_TRAJECTORY]
-            assert stamps(out) == [0, MS, 3 * MS]  # nothing planned from sample 1
-            for m in out:
-                convert.setpoint_from_msg(m)  # raises on a non-finite value
-
-    return run
+def planner_estimates(mutate, stamp_fault: bool) -> None:
+    with InProcessNode(PlannerNode) as n:
+        _estimates(n.node, 0)
+        _estimates(n.node, 1, mutate)
+        _estimates(n.node, 2)
+        rejected_once(n.node)
+        out = n.sent[topics.DESIRED_TRAJECTORY]
+        assert stamps(out) == [0, MS, 3 * MS]  # nothing planned from sample 1
+        for m in out:
+            convert.setpoint_from_msg(m)  # raises on a non-finite value
 
 
 def planner_classification(mutate, stamp_fault: bool) -> None:
@@ -472,65 +468,16 @@ INPUTS = [
     ),
     (
         "clamping_classifier",
-        topics.EST_PLATFORM_POSE,
-        _classifier(topics.EST_PLATFORM_POSE),
-        list(pose_faults()),
-        {},
-    ),
-    (
-        "clamping_classifier",
-        topics.EST_EXTERNAL_WRENCH,
-        _classifier(topics.EST_EXTERNAL_WRENCH),
-        list(wrench_faults("platform")),
-        {},
-    ),
-    (
-        "clamping_classifier",
-        topics.EST_PLATFORM_TWIST,
-        _classifier(topics.EST_PLATFORM_TWIST),
-        list(twist_faults()),
-        {},
-    ),
-    (
-        "clamping_classifier",
-        topics.EST_DETECTION_WRENCH,
-        _classifier(topics.EST_DETECTION_WRENCH),
-        list(wrench_faults("platform")),
+        topics.EST_ESTIMATE,
+        classifier_estimates,
+        list(estimate_faults(checks_reach=True)),
         {},
     ),
     (
         "reactive_planner",
-        topics.EST_PLATFORM_POSE,
-        _planner(topics.EST_PLATFORM_POSE),
-        [f for f in pose_faults() if f[0] != "unreachable-pose"],  # planned from, not checked
-        {},
-    ),
-    (
-        "reactive_planner",
-        topics.EST_PLATFORM_TWIST,
-        _planner(topics.EST_PLATFORM_TWIST),
-        list(twist_faults()),
-        {},
-    ),
-    (
-        "reactive_planner",
-        topics.EST_EXTERNAL_WRENCH,
-        _planner(topics.EST_EXTERNAL_WRENCH),
-        list(wrench_faults("platform")),
-        {},
-    ),
-    (
-        "reactive_planner",
-        topics.EST_DETECTION_WRENCH,
-        _planner(topics.EST_DETECTION_WRENCH),
-        list(wrench_faults("platform")),
-        {},
-    ),
-    (
-        "reactive_planner",
-        topics.EST_DETECTION_JOINT_TORQUE,
-        _planner(topics.EST_DETECTION_JOINT_TORQUE),
-        list(joint_faults(("effort",), JOINT_NAMES)),
+        topics.EST_ESTIMATE,
+        planner_estimates,
+        list(estimate_faults(checks_reach=False)),  # planned from, not checked
         {},
     ),
     (

@@ -4,11 +4,12 @@ project(prr_msgs)
 find_package(ament_cmake REQUIRED)
 find_package(rosidl_default_generators REQUIRED)
 find_package(std_msgs REQUIRED)
+find_package(geometry_msgs REQUIRED)
 
 # The PyPI wheels' CMake exports name the include directory of the Python they were built
 # with; point their Python targets at this build's Python instead.
 find_package(Python3 REQUIRED COMPONENTS Interpreter Development.Module)
-foreach(dep std_msgs builtin_interfaces)
+foreach(dep std_msgs geometry_msgs builtin_interfaces)
   if(TARGET ${dep}::${dep}__rosidl_generator_py)
     set_target_properties(${dep}::${dep}__rosidl_generator_py PROPERTIES
       INTERFACE_INCLUDE_DIRECTORIES "${Python3_INCLUDE_DIRS}")
@@ -18,9 +19,10 @@ endforeach()
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Classification.msg"
   "msg/ContactMetrics.msg"
+  "msg/Estimate.msg"
   "msg/ImpedanceSetpoint.msg"
   "msg/PlannerEvent.msg"
-  DEPENDENCIES std_msgs
+  DEPENDENCIES std_msgs geometry_msgs
 )
 
 # The wheels keep their ament index and CMake configs in the Python environment's prefix

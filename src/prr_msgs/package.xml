@@ -3,7 +3,7 @@
 <package format="3">
   <name>prr_msgs</name>
   <version>0.1.0</version>
-  <description>Typed messages of the prr graph where no standard message fits: the contact classification, planner events, contact metrics and the impedance set-point.</description>
+  <description>Typed messages of the prr graph where no standard message fits: the observer's estimate of a sample, the contact classification, planner events, contact metrics and the impedance set-point.</description>
   <maintainer email="prr@example.org">prr developers</maintainer>
   <license>Apache-2.0</license>
 
@@ -11,6 +11,7 @@
   <buildtool_depend>rosidl_default_generators</buildtool_depend>
 
   <depend>std_msgs</depend>
+  <depend>geometry_msgs</depend>
 
   <exec_depend>rosidl_default_runtime</exec_depend>
 

@@ -72,7 +72,8 @@ class InProcessNode:
 
         Use as a context manager: ``with InProcessNode(ObserverNode, gain=[1.0, 1, 1]) as n:``;
         ``n.node`` is the node, ``n.sent[topic]`` the list of messages it published (``topic``: the
-    graph's name, ``topics.JOINT_COMMAND``, or the resolved name of another topic).
+    graph's name, ``topics.JOINT_COMMAND``, or the resolved name of another topic); every
+    publisher counts one subscriber, the capture.
     """
 
     def __init__(self, cls, **params):
@@ -108,6 +109,7 @@ class InProcessNode:
             key = topics.graph_name(pub.topic_name, ns) or pub.topic_name
             sent = self.sent.setdefault(key, [])
             pub.publish = lambda msg, sent=sent, t=pub.msg_type: capture(msg, sent, t)
+            pub.get_subscription_count = lambda: 1  # the capture listens on every topic
         return self
 
     def __exit__(self, *exc):

@@ -44,7 +44,7 @@ def test_composed_nodes_are_in_dds_and_hear_other_processes(tmp_path):
         expect = {
             topics.JOINT_COMMAND: ["mujoco_plant"],  # from the controller, in its process
             topics.JOINT_STATES: ["impedance_controller", "momentum_observer", "outside_tool"],
-            topics.EST_EXTERNAL_WRENCH: ["clamping_classifier", "reactive_planner"],
+            topics.EST_ESTIMATE: ["clamping_classifier", "reactive_planner"],
             topics.DESIRED_TRAJECTORY: ["impedance_controller"],
             topics.CLASSIFICATION: ["reactive_planner"],
         }

@@ -695,3 +695,45 @@ def test_contact_metrics_round_trip_with_missing_times():
     assert metrics_from_msg(metrics_to_msg(**{**c, "end": 1.3}))["released"] is True
     with raises_field("detection"):
         metrics_to_msg(**{**c, "detection": math.nan})
+
+
+# ---- the observer's estimate (prr_msgs/Estimate)
+
+
+def test_estimate_round_trips_with_the_standard_topics_values(field_checks):
+    from prr_msgs_py.convert import estimate_from_msg, estimate_to_msg
+
+    x, xd, Ff, tau = (0.1, -0.05, 0.3), (0.2, -0.1, 0.5), (1.0, 2.0, -0.1), (0.4, -0.2, 0.1)
+    msg = estimate_to_msg(STAMP, x, xd, F, Ff, tau)
+    assert msg.header.frame_id == FRAME_WORLD
+    # every part equals the standard message of the same values
+    assert msg.pose == pose_to_msg(STAMP, x).pose
+    assert msg.twist == twist_to_msg(STAMP, xd).twist
+    assert msg.wrench == wrench_to_msg(STAMP, F).wrench
+    assert msg.detection_wrench == wrench_to_msg(STAMP, Ff).wrench
+    assert list(msg.detection_joint_torque) == list(tau)
+    for m in (msg, wire(msg)):
+        est = estimate_from_msg(m)
+        assert est.stamp_ns == STAMP
+        for got, want in zip(est[1:], (x, xd, F, Ff, tau), strict=True):
+            np.testing.assert_allclose(got, want, rtol=0, atol=1e-15)
+
+
+def test_estimate_rejections_name_the_field():
+    from prr_msgs_py.convert import estimate_from_msg, estimate_to_msg
+
+    z = (0.0, 0.0, 0.0)
+    cases = [
+        ("header.frame_id", lambda m: setattr(m.header, "frame_id", FRAME_PLATFORM_ALIGNED)),
+        ("pose.position.z", lambda m: setattr(m.pose.position, "z", 0.1)),
+        ("twist.angular", lambda m: setattr(m.twist.angular, "x", 0.2)),
+        ("detection_wrench.force", lambda m: setattr(m.detection_wrench.force, "y", math.nan)),
+        ("detection_joint_torque", lambda m: m.detection_joint_torque.__setitem__(2, math.inf)),
+    ]
+    for field, mutate in cases:
+        msg = estimate_to_msg(STAMP, z, z, z, z, z)
+        mutate(msg)
+        with raises_field(field):
+            estimate_from_msg(msg)
+    with raises_field("tau_fast"):
+        estimate_to_msg(STAMP, z, z, z, z, (0.0, math.nan, 0.0))

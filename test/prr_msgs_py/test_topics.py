@@ -18,7 +18,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 import prr_msgs_py as pm
-from prr_msgs.msg import Classification, ContactMetrics, ImpedanceSetpoint, PlannerEvent
+from prr_msgs.msg import Classification, ContactMetrics, Estimate, ImpedanceSetpoint, PlannerEvent
 from prr_msgs_py import topics as tp
 from prr_msgs_py.qos import EVENT_QOS
 
@@ -34,6 +34,7 @@ EXPECTED_TOPICS = {
     "prr/estimation/external_wrench": (WrenchStamped, pm.STATE_QOS),
     "prr/estimation/detection_wrench": (WrenchStamped, pm.STATE_QOS),
     "prr/estimation/detection_joint_torque": (JointState, pm.STATE_QOS),
+    "prr/estimation/estimate": (Estimate, pm.STATE_QOS),
     "prr/planner/desired_trajectory": (ImpedanceSetpoint, pm.COMMAND_QOS),
     "prr/reaction/classification": (Classification, pm.STATE_QOS),
     "prr/planner/events": (PlannerEvent, EVENT_QOS),

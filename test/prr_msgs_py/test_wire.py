@@ -67,6 +67,13 @@ def _cases():
             lambda m: convert.setpoint_from_msg(m, FRAME_WORLD),
             lambda: [rng.normal(size=3) for _ in range(3)] + [imp()],
         ),
+        "estimate": (
+            wire.ESTIMATE,
+            wire.estimate_to_raw,
+            convert.estimate_to_msg,
+            convert.estimate_from_msg,
+            lambda: [rng.normal(size=3) for _ in range(5)],
+        ),
         "classification": (
             wire.CLASSIFICATION,
             wire.classification_to_raw,
@@ -228,7 +235,7 @@ def test_cdr_walk_ends_where_the_data_ends():
         assert all(exact[a:b] == bytes(b - a) for a, b in gaps), name  # padding is padding
 
 
-@pytest.mark.parametrize("name", ["setpoint", "classification"])
+@pytest.mark.parametrize("name", ["setpoint", "classification", "estimate"])
 def test_typed_fast_paths_equal_the_messages_own_serialization(name):
     """Byte for byte, but for the alignment padding, which rclpy leaves uninitialised."""
     _, encode, to_msg, _, args = CASES[name]

@@ -86,10 +86,7 @@ def test_node_publishes_the_class_of_the_sample_it_used(params):
         F, Ff, xd = (15.0, 0.0, 0.0), (6.0, -4.0, 0.2), (0.1, 0.0, 0.0)
         for k in (3, 4):
             t = k * 1_000_000
-            n.node.on_estimate("wrench", convert.wrench_from_msg, convert.wrench_to_msg(t, F))
-            n.node.on_estimate("wrench_fast", convert.wrench_from_msg, convert.wrench_to_msg(t, Ff))
-            n.node.on_estimate("twist", convert.twist_from_msg, convert.twist_to_msg(t, xd))
-            n.node.on_estimate("pose", convert.pose_from_msg, convert.pose_to_msg(t, np.zeros(3)))
+            n.node.on_estimate(convert.estimate_to_msg(t, np.zeros(3), xd, F, Ff, np.zeros(3)))
         out = [convert.classification_from_msg(m) for m in n.sent[topics.CLASSIFICATION]]
         assert [o[0] for o in out] == [3_000_000, 4_000_000]
         ref = ContactClassifier.load(Kinematics(params)).classify(4, F, np.zeros(3), xd, Ff)

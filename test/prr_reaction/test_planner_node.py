@@ -1,4 +1,4 @@
-"""The reactive_planner node: one sample ahead, pairing pose and wrench by stamp."""
+"""The reactive_planner node: one sample ahead, from one estimate message per sample."""
 
 import math
 import time
@@ -15,15 +15,9 @@ MS = 1_000_000
 
 
 def feed(node, k, x=(0.0, 0.0, 0.0), F=(0.0, 0.0, 0.0)):
-    node.on_estimate("wrench", convert.wrench_from_msg, convert.wrench_to_msg(k * MS, F))
-    node.on_estimate("twist", convert.twist_from_msg, convert.twist_to_msg(k * MS, (0.0, 0.0, 0.0)))
-    node.on_estimate("pose", convert.pose_from_msg, convert.pose_to_msg(k * MS, x))
-    node.on_estimate("wrench_fast", convert.wrench_from_msg, convert.wrench_to_msg(k * MS, F))
-    node.on_estimate(
-        "tau_fast",
-        convert.torque_command_from_msg,
-        convert.torque_command_to_msg(k * MS, (0.0, 0.0, 0.0)),
-    )
+    """The estimate of sample k: pose x, F^_ext = F^_fast = F, at rest."""
+    z = (0.0, 0.0, 0.0)
+    node.on_estimate(convert.estimate_to_msg(k * MS, x, z, F, F, z))
 
 
 def test_plans_the_next_sample_and_starts_with_the_current_one():
@@ -54,27 +48,12 @@ def test_stale_estimates_ignored_duplicates_answered():
 
 def test_nan_estimate_never_moves_the_robot():
     with InProcessNode(PlannerNode) as n:
-        msg = convert.wrench_to_msg(0, (0.0, 0.0, 0.0))
+        z = (0.0, 0.0, 0.0)
+        msg = convert.estimate_to_msg(0, z, z, z, z, z)
         msg.wrench.force.x = float("nan")
-        n.node.on_estimate("wrench", convert.wrench_from_msg, msg)
-        n.node.on_estimate(
-            "twist", convert.twist_from_msg, convert.twist_to_msg(0, (0.0, 0.0, 0.0))
-        )
-        n.node.on_estimate("pose", convert.pose_from_msg, convert.pose_to_msg(0, (0.0, 0.0, 0.0)))
+        n.node.on_estimate(msg)
         assert n.sent[topics.DESIRED_TRAJECTORY] == []
-        assert n.node.faults.counts["rejected wrench"] == 1
-
-
-def feed_all(node, k, x=(0.0, 0.0, 0.0), F=(0.0, 0.0, 0.0)):
-    node.on_estimate("wrench", convert.wrench_from_msg, convert.wrench_to_msg(k * MS, F))
-    node.on_estimate("twist", convert.twist_from_msg, convert.twist_to_msg(k * MS, (0.0, 0.0, 0.0)))
-    node.on_estimate("pose", convert.pose_from_msg, convert.pose_to_msg(k * MS, x))
-    node.on_estimate("wrench_fast", convert.wrench_from_msg, convert.wrench_to_msg(k * MS, F))
-    node.on_estimate(
-        "tau_fast",
-        convert.torque_command_from_msg,
-        convert.torque_command_to_msg(k * MS, (0.0, 0.0, 0.0)),
-    )
+        assert n.node.faults.counts["rejected estimate"] == 1
 
 
 def test_missing_classifier_degrades_to_retraction_with_a_log_line(caplog):
@@ -83,8 +62,8 @@ def test_missing_classifier_degrades_to_retraction_with_a_log_line(caplog):
         **planner_params("clamp_chain1", strategy="structure_opening", classify_delay=0.0),
         sync="latest",
     ) as n:
-        feed_all(n.node, 0)
-        feed_all(n.node, 1, F=(0.0, 25.0, 0.0))  # a reaction that needs the class of sample 0
+        feed(n.node, 0)
+        feed(n.node, 1, F=(0.0, 25.0, 0.0))  # a reaction that needs the class of sample 0
         assert len(n.sent[topics.DESIRED_TRAJECTORY]) == 2 and n.node.cls.waiting is not None
         k, est, t = n.node.cls.waiting
         n.node.cls.waiting = (k, est, t - 1.0)
@@ -106,8 +85,8 @@ def test_lockstep_waits_for_a_live_classifier_and_degrades_once_it_is_gone():
     ) as n:
         node = n.node
         node.classifier_live.changed(topics.CLASSIFICATION, 1, time.monotonic())
-        feed_all(node, 0)
-        feed_all(node, 1, F=(0.0, 25.0, 0.0))
+        feed(node, 0)
+        feed(node, 1, F=(0.0, 25.0, 0.0))
         k, est, t = node.cls.waiting
         node.cls.waiting = (k, est, t - 60.0)  # a minute: still alive, still waited for
         node.check_classifier()
@@ -125,8 +104,8 @@ def test_reaction_waits_for_the_classification_and_uses_it():
         PlannerNode,
         **planner_params("clamp_chain1", strategy="structure_opening", classify_delay=0.0),
     ) as n:
-        feed_all(n.node, 0)
-        feed_all(n.node, 1, F=(0.0, 25.0, 0.0))
+        feed(n.node, 0)
+        feed(n.node, 1, F=(0.0, 25.0, 0.0))
         assert n.node.cls.waiting is not None
         n.node.on_classification(convert.classification_to_msg(0, True, 0.9, 0, (0.95, 0.03, 0.02)))
         assert n.node.cls.waiting is None
@@ -148,7 +127,7 @@ def test_silent_classifier_is_declared_lost_only_while_estimates_flow():
         sync="latest",
     ) as n:
         node = n.node
-        feed_all(node, 0)
+        feed(node, 0)
         node.on_classification(convert.classification_to_msg(0, False, 0.1, 0, (0.4, 0.3, 0.3)))
         # the whole graph stops (plant done): silence everywhere is not a lost classifier
         node.watch.last_wall -= 1.0
@@ -156,11 +135,11 @@ def test_silent_classifier_is_declared_lost_only_while_estimates_flow():
         node.check_classifier()
         assert node.cls.up and not node.cls_watch.lost
         # estimates keep coming, classifications do not: lost, and a contact does not wait
-        feed_all(node, 1)
+        feed(node, 1)
         node.cls_watch.last_wall -= 1.0
         node.check_classifier()
         assert node.cls_watch.lost and node.cls.up is False
-        feed_all(node, 2, F=(0.0, 25.0, 0.0))  # needs the class: plans at once, degraded
+        feed(node, 2, F=(0.0, 25.0, 0.0))  # needs the class: plans at once, degraded
         assert node.cls.waiting is None
         kinds = [convert.event_from_msg(m).kind for m in n.sent[topics.PLANNER_EVENTS]]
         assert kinds == ["detection", "degraded", "reaction_start"]
@@ -175,11 +154,11 @@ def test_with_a_classify_delay_it_waits_for_the_class_of_the_decision_sample():
         PlannerNode, **planner_params("clamp_chain1", strategy="structure_opening")
     ) as n:
         node = n.node
-        feed_all(node, 0)
+        feed(node, 0)
         for k in range(1, 6):
-            feed_all(node, k, F=(0.0, 25.0, 0.0))
+            feed(node, k, F=(0.0, 25.0, 0.0))
             assert node.cls.waiting is None, k
-        feed_all(node, 6, F=(0.0, 25.0, 0.0))
+        feed(node, 6, F=(0.0, 25.0, 0.0))
         assert node.cls.waiting is not None and node.cls.waiting[0] == 6
         node.on_classification(convert.classification_to_msg(5 * MS, True, 0.9, 0, (1, 0, 0)))
         assert node.cls.waiting is None

@@ -79,7 +79,7 @@ class RecorderNode(Node):
         names = [  # graph names; a name given absolute or relative, in our namespace
             topics.graph_name(self.resolve_topic_name(t, only_expand=True), self.get_namespace())
             or t
-            for t in names or topics.TOPIC_TYPES
+            for t in names or topics.RECORDED
         ]
         known = known_topics()
         unknown = [t for t in names if t not in known]

@@ -1,10 +1,12 @@
 """ROS node ``momentum_observer``: platform pose, twist and F^_ext from joint states.
 
-For every joint-state sample k it publishes ``EST_PLATFORM_POSE`` (world),
-``EST_PLATFORM_TWIST`` (world), ``EST_EXTERNAL_WRENCH`` (``platform_aligned``: force in
-world axes, moment about the platform centre) and the detection residual on
-``EST_DETECTION_WRENCH`` (``platform_aligned``) and ``EST_DETECTION_JOINT_TORQUE`` (active
-joints), all stamped k. Stale samples, and samples stamped ahead of the node's clock by
+For every joint-state sample k it publishes ``EST_ESTIMATE`` (prr_msgs/Estimate: all of
+the following in one message, for the classifier and the planner) and, for tools, the
+standard ``EST_PLATFORM_POSE`` (world), ``EST_PLATFORM_TWIST`` (world),
+``EST_EXTERNAL_WRENCH`` (``platform_aligned``: force in world axes, moment about the
+platform centre) and the detection residual on ``EST_DETECTION_WRENCH``
+(``platform_aligned``) and ``EST_DETECTION_JOINT_TORQUE`` (active joints), all stamped k.
+A standard topic nobody subscribes to is not encoded. Stale samples, and samples stamped ahead of the node's clock by
 more than ``future_tolerance``, are ignored and counted; invalid ones (NaN, wrong size or names,
 outside the workspace) are rejected, counted and produce no output.
 """
@@ -89,14 +91,17 @@ class ObserverNode(Node):
             lambda: {"samples": self.observer.samples, "last_stamp_ns": self.gate.last},
         )
         self.gate = sample_gate(self, self.faults)
-        self.pub_pose = publisher(self, topics.EST_PLATFORM_POSE)
-        self.pub_twist = publisher(self, topics.EST_PLATFORM_TWIST)
-        self.pub_wrench = publisher(self, topics.EST_EXTERNAL_WRENCH)
-        self.pub_wrench_fast = publisher(self, topics.EST_DETECTION_WRENCH)
-        self.pub_tau_fast = publisher(self, topics.EST_DETECTION_JOINT_TORQUE)
+        self.pub_estimate = publisher(self, topics.EST_ESTIMATE)
+        self.pubs = [  # the standard topics: (publisher, encoder, which output)
+            (publisher(self, topics.EST_PLATFORM_POSE), wire.pose_to_raw, 0),
+            (publisher(self, topics.EST_PLATFORM_TWIST), wire.twist_to_raw, 1),
+            (publisher(self, topics.EST_EXTERNAL_WRENCH), wire.wrench_to_raw, 2),
+            (publisher(self, topics.EST_DETECTION_WRENCH), wire.wrench_to_raw, 3),
+            (publisher(self, topics.EST_DETECTION_JOINT_TORQUE), wire.torque_command_to_raw, 4),
+        ]
         guard = source_guard(self, topics.JOINT_STATES, "expected_joint_state_publisher")
         subscription(self, topics.JOINT_STATES, self.on_joint_state, raw=True, guard=guard)
-        self._out: tuple[bytes, ...] | None = None  # the last sample's, serialized
+        self._out: tuple | None = None  # the last sample's: stamp, Estimate bytes, values
         self.get_logger().info(f"gain {gain} 1/s, model {params.source}; output delay 0 samples")
 
     def on_joint_state(self, data: bytes) -> None:
@@ -118,24 +123,18 @@ class ObserverNode(Node):
             self.faults("joint state outside the model", str(exc))
             return
         self.gate.accept(stamp)
-        self._out = (
-            wire.pose_to_raw(stamp, out.x),
-            wire.twist_to_raw(stamp, out.xd),
-            wire.wrench_to_raw(stamp, out.F_ext),
-            wire.wrench_to_raw(stamp, out.F_fast),
-            wire.torque_command_to_raw(stamp, out.tau_fast),
-        )
+        values = (out.x, out.xd, out.F_ext, out.F_fast, out.tau_fast)
+        self._out = (stamp, wire.estimate_to_raw(stamp, *values), values)
         self._publish()
 
     def _publish(self) -> None:
         if self._out is None:
             return
-        pose, twist, wrench, wrench_fast, tau_fast = self._out
-        self.pub_pose.publish(pose)
-        self.pub_twist.publish(twist)
-        self.pub_wrench.publish(wrench)
-        self.pub_wrench_fast.publish(wrench_fast)
-        self.pub_tau_fast.publish(tau_fast)
+        stamp, estimate, values = self._out
+        self.pub_estimate.publish(estimate)
+        for pub, encode, i in self.pubs:
+            if pub.get_subscription_count():
+                pub.publish(encode(stamp, values[i]))
 
 
 def main(args=None) -> int:

@@ -51,7 +51,13 @@ from numpy.typing import ArrayLike, NDArray
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 
-from prr_msgs.msg import Classification, ContactMetrics, ImpedanceSetpoint, PlannerEvent
+from prr_msgs.msg import (
+    Classification,
+    ContactMetrics,
+    Estimate,
+    ImpedanceSetpoint,
+    PlannerEvent,
+)
 from prr_msgs_py.names import (
     ACTIVE_JOINT_NAMES,
     CONTROLLER_MODES,
@@ -459,6 +465,95 @@ def wrench_from_msg(msg: WrenchStamped, frame_id: str | None = None) -> tuple[in
     fx, fy, _ = _xyz(wrench.force, "wrench.force")
     _, _, mz = _xyz(wrench.torque, "wrench.torque")
     return stamp_ns, np.array((fx, fy, mz))
+
+
+class EstimateData(NamedTuple):
+    """One sample's estimate: ``x``, ``xd`` in world, ``F``, ``F_fast`` in platform_aligned.
+
+    ``stamp_ns`` [ns]; ``x = (x [m], y [m], yaw [rad])``; ``xd = (v_x, v_y [m/s], w_z
+    [rad/s])``; ``F``, ``F_fast = (f_x, f_y [N], m_z [N m])``; ``tau_fast`` [N m] at the
+    active joints A1..A3.
+    """
+
+    stamp_ns: int
+    x: Vec
+    xd: Vec
+    F: Vec
+    F_fast: Vec
+    tau_fast: Vec
+
+
+def estimate_values(
+    x: ArrayLike, xd: ArrayLike, F: ArrayLike, F_fast: ArrayLike, tau_fast: ArrayLike
+) -> tuple[float, ...]:
+    """The 28 float64 of an ``Estimate`` in message order (validated; units at
+    :class:`EstimateData`)."""
+    fx, fy, mz = _vector(F, 3, "F")
+    gx, gy, gz = _vector(F_fast, 3, "F_fast")
+    return (
+        *planar_pose_values(*_vector(x, 3, "x")),
+        *planar_twist_values(*_vector(xd, 3, "xd")),
+        fx,
+        fy,
+        0.0,
+        0.0,
+        0.0,
+        mz,
+        gx,
+        gy,
+        0.0,
+        0.0,
+        0.0,
+        gz,
+        *_vector(tau_fast, 3, "tau_fast", ACTIVE_JOINT_NAMES),
+    )
+
+
+def estimate_to_msg(
+    stamp_ns: int,
+    x: ArrayLike,
+    xd: ArrayLike,
+    F: ArrayLike,
+    F_fast: ArrayLike,
+    tau_fast: ArrayLike,
+    msg: Estimate | None = None,
+) -> Estimate:
+    """Return a ``prr_msgs/Estimate`` of one sample (units and frames at
+    :class:`EstimateData`; header frame world)."""
+    v = estimate_values(x, xd, F, F_fast, tau_fast)
+    if msg is None:
+        msg = Estimate()
+    _write_header(msg.header, stamp_ns, FRAME_WORLD)
+    p, o = msg.pose.position, msg.pose.orientation
+    p.x, p.y, p.z, o.x, o.y, o.z, o.w = v[0:7]
+    lin, ang = msg.twist.linear, msg.twist.angular
+    lin.x, lin.y, lin.z, ang.x, ang.y, ang.z = v[7:13]
+    for wrench, i in ((msg.wrench, 13), (msg.detection_wrench, 19)):
+        f, t = wrench.force, wrench.torque
+        f.x, f.y, f.z, t.x, t.y, t.z = v[i : i + 6]
+    msg.detection_joint_torque = array("d", v[25:28])
+    return msg
+
+
+def estimate_from_msg(msg: Estimate) -> EstimateData:
+    """The :class:`EstimateData` of an ``Estimate``.
+
+    Rejects a frame other than world, a non-finite value, a pose or twist that is not
+    planar (as :func:`pose_from_msg`, :func:`twist_from_msg`); the wrenches' ``force.z``,
+    ``torque.x`` and ``torque.y`` are ignored but must be finite.
+    """
+    stamp_ns = _read_stamp(msg, FRAME_WORLD)
+    pose = msg.pose
+    x = _read_planar_pose(pose.position, pose.orientation, "pose.position", "pose.orientation")
+    xd = _read_planar_twist(msg.twist, "twist")
+    wrenches = []
+    for name in ("wrench", "detection_wrench"):
+        wrench = getattr(msg, name)
+        fx, fy, _ = _xyz(wrench.force, f"{name}.force")
+        _, _, mz = _xyz(wrench.torque, f"{name}.torque")
+        wrenches.append(np.array((fx, fy, mz)))
+    tau = _fixed3(msg.detection_joint_torque, "detection_joint_torque", ACTIVE_JOINT_NAMES)
+    return EstimateData(stamp_ns, x, xd, wrenches[0], wrenches[1], tau)
 
 
 def wrench6_to_msg(

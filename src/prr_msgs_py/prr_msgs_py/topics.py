@@ -28,6 +28,10 @@ Stamps are simulated time; all quantities are SI (m, rad, s, N, N m).
   detection residual F^_fast (faster and noisier than ``EST_EXTERNAL_WRENCH``).
 - ``EST_DETECTION_JOINT_TORQUE`` (sensor_msgs/JointState): name = ``ACTIVE_JOINT_NAMES``,
   effort [N m] only: the detection residual at the active joints, tau^_fast.
+- ``EST_ESTIMATE`` (prr_msgs/Estimate, world / platform_aligned): all of the above of one
+  sample in one message, for the nodes that need all of it (classifier, planner): one
+  message and one callback per sample instead of five. Not among the recorder's default
+  topics (``RECORDED``): a bag holds the standard topics above, which carry the same values.
 - ``DESIRED_TRAJECTORY`` (prr_msgs/ImpedanceSetpoint, world): the desired platform pose,
   twist and acceleration at the header stamp with the controller mode, stiffness and damping
   ratio (see ``convert.setpoint_to_msg``).
@@ -48,7 +52,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from prr_msgs.msg import Classification, ContactMetrics, ImpedanceSetpoint, PlannerEvent
+from prr_msgs.msg import Classification, ContactMetrics, Estimate, ImpedanceSetpoint, PlannerEvent
 from prr_msgs_py.qos import CLOCK_QOS, COMMAND_QOS, EVENT_QOS, STATE_QOS
 
 CLOCK = "/clock"
@@ -62,6 +66,7 @@ EST_PLATFORM_TWIST = "prr/estimation/platform_twist"
 EST_EXTERNAL_WRENCH = "prr/estimation/external_wrench"
 EST_DETECTION_WRENCH = "prr/estimation/detection_wrench"
 EST_DETECTION_JOINT_TORQUE = "prr/estimation/detection_joint_torque"
+EST_ESTIMATE = "prr/estimation/estimate"
 DESIRED_TRAJECTORY = "prr/planner/desired_trajectory"
 CLASSIFICATION = "prr/reaction/classification"
 PLANNER_EVENTS = "prr/planner/events"
@@ -81,6 +86,7 @@ TOPIC_TYPES: dict[str, type] = {
     EST_EXTERNAL_WRENCH: WrenchStamped,
     EST_DETECTION_WRENCH: WrenchStamped,
     EST_DETECTION_JOINT_TORQUE: JointState,
+    EST_ESTIMATE: Estimate,
     DESIRED_TRAJECTORY: ImpedanceSetpoint,
     CLASSIFICATION: Classification,
     PLANNER_EVENTS: PlannerEvent,
@@ -99,11 +105,16 @@ TOPIC_QOS: dict[str, QoSProfile] = {
     EST_EXTERNAL_WRENCH: STATE_QOS,
     EST_DETECTION_WRENCH: STATE_QOS,
     EST_DETECTION_JOINT_TORQUE: STATE_QOS,
+    EST_ESTIMATE: STATE_QOS,
     DESIRED_TRAJECTORY: COMMAND_QOS,
     CLASSIFICATION: STATE_QOS,
     PLANNER_EVENTS: EVENT_QOS,
     CONTACT_METRICS: EVENT_QOS,
 }
+
+RECORDED: tuple[str, ...] = tuple(t for t in TOPIC_TYPES if t != EST_ESTIMATE)
+"""The topics a recorder takes when none are named: the graph's, but for ``EST_ESTIMATE``,
+whose values the standard estimate topics carry (name it to record it too)."""
 
 VISUALIZATION = "prr/visualization"
 """visualization_msgs/MarkerArray in ``FRAME_WORLD`` from the visualizer (``prr_sim``): the

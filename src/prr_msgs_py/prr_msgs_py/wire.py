@@ -348,6 +348,7 @@ POSE = Layout(convert.pose_to_msg(0, _Z3))
 TWIST = Layout(convert.twist_to_msg(0, _Z3))
 WRENCH = Layout(convert.wrench_to_msg(0, _Z3))
 WRENCH6 = Layout(convert.wrench6_to_msg(0, _Z6))
+ESTIMATE = Layout(convert.estimate_to_msg(0, _Z3, _Z3, _Z3, _Z3, _Z3))
 SETPOINT = Variants(
     {
         mode: Layout(convert.setpoint_to_msg(0, _Z3, _Z3, _Z3, (mode, _Z3, _Z3)))
@@ -405,6 +406,13 @@ def wrench6_to_raw(stamp_ns: int, w: ArrayLike) -> bytes:
     return WRENCH6.encode(stamp_ns, convert._vector(w, 6, "w"))
 
 
+def estimate_to_raw(
+    stamp_ns: int, x: ArrayLike, xd: ArrayLike, F: ArrayLike, F_fast: ArrayLike, tau_fast: ArrayLike
+) -> bytes:
+    """``convert.estimate_to_msg`` serialized (units and frames at ``convert.EstimateData``)."""
+    return ESTIMATE.encode(stamp_ns, convert.estimate_values(x, xd, F, F_fast, tau_fast))
+
+
 def setpoint_to_raw(stamp_ns: int, x: ArrayLike, xd: ArrayLike, xdd: ArrayLike, impedance) -> bytes:
     """``convert.setpoint_to_msg`` serialized (units there)."""
     mode, values = convert.setpoint_values(x, xd, xdd, impedance)
@@ -458,3 +466,6 @@ ESTIMATES = {
     ),
 }
 """The observer's outputs by kind: (topic, bytes -> (stamp_ns, value)) with their frames."""
+
+read_estimate = reader(ESTIMATE, convert.estimate_from_msg)
+"""Bytes (or a message) of ``prr_msgs/Estimate`` -> ``convert.EstimateData``."""

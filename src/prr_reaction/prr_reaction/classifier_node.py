@@ -1,7 +1,7 @@
 """ROS node ``clamping_classifier``: collision or clamping, and the clamping chain.
 
-For the observer's estimate of sample k (pose, twist, F^_ext and the detection residual
-F^_fast, all stamped k) it publishes the classification of sample k on ``CLASSIFICATION``
+For the observer's estimate of sample k (``EST_ESTIMATE``: pose, twist, F^_ext and the
+detection residual F^_fast, stamped k) it publishes the classification of sample k on ``CLASSIFICATION``
 (prr_msgs/Classification) with the networks' probabilities and the line of action's
 distances to the joints. The planner uses it one sample later.
 """
@@ -15,14 +15,13 @@ from rclpy.node import Node
 
 from prr_model.kinematics import Kinematics
 from prr_model.params import load_params
-from prr_msgs_py import topics, wire
+from prr_msgs_py import convert, topics, wire
 from prr_reaction.classifier import MODEL_DIR, ContactClassifier
 from prr_reaction.features import FastFeatures
 from prr_runtime.gate import Admit
 from prr_runtime.node_tools import (
     FaultCounter,
     ParameterError,
-    StampSync,
     declare,
     diagnostics,
     input_watch,
@@ -54,18 +53,17 @@ class ClassifierNode(Node):
             self.faults,
             lambda: {"last_stamp_ns": self.gate.last},
         )
-        self.sync = StampSync(("pose", "twist", "wrench", "wrench_fast"))
         self.gate = sample_gate(self, self.faults)
         self.pub = publisher(self, topics.CLASSIFICATION)
-        for kind in self.sync.names:
-            topic, conv = wire.ESTIMATES[kind]
-            subscription(
-                self,
-                topic,
-                lambda m, kind=kind, conv=conv: self.on_estimate(kind, conv, m),
-                raw=True,
-                guard=source_guard(self, topic, "expected_estimate_publisher", "momentum_observer"),
-            )
+        subscription(
+            self,
+            topics.EST_ESTIMATE,
+            self.on_estimate,
+            raw=True,
+            guard=source_guard(
+                self, topics.EST_ESTIMATE, "expected_estimate_publisher", "momentum_observer"
+            ),
+        )
         self._last: bytes | None = None
         self._distances = FastFeatures(self.classifier.kin)
         self.watch = input_watch(
@@ -78,15 +76,18 @@ class ClassifierNode(Node):
             f"chain {c.chain.feature_set} {[w.shape[1] for w in c.chain.weights]}; output for the sample it used"
         )
 
-    def on_estimate(self, kind: str, conv, msg) -> None:
-        """Collect the estimates of a sample; classify when all are there."""
-        done = self.sync.feed(kind, conv, msg, self.faults, self.gate)
-        if done is None:
+    def on_estimate(self, data) -> None:
+        """Classify the estimate of one sample (serialized ``prr_msgs/Estimate``)."""
+        try:
+            est = wire.read_estimate(data)
+        except convert.MessageError as exc:
+            self.faults("rejected estimate", str(exc))
             return
-        stamp, got = done
-        self.watch.seen(stamp)
-        x, F = got["pose"], got["wrench"]
+        stamp, x, F = est.stamp_ns, est.x, est.F
         verdict = self.gate.admit(stamp, "estimate")
+        if verdict is Admit.FUTURE:
+            return
+        self.watch.seen(stamp)
         if verdict is Admit.RESENT:  # re-sent sample: answer again
             if self._last is not None:
                 self.pub.publish(self._last)
@@ -94,7 +95,7 @@ class ClassifierNode(Node):
         if verdict is not Admit.NEW:
             return
         try:
-            c = self.classifier.classify(stamp, F, x, got["twist"], got["wrench_fast"])
+            c = self.classifier.classify(stamp, F, x, est.xd, est.F_fast)
             row = self._distances.row(F, x)  # F^_ext, d, d_A, d_B as the classifier has them
             raw = wire.classification_to_raw(
                 stamp, c.clamping, c.p_clamping, c.chain, c.p_chain, row[3:6], row[6:9], row[9:12]

@@ -1,7 +1,7 @@
 """ROS node ``reactive_planner``: Alg. 1, the desired platform trajectory one sample ahead.
 
-On the observer's estimate of sample k (pose, twist and F^_ext, all stamped k) it
-publishes the set-point of sample k + 1 on ``DESIRED_TRAJECTORY``: pose, twist,
+On the observer's estimate of sample k (``EST_ESTIMATE``: pose, twist, F^_ext and the
+detection residuals, stamped k) it publishes the set-point of sample k + 1 on ``DESIRED_TRAJECTORY``: pose, twist,
 acceleration and the controller's mode and stiffness in one message. The planner adds
 one sample of delay (the same in lockstep and real time); on its first estimate it also
 sends the set-point of that sample so the controller can start.
@@ -69,7 +69,6 @@ from prr_runtime.node_tools import (
     FaultCounter,
     InputWatch,
     ParameterError,
-    StampSync,
     assert_while,
     declare,
     declare_flat,
@@ -408,7 +407,6 @@ class PlannerNode(Node):
                 "classifier_up": self.cls.up,
             },
         )
-        self.sync = StampSync(("pose", "twist", "wrench", "wrench_fast", "tau_fast"))
         self.gate = sample_gate(self, self.faults)
         self.cls_gate = sample_gate(self, self.faults)
         self.cls = ClassifierGate(
@@ -421,21 +419,21 @@ class PlannerNode(Node):
         self.sent: list[Setpoint] = []
         self.n_events = 0
         now = time.monotonic()
-        self.observer_live = Liveliness([wire.ESTIMATES[k][0] for k in self.sync.names], now)
+        self.observer_live = Liveliness([topics.EST_ESTIMATE], now)
         self.classifier_live = Liveliness([topics.CLASSIFICATION], now)
         self.pub = publisher(self, topics.DESIRED_TRAJECTORY, asserted=True)
         assert_while(self, [self.pub], lambda: not self.lockstep or self.observer_live.alive())
         self.pub_events = publisher(self, topics.PLANNER_EVENTS)
-        for kind in self.sync.names:
-            topic, conv = wire.ESTIMATES[kind]
-            subscription(
-                self,
-                topic,
-                lambda m, kind=kind, conv=conv: self.on_estimate(kind, conv, m),
-                raw=True,
-                liveliness=self.observer_live,
-                guard=source_guard(self, topic, "expected_estimate_publisher", "momentum_observer"),
-            )
+        subscription(
+            self,
+            topics.EST_ESTIMATE,
+            self.on_estimate,
+            raw=True,
+            liveliness=self.observer_live,
+            guard=source_guard(
+                self, topics.EST_ESTIMATE, "expected_estimate_publisher", "momentum_observer"
+            ),
+        )
         subscription(
             self,
             topics.CLASSIFICATION,
@@ -469,16 +467,17 @@ class PlannerNode(Node):
         )
 
     # ------------------------------------------------------------------ inputs
-    def on_estimate(self, kind: str, conv, msg) -> None:
-        """Collect the estimates of a sample; plan when all of them are there."""
-        done = self.sync.feed(kind, conv, msg, self.faults, self.gate)
-        if done is not None:
-            stamp, got = done
-            self.watch.seen(stamp)
-            self.on_sample(
-                stamp,
-                (got["wrench"], got["pose"], got["twist"], got["wrench_fast"], got["tau_fast"]),
-            )
+    def on_estimate(self, data) -> None:
+        """Plan on the estimate of one sample (serialized ``prr_msgs/Estimate``)."""
+        try:
+            est = wire.read_estimate(data)
+        except convert.MessageError as exc:
+            self.faults("rejected estimate", str(exc))
+            return
+        if self.gate.admit(est.stamp_ns, "estimate", count_stale=False) is Admit.FUTURE:
+            return
+        self.watch.seen(est.stamp_ns)
+        self.on_sample(est.stamp_ns, (est.F, est.x, est.xd, est.F_fast, est.tau_fast))
 
     def on_classification(self, msg) -> None:
         """Store a classification; plan a sample that was waiting for it."""

@@ -581,51 +581,6 @@ def run_nodes(
     return code
 
 
-class StampSync:
-    """Pairs values from several topics by header stamp.
-
-    ``add(name, stamp, value)`` returns ``{name: value}`` for every name once all of them
-    have a value of that stamp, and drops anything older.
-    """
-
-    def __init__(self, names: tuple[str, ...]):
-        self.names = tuple(names)
-        self._buf: dict[str, dict[int, object]] = {n: {} for n in self.names}
-
-    def add(self, name: str, stamp: int, value) -> dict | None:
-        """Store one value; the complete set of this stamp, if there is one now."""
-        self._buf[name][stamp] = value
-        if not all(stamp in self._buf[n] for n in self.names):
-            return None
-        out = {n: self._buf[n].pop(stamp) for n in self.names}
-        for d in self._buf.values():
-            for s in [s for s in d if s < stamp]:
-                del d[s]
-        return out
-
-    def feed(
-        self, name: str, convert, msg, faults: FaultCounter, gate: NodeGate | None = None
-    ) -> tuple[int, dict] | None:
-        """Convert a message with ``convert`` (-> (stamp, value)) and :meth:`add` it.
-
-        A message that does not convert is counted in ``faults`` as ``rejected <name>``;
-        one that ``gate`` says is from the future is counted and never stored.
-        Returns ``(stamp, {name: value})`` once the stamp is complete.
-        """
-        from prr_msgs_py.convert import MessageError
-        from prr_runtime.gate import Admit
-
-        try:
-            stamp, value = convert(msg)
-        except MessageError as exc:
-            faults(f"rejected {name}", str(exc))
-            return None
-        if gate is not None and gate.admit(stamp, name, count_stale=False) is Admit.FUTURE:
-            return None
-        got = self.add(name, stamp, value)
-        return None if got is None else (stamp, got)
-
-
 def publisher(node: Node, topic: str, asserted: bool = False):
     """A publisher on one of the graph's topics, with its message type and QoS.
 
