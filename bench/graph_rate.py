@@ -33,6 +33,7 @@ import tempfile
 from pathlib import Path
 
 from machine import calibrate
+from proc_cpu import CpuWatch
 
 HERE = Path(__file__).resolve().parent
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
@@ -60,8 +61,47 @@ def graph_file(four: bool) -> str:
     return str(path)
 
 
-def graph_rate(seconds: float, scenario: str, four: bool = True) -> float:
-    out = subprocess.run(
+CONTAINERS = {"prr_loop": "prr_sim.plant_node:PlantNode", "prr_estimation": "ObserverNode"}
+"""The shipped graph's two processes, by a text of their command lines."""
+NODES = {
+    "mujoco_plant": "lib/prr_sim/mujoco_plant",
+    "momentum_observer": "lib/prr_estimation/momentum_observer",
+    "clamping_classifier": "lib/prr_reaction/clamping_classifier",
+    "reactive_planner": "lib/prr_reaction/reactive_planner",
+    "impedance_controller": "lib/prr_control/impedance_controller",
+    "fts_evaluator": "lib/prr_fts/fts_evaluator",
+    "recorder": "lib/prr_bag/prr_bag record",
+}
+"""The graph's nodes as separate processes, by a text of their command lines."""
+
+
+def _cpu(watch: CpuWatch, rate: float, samples: int) -> dict[str, float | None]:
+    """CPU ms per sample of each watched process, in the same window of the stepping."""
+    loop = "prr_loop" if "prr_loop" in watch.series else "mujoco_plant"
+    end = watch.busy_until(loop)
+    out = {}
+    for name in watch.series:
+        v = watch.per_sample(name, rate, samples, end)
+        out[name] = None if v is None else round(v * 1e3, 4)
+    return out
+
+
+def graph_rate(seconds: float, scenario: str, four: bool = True, cpu: dict | None = None) -> float:
+    """Steps per wall s of the graph without a recorder (``four``: its 4 control-loop
+    nodes, each its own process; else the shipped graph); ``cpu``, if given, gets the CPU
+    ms per sample of each process (the shipped graph's two containers)."""
+    with CpuWatch(CONTAINERS if not four else {}) as watch:
+        out = _bringup(seconds, scenario, four)
+    m = re.search(r"([0-9.]+) steps per wall s", out)
+    if not m:
+        raise RuntimeError("no rate in the plant's summary:\n" + out[-2000:])
+    if cpu is not None:
+        cpu.update(_cpu(watch, float(m.group(1)), int(seconds * 1000)))
+    return float(m.group(1))
+
+
+def _bringup(seconds: float, scenario: str, four: bool) -> str:
+    return subprocess.run(
         [
             sys.executable,
             "-m",
@@ -77,24 +117,27 @@ def graph_rate(seconds: float, scenario: str, four: bool = True) -> float:
         text=True,
         timeout=600,
     ).stdout
-    m = re.search(r"([0-9.]+) steps per wall s", out)
-    if not m:
-        raise RuntimeError("no rate in the plant's summary:\n" + out[-2000:])
-    return float(m.group(1))
 
 
-def full_graph_rate(seconds: float, scenario: str, compose: bool = True) -> float:
-    """Steps per wall s of the whole graph with recorder (from the plant's log file)."""
+def full_graph_rate(
+    seconds: float, scenario: str, compose: bool = True, cpu: dict | None = None
+) -> float:
+    """Steps per wall s of the whole graph with recorder (from the plant's log file);
+    ``cpu``, if given, gets the CPU ms per sample of each of its processes."""
     from prr_experiments.demo import run_demo
 
     log_dir = tempfile.mkdtemp(prefix="prr_bench_log_")
     os.environ["ROS_LOG_DIR"] = log_dir
     out = Path(tempfile.mkdtemp(prefix="prr_bench_bag_")) / "bag"
-    run_demo(scenario, seconds, out, compose=compose)
+    with CpuWatch(CONTAINERS if compose else NODES) as watch:
+        run_demo(scenario, seconds, out, compose=compose)
     for f in Path(log_dir).glob("*.log"):
         m = re.findall(r"([0-9.]+) steps per wall s", f.read_text())
         if m:
-            return float(m[-1])
+            rate = float(m[-1])
+            if cpu is not None:
+                cpu.update(_cpu(watch, rate, int(seconds * 1000)))
+            return rate
     raise RuntimeError(f"no rate in the plant's log under {log_dir}")
 
 
@@ -156,28 +199,47 @@ def main() -> None:
         "full_graph",
         "full_ring",
         "full_ring_intra",
+        "graph",
         "separate_graph",
         "separate_ring",
         "graph_4",
         "ring_4",
     )
     runs: dict[str, list[float]] = {k: [] for k in (*keys, "ring_4_stock")}
+    cpus: dict[str, list[dict]] = {"full_graph": [], "graph": [], "separate_graph": []}
     n = int(a.seconds * 1000)
     before = calibrate()
     for _ in range(a.repeats):
-        runs["full_graph"].append(full_graph_rate(a.seconds, a.scenario))
+        for key, run in (
+            ("full_graph", lambda c: full_graph_rate(a.seconds, a.scenario, cpu=c)),
+            ("graph", lambda c: graph_rate(a.seconds, a.scenario, four=False, cpu=c)),
+            (
+                "separate_graph",
+                lambda c: full_graph_rate(a.seconds, a.scenario, compose=False, cpu=c),
+            ),
+        ):
+            cpus[key].append({})
+            runs[key].append(run(cpus[key][-1]))
         runs["full_ring"].append(ring_rate(n, full=True, roles=COMPOSED, plant=COMPOSED_PLANT))
         runs["full_ring_intra"].append(
             ring_rate(n, full=True, roles=COMPOSED, plant=COMPOSED_PLANT, intra=True)
         )
-        runs["separate_graph"].append(full_graph_rate(a.seconds, a.scenario, compose=False))
         runs["separate_ring"].append(ring_rate(n, full=True, roles=SEPARATE))
         runs["graph_4"].append(graph_rate(a.seconds, a.scenario))
         runs["ring_4"].append(ring_rate(n))
         runs["ring_4_stock"].append(ring_rate(n, executor="single"))
     med = {k: statistics.median(v) for k, v in runs.items()}
+    cpu_med = {
+        key: {
+            name: statistics.median(v)
+            for name in sorted({n for d in dicts for n in d})
+            if (v := [d[name] for d in dicts if d.get(name) is not None])
+        }
+        for key, dicts in cpus.items()
+    }
     res = {
         "samples_per_wall_s": {k: {"median": med[k], "all": v} for k, v in runs.items()},
+        "cpu_ms_per_sample": {k: {"median": cpu_med[k], "all": v} for k, v in cpus.items()},
         "full_graph_real_time_factor": med["full_graph"] / 1000.0,
         "ratio_full_ring_over_full_graph": med["full_ring"] / med["full_graph"],
         "ratio_full_ring_intra_over_full_graph": med["full_ring_intra"] / med["full_graph"],
@@ -190,6 +252,43 @@ def main() -> None:
     a.out.parent.mkdir(parents=True, exist_ok=True)
     a.out.write_text(json.dumps(res, indent=2))
     print(json.dumps(res, indent=2))
+    est = cpu_med["graph"].get("prr_estimation")
+    print_targets(
+        res["machine"],
+        [
+            (
+                "lockstep real-time factor, whole graph + recorder",
+                med["full_graph"] / 1000.0,
+                ">= 1.0",
+                med["full_graph"] / 1000.0 >= 1.0,
+            ),
+            (
+                "its bare ring (same processes and hops) / the graph",
+                res["ratio_full_ring_over_full_graph"],
+                "<= 1.3",
+                res["ratio_full_ring_over_full_graph"] <= 1.3,
+            ),
+            (
+                "estimation side (prr_estimation, no recorder), CPU ms per sample",
+                est,
+                "<= 0.4",
+                est is not None and est <= 0.4,
+            ),
+        ],
+    )
+
+
+def print_targets(machine: dict, rows: list[tuple]) -> None:
+    """The issue's targets beside this run's figures and the machine's reading."""
+    b, e = machine["before"], machine["after"]
+    print(
+        f"machine (bench/machine.py): one core alone {b['spin_alone_ms']} / {e['spin_alone_ms']} ms, "
+        f"second-core slowdown {b['second_core_slowdown']} / {e['second_core_slowdown']} "
+        "(before / after)"
+    )
+    for what, value, target, met in rows:
+        shown = "n/a" if value is None else f"{value:.3f}"
+        print(f"  {what}: {shown} (target {target}) {'met' if met else 'NOT MET'}")
 
 
 if __name__ == "__main__":

@@ -105,24 +105,24 @@ def test_separate_graph_is_one_process_per_node():
 
 
 def test_hardware_graph_puts_the_bridge_in_the_plants_place():
-    from prr_bringup.bringup import hardware_graph
-
-    specs = hardware_graph(
-        load_graph(
-            "platform_collision",
-            {"impedance_controller": {"sync": "latest"}},
-            use_sim_time=False,
-            plant=False,
-        ),
-        {"peer_address": "127.0.0.1"},
+    specs = load_graph(
+        "platform_collision",
+        {"impedance_controller": {"sync": "latest"}},
+        hardware={"peer_address": "127.0.0.1"},
     )
-    names = [s.label for s in specs]
-    assert names[0] == "hardware_bridge" and sorted(names[1:]) == ["prr_estimation", "prr_loop"]
-    loop = process_of(specs, "impedance_controller")
-    assert loop.names == ["impedance_controller", "fts_evaluator"]  # no plant
-    bridge = specs[0]
+    assert sorted(s.label for s in specs) == ["prr_estimation", "prr_loop"]
+    loop = process_of(specs, "hardware_bridge")
+    assert loop.label == "prr_loop"
+    # the bridge first, where the plant was, beside the controller; the plugin is its class
+    assert loop.names == ["hardware_bridge", "impedance_controller", "fts_evaluator"]
+    assert loop.plugins[0] == "prr_hardware.bridge_node:BridgeNode"
+    bridge = loop.members[0]
     assert bridge.package == "prr_hardware" and bridge.params == {"peer_address": "127.0.0.1"}
     assert bridge.params_file.name == "hardware_bridge.yaml"
-    args = specs[1].ros_args() + specs[2].ros_args()
+    args = specs[0].ros_args() + specs[1].ros_args()
     assert "impedance_controller:sync:=latest" in args
     assert "momentum_observer:use_sim_time:=false" in args
+    assert "impedance_controller:use_sim_time:=false" in args
+    separate = load_graph("platform_collision", compose=False, hardware={})
+    assert "hardware_bridge" in [s.label for s in separate]
+    assert "mujoco_plant" not in [s.label for s in separate]

@@ -35,6 +35,17 @@ nodes:
     scenario: true
     optional: true
 
+# The real robot (`bringup --hardware`, load_graph(hardware=...)): the UDP bridge to the
+# real-time target takes mujoco_plant's place, in its container (`--separate`: its own
+# process), beside the controller, the way ros2_control runs the hardware interface and
+# the controllers in one real-time process: a joint state reaches the controller, and its
+# command the bridge, without a DDS hop.
+hardware:
+  package: prr_hardware
+  executable: hardware_bridge
+  plugin: prr_hardware.bridge_node:BridgeNode
+  replaces: mujoco_plant
+
 # Processes that compose several nodes (`ros2 run prr_bringup prr_container`), each with one
 # executor and intra-process delivery (prr_runtime.intra): a message between two nodes of
 # one process costs no DDS round trip, and every topic still goes out on DDS to other

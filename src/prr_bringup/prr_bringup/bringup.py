@@ -19,9 +19,10 @@ whole graph into ``/NAME`` on its own clock ``/NAME/clock``, so two graphs share
     ros2 run prr_bringup bringup --scenario platform_collision \\
         --set mujoco_plant.duration=2.0 --set momentum_observer.gain=[30.0,30.0,30.0]
 
-With ``--hardware`` the plant is ``hardware_bridge`` (prr_control) talking to the real-time
-target over UDP: every node on wall time, the controller in ``sync: latest``; the graph runs
-until Ctrl-C (or ``--timeout``). ``--set hardware_bridge.peer_address=...`` and friends go
+With ``--hardware`` the plant is ``hardware_bridge`` (prr_hardware) talking to the real-time
+target over UDP, in the plant's place in ``prr_loop`` beside the controller (``--separate``:
+its own process): every node on wall time, the controller in ``sync: latest``; the graph
+runs until Ctrl-C (or ``--timeout``). ``--set hardware_bridge.peer_address=...`` and friends go
 to the bridge.
 """
 
@@ -40,7 +41,6 @@ import yaml
 from prr_bringup.graph import (
     ContainerSpec,
     NodeSpec,
-    bridge_spec,
     executable_path,
     load_graph,
     process_of,
@@ -286,15 +286,6 @@ def check_overrides(specs: list[NodeSpec | ContainerSpec]) -> str | None:
     return None
 
 
-def hardware_graph(
-    specs: list[NodeSpec | ContainerSpec], bridge_params: dict, namespace: str = ""
-) -> list[NodeSpec | ContainerSpec]:
-    """``specs`` (loaded on wall time, without the plant) and ``hardware_bridge``, its own
-    process, in the plant's place."""
-
-    return [bridge_spec(bridge_params, namespace), *specs]
-
-
 def _unknown_process(specs: list[NodeSpec | ContainerSpec], only: list[str] | None) -> str | None:
     """Why ``--only`` names no process of ``specs``, or None."""
     try:
@@ -414,13 +405,11 @@ def main(argv=None) -> int:
         a.scenario,
         overrides,
         a.graph,
-        use_sim_time=False,
         compose=not a.separate,
-        plant=False,
         record=a.record,
         namespace=a.namespace,
+        hardware=bridge,
     )
-    specs = hardware_graph(specs, bridge, a.namespace)
     refused = check_overrides(specs) or _unknown_process(specs, a.only)
     if refused is not None:
         print(f"[bringup] refused, nothing started: {refused}", file=sys.stderr, flush=True)

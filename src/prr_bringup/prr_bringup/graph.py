@@ -188,6 +188,7 @@ def load_graph(
     visualize: bool = False,
     namespace: str = "",
     only: list[str] | None = None,
+    hardware: dict | None = None,
 ) -> list[NodeSpec | ContainerSpec]:
     """The graph's nodes with their parameter files, scenario and per-node overrides.
 
@@ -199,13 +200,28 @@ def load_graph(
     ``namespace``: every node's (``left``: ``/left/prr/joint_states``, ``/left/clock``).
     ``only``: just these processes (container names, or the nodes that run alone), for a
     graph split over machines (:func:`select`).
+    ``hardware``: the real robot: the file's ``hardware`` node (``hardware_bridge``) with
+    these parameters takes the place of the node it ``replaces`` (the plant), in its
+    container too; the graph then runs on wall time whatever ``use_sim_time`` says.
     """
     ns = namespace_of(namespace)
     path = Path(path) if path else share_dir("prr_bringup") / "config" / "graph.yaml"
     raw = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
     if not visualize:
         raw["nodes"] = [n for n in raw["nodes"] if not n.get("optional")]
-    if not plant:
+    if hardware is not None:
+        hw = raw["hardware"]
+        raw["nodes"] = [
+            {k: v for k, v in hw.items() if k != "replaces"}
+            if n["executable"] == hw["replaces"]
+            else n
+            for n in raw["nodes"]
+        ]
+        for box in raw.get("containers") or []:
+            box["nodes"] = [hw["executable"] if m == hw["replaces"] else m for m in box["nodes"]]
+        overrides = {**(overrides or {}), hw["executable"]: dict(hardware)}
+        use_sim_time = False
+    elif not plant:
         raw["nodes"] = [n for n in raw["nodes"] if n["executable"] != "mujoco_plant"]
     if record is not None:
         box = next((b for b in raw.get("containers") or [] if b.get("record")), None)
@@ -227,7 +243,7 @@ def load_graph(
         pkg, exe = n["package"], n["executable"]
         params_file = share_dir(pkg) / "config" / f"{exe}.yaml"
         params = {}
-        if exe != "mujoco_plant":
+        if exe not in ("mujoco_plant", "hardware_bridge"):
             params["use_sim_time"] = use_sim_time
         if scenario and n.get("scenario"):
             params.update(node_parameters(scenario, exe))

@@ -36,7 +36,6 @@ from pathlib import Path
 
 from prr_bringup.graph import (
     NodeSpec,
-    bridge_spec,
     executable_path,
     load_graph,
     process_of,
@@ -199,11 +198,13 @@ def run_bridge(
     stamp_origin: str = "wall",
     ready_timeout: float = 60.0,
     timeout: float | None = None,
+    compose: bool = True,
 ) -> dict:
     """The graph with ``hardware_bridge`` + ``udp_device``; contacts, summaries, logs.
 
     ``timeout`` is the bridge's watchdog and maximum age (wall s; default 20 ms times the
-    time scale).
+    time scale). ``compose``: the graph's containers, the bridge in the plant's place beside
+    the controller (as ``bringup --hardware``); else one process per node.
     """
     metrics = out / "bridge_contacts.json"
     metrics.unlink(missing_ok=True)
@@ -216,11 +217,8 @@ def run_bridge(
             "reactive_planner": {"sync": "latest", "classifier_timeout": 0.2 * s},
             "fts_evaluator": {"output_json": str(metrics)},
         },
-        use_sim_time=False,
-        plant=False,
-    )
-    bridge = bridge_spec(
-        {
+        compose=compose,
+        hardware={
             "port": br_port,
             "peer_port": dev_port,
             "timeout": 0.02 * s if timeout is None else timeout,
@@ -229,10 +227,10 @@ def run_bridge(
             "stamp_origin": stamp_origin,
             "time_scale": float(s),
             "min_subscribers": 2,  # observer, controller
-        }
+        },
     )
-    nodes = [bridge, *specs]
-    procs = {n.label: start_logged(node_cmd(n), out / "logs" / f"{n.label}.log") for n in nodes}
+    bridge = process_of(specs, "hardware_bridge").label
+    procs = {n.label: start_logged(node_cmd(n), out / "logs" / f"{n.label}.log") for n in specs}
     from prr_msgs_py import topics
 
     wait_graph_ready(
@@ -271,10 +269,10 @@ def run_bridge(
     finally:
         time.sleep(0.2)
         stop_all([dev, *procs.values()])
-    text = Path(procs["hardware_bridge"].log_path).read_text()
+    text = Path(procs[bridge].log_path).read_text()
     m = re.search(r"stamp epoch (\d+) ns", text)
     epoch = int(m.group(1)) * 1e-9 if m else 0.0
-    line = next((ln for ln in text.splitlines() if ln.startswith("hardware_bridge: ")), "")
+    line = next((ln for ln in text.splitlines() if "hardware_bridge: " in ln), "")
     return {
         "wall_s": time.monotonic() - t0,
         "code": dev.returncode,

@@ -45,6 +45,7 @@ import collections
 import dataclasses
 import os
 import tempfile
+import threading
 from collections.abc import Callable
 from pathlib import Path
 
@@ -178,6 +179,7 @@ class Bus:
         self._queue: collections.deque = collections.deque()
         self._wake: Callable[[], object] | None = None
         self._draining = False
+        self._drainer: int | None = None  # the thread that drains (the executor's)
         self.delivered = 0
 
     def publisher(self, node: Node, msg_type: type, topic: str, qos: QoSProfile):
@@ -273,15 +275,18 @@ class Bus:
 
     def post(self, subs: list[_Sub], data: bytes) -> None:
         """Queue a serialized message for ``subs`` (wakes the executor unless a drain is due
-        or running)."""
-        if not self._queue and not self._draining and self._wake is not None:
-            self._wake()
+        or running). From another thread than the executor's (the hardware bridge's
+        reader) it always wakes it: a drain there may be ending as this thread appends."""
+        idle = not self._queue and not self._draining
         for s in subs:
             self._queue.append((s, data))
+        if self._wake is not None and (idle or threading.get_ident() != self._drainer):
+            self._wake()
 
     def drain(self) -> None:
         """Deliver everything queued, in order, including what the deliveries publish."""
         q = self._queue
+        self._drainer = threading.get_ident()
         self._draining = True
         try:
             while q:
