@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import select
 import socket
+import sys
 import threading
 import time
 
@@ -53,6 +54,10 @@ from prr_runtime.node_tools import (
     subscription,
 )
 
+GIL_SWITCH_INTERVAL = 1e-4
+"""s a thread holding the GIL keeps it while another waits (Python's default: 5 ms): the
+reader thread, woken by a datagram, must get it within a fraction of a sample even while
+the executor thread runs the controller beside it (``prr_loop`` with ``--hardware``)."""
 REARM_SERVICE = topics.REARM_SERVICE
 """std_srvs/Trigger: release the safe stop latched by a watchdog trip."""
 DIAGNOSTICS_NAME = "prr_hardware/hardware_bridge"
@@ -172,6 +177,7 @@ class BridgeNode(Node):
         self._subscribed = self.min_subscribers == 0
         self.held_back = 0  # samples not published while waiting for subscribers
         self._stop = threading.Event()
+        sys.setswitchinterval(min(sys.getswitchinterval(), GIL_SWITCH_INTERVAL))
         self._reader = threading.Thread(target=self._read_loop, name="udp_reader", daemon=True)
         self._reader.start()
         self.get_logger().info(
