@@ -244,7 +244,23 @@ class FaultCounter:
 
 
 DIAGNOSTICS = "/diagnostics"
-"""The aggregator's topic (diagnostic_msgs/DiagnosticArray), absolute as ROS tools expect."""
+"""The aggregator's topic (diagnostic_msgs/DiagnosticArray), absolute as ROS tools expect:
+graphs in several namespaces share it, and their statuses differ by :func:`status_name` and
+:func:`hardware_id`."""
+
+
+def status_name(node: Node, task: str) -> str:
+    """A DiagnosticStatus name as diagnostic_updater writes it, ``"<node>: <task>"``, with the
+    node's fully qualified name (``/left/mujoco_plant: prr_sim/mujoco_plant``): unique per
+    graph on the shared ``/diagnostics``."""
+    return f"{node.get_fully_qualified_name()}: {task}"
+
+
+def hardware_id(node: Node) -> str:
+    """The robot a node's status is about: ``prr`` at the root, ``prr/left`` for the graph of
+    namespace ``/left``."""
+    ns = node.get_namespace().strip("/")
+    return f"prr/{ns}" if ns else "prr"
 
 
 def diagnostics(
@@ -256,8 +272,10 @@ def diagnostics(
 ):
     """Publish ``name``'s state and fault counts on /diagnostics every ``period`` wall s.
 
-    ``state()`` gives the node's counters and state as a mapping (values shown as text);
-    the level is OK without faults, WARN with any. Off the sample path: a steady timer.
+    The status is named ``"<node's full name>: name"`` (:func:`status_name`), its
+    hardware_id is :func:`hardware_id`. ``state()`` gives the node's counters and state as
+    a mapping (values shown as text); the level is OK without faults, WARN with any. Off
+    the sample path: a steady timer.
     """
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
@@ -275,8 +293,9 @@ def diagnostics(
             message = "a second publisher on " + ", ".join(g.topic for g in bad)
         st = DiagnosticStatus(
             level=level,
-            name=name,
+            name=status_name(node, name),
             message=message,
+            hardware_id=hardware_id(node),
             values=[KeyValue(key=str(k), value=str(v)) for k, v in values.items()],
         )
         arr = DiagnosticArray(status=[st])
