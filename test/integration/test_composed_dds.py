@@ -64,7 +64,9 @@ def test_composed_nodes_are_in_dds_and_hear_other_processes(tmp_path):
         g.node.create_subscription(
             DiagnosticArray,
             "/diagnostics",
-            lambda m: diag.extend(s for s in m.status if s.name == "prr_sim/mujoco_plant"),
+            lambda m: diag.extend(
+                s for s in m.status if s.name == "/mujoco_plant: prr_sim/mujoco_plant"
+            ),
             10,
         )
         pub = g.node.create_publisher(

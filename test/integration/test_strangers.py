@@ -32,7 +32,9 @@ def test_a_second_controller_never_drives_the_plant(tmp_path, compose):
         g.node.create_subscription(
             DiagnosticArray,
             "/diagnostics",
-            lambda m: diag.extend(s for s in m.status if s.name == "prr_sim/mujoco_plant"),
+            lambda m: diag.extend(
+                s for s in m.status if s.name == "/mujoco_plant: prr_sim/mujoco_plant"
+            ),
             10,
         )
         efforts: list[np.ndarray] = []

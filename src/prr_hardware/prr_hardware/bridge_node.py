@@ -47,9 +47,11 @@ from prr_runtime.node_tools import (
     FaultCounter,
     ParameterError,
     declare,
+    hardware_id,
     publisher,
     run_node,
     source_guard,
+    status_name,
     subscription,
 )
 
@@ -328,7 +330,8 @@ class BridgeNode(Node):
             level = DiagnosticStatus.OK
         st = DiagnosticStatus(
             level=level,
-            name=DIAGNOSTICS_NAME,
+            name=status_name(self, DIAGNOSTICS_NAME),
+            hardware_id=hardware_id(self),
             message=f"link {link}" + (", safe stop latched" if values["latched"] else ""),
             values=[KeyValue(key=k, value=str(v)) for k, v in values.items()],
         )

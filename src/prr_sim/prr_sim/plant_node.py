@@ -43,11 +43,13 @@ from prr_runtime.node_tools import (
     FaultCounter,
     ParameterError,
     declare,
+    hardware_id,
     make_executor,
     ok,
     publisher,
     run_node,
     source_guard,
+    status_name,
     subscription,
 )
 from prr_sim.plant import Plant, Realism
@@ -307,7 +309,8 @@ class PlantNode(Node):
             values["stranger"] = self.cmd_guard.describe()
         st = DiagnosticStatus(
             level=level,
-            name="prr_sim/mujoco_plant",
+            name=status_name(self, "prr_sim/mujoco_plant"),
+            hardware_id=hardware_id(self),
             message=message,
             values=[KeyValue(key=k, value=str(v)) for k, v in values.items()],
         )
