@@ -13,6 +13,11 @@ file every ``flush_interval`` wall seconds or ``flush_messages`` messages, which
 first, and keeps a provisional ``metadata.yaml`` (no counts) from the open on. A killed bag
 then holds every message up to the last flush, and :func:`prr_bag.repair.recover` rewrites
 it as a complete, indexed bag.
+
+Like every prr node it reports on ``/diagnostics`` every wall second
+(:func:`prr_runtime.node_tools.diagnostics`): the bag's path, the messages written (in all
+and per topic), the bytes of their payloads, the flushes, the topics still waiting for a
+publisher, and the writes that failed or came after the bag was closed (WARN with any).
 """
 
 from __future__ import annotations
@@ -29,8 +34,17 @@ from rosbags.rosbag2 import WriterError
 from prr_bag.typestore import msgtype_name, rosbags_qos, typestore
 from prr_bag.writer import BagWriter, provisional_metadata
 from prr_msgs_py import topics
-from prr_runtime.node_tools import FaultCounter, ParameterError, declare, subscription
+from prr_runtime.node_tools import (
+    FaultCounter,
+    ParameterError,
+    declare,
+    diagnostics,
+    subscription,
+)
 
+DIAGNOSTICS_TASK = "prr_bag/recorder"
+"""The task part of the recorder's /diagnostics status name
+(:func:`prr_runtime.node_tools.status_name`)."""
 FLUSH_INTERVAL = 0.1
 """Wall s between chunk flushes while recording: what a SIGKILL can lose at most."""
 FLUSH_MESSAGES = 1000
@@ -58,6 +72,9 @@ class RecorderNode(Node):
     bound what a SIGKILL loses: the messages received since the last flush.
     """
 
+    NAME = "prr_bag_recorder"
+    """The node's name."""
+
     def __init__(
         self,
         output: Path | None = None,
@@ -68,7 +85,7 @@ class RecorderNode(Node):
         **kwargs,
     ):
         try:
-            super().__init__("prr_bag_recorder", **kwargs)
+            super().__init__(self.NAME, **kwargs)
         except ParameterException as exc:  # e.g. -p use_sim_time:=maybe
             raise ParameterError(f"ROS argument: {exc}") from exc
         cfg = (output, topic_names, wait, flush_interval, flush_messages)
@@ -94,6 +111,10 @@ class RecorderNode(Node):
         self.store = typestore()
         self.types = {name: msgtype_name(known[name][0]) for name in names}
         self.counts: dict[str, int] = dict.fromkeys(names, 0)
+        self.bytes = 0  # payload bytes (serialized messages) written
+        self.failed_writes = 0  # the writer refused a message (it is not in the bag)
+        self.dropped = 0  # messages taken after the bag was closed
+        self.closed = False
         self.conns: dict[str, object] = {}
         self._entries = {
             name: {
@@ -130,6 +151,7 @@ class RecorderNode(Node):
         self.t0 = time.monotonic()
         self._now = self.get_clock().handle.get_now  # cheaper than Clock.now()
         self._subscribe_ready()
+        diagnostics(self, DIAGNOSTICS_TASK, self.faults, self.diagnostic_values)
         if self.pending:  # steady clock: /clock only starts once we are subscribed
             self.create_timer(0.02, self._subscribe_ready, clock=steady)
         self.get_logger().info(
@@ -220,12 +242,38 @@ class RecorderNode(Node):
             self.output, self.writer.storage.path.name, list(self._entries.values())
         )
 
+    def diagnostic_values(self) -> dict:
+        """The recorder's counters for /diagnostics: bag path, messages (in all and per
+        resolved topic), payload bytes, flushes, unflushed messages, topics waiting for a
+        publisher, failed writes and messages dropped after the close."""
+        return {
+            "bag": str(self.output),
+            "messages": sum(self.counts.values()),
+            "bytes": self.bytes,
+            "failed_writes": self.failed_writes,
+            "dropped": self.dropped,
+            "flushes": self.flushes,
+            "unflushed": self.unflushed,
+            "topics_waiting": len(self.pending),
+            **{f"messages {self.resolve_topic_name(t)}": n for t, n in self.counts.items()},
+        }
+
     def _write(self, name: str, data: bytes) -> None:
-        conn = self.conns.get(name)
-        if conn is None:
-            conn = self._connection(name)
-        self.writer.write(conn, self._now().nanoseconds, data)
+        if self.closed:
+            self.dropped += 1
+            self.faults("message after the bag was closed, dropped", name)
+            return
+        try:
+            conn = self.conns.get(name)
+            if conn is None:
+                conn = self._connection(name)
+            self.writer.write(conn, self._now().nanoseconds, data)
+        except (WriterError, OSError, ValueError) as exc:
+            self.failed_writes += 1
+            self.faults("bag write failed", f"{name}: {exc}")
+            return
         self.counts[name] += 1
+        self.bytes += len(data)
         self.unflushed += 1
         if 0 < self.flush_messages <= self.unflushed:
             self.flush()
@@ -258,6 +306,7 @@ class RecorderNode(Node):
             if name not in self.conns:
                 self._connection(name)
         self.writer.close()
+        self.closed = True
         total = sum(self.counts.values())
         print(f"prr_bag: {total} messages in {self.output}", flush=True)
 
