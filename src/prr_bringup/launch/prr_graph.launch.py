@@ -7,50 +7,51 @@ The launch ends when the plant has simulated the scenario's duration.
   `--namespace`): two graphs side by side on one ROS domain.
 - `only:=prr_loop` starts only that container (or lone node; several comma-separated), as
   bringup `--only`: the rest of the graph runs on another machine of the domain.
+- `record:=BAG` adds the bag recorder to the container, `visualize:=true` the visualizer.
+
+What it starts is :func:`prr_bringup.launch_nodes.launch_nodes`; this file only makes
+`launch_ros` Node actions of it, and imports `launch` only when `ros2 launch` calls it.
 """
 
-from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, OpaqueFunction, Shutdown
-from launch.substitutions import LaunchConfiguration
-from launch_ros.actions import Node
+from prr_bringup.launch_nodes import launch_nodes
 
-from prr_bringup.graph import ContainerSpec, load_graph
+ARGUMENTS = {
+    "scenario": ("free_motion", "scenario name or YAML"),
+    "namespace": ("", "namespace of the whole graph"),
+    "only": ("", "start only these containers or lone nodes (comma-separated)"),
+    "record": ("", "bag directory to record every topic to (empty: none)"),
+    "visualize": ("false", "also start the visualizer"),
+}
 
 
 def _nodes(context):
-    scenario = LaunchConfiguration("scenario").perform(context)
-    namespace = LaunchConfiguration("namespace").perform(context)
-    only = [p for p in LaunchConfiguration("only").perform(context).split(",") if p] or None
-    nodes = []
-    # Each process gets bringup's own ROS arguments: node classes (containers), namespace,
-    # clock remap and parameters, keyed as rcl matches them in that namespace.
-    for spec in load_graph(scenario or None, namespace=namespace, only=only):
-        plant = "mujoco_plant" in (spec.names if isinstance(spec, ContainerSpec) else [spec.label])
-        nodes.append(
-            Node(
-                package=spec.package,
-                executable=spec.executable,
-                arguments=spec.ros_args(),
-                output="screen",
-                on_exit=Shutdown() if plant else None,
-            )
-        )
-    return nodes
+    from launch.actions import Shutdown
+    from launch.substitutions import LaunchConfiguration
+    from launch_ros.actions import Node
+
+    arg = {k: LaunchConfiguration(k).perform(context) for k in ARGUMENTS}
+    nodes = launch_nodes(
+        arg["scenario"],
+        arg["namespace"],
+        arg["only"],
+        record=arg["record"],
+        visualize=arg["visualize"].lower() in ("true", "1", "yes"),
+    )
+    return [
+        Node(**n.node_kwargs(), output="screen", on_exit=Shutdown() if n.ends_launch else None)
+        for n in nodes
+    ]
 
 
 def generate_launch_description():
+    from launch import LaunchDescription
+    from launch.actions import DeclareLaunchArgument, OpaqueFunction
+
     return LaunchDescription(
         [
-            DeclareLaunchArgument(
-                "scenario", default_value="free_motion", description="scenario name or YAML"
-            ),
-            DeclareLaunchArgument(
-                "namespace", default_value="", description="namespace of the whole graph"
-            ),
-            DeclareLaunchArgument(
-                "only",
-                default_value="",
-                description="start only these containers or lone nodes (comma-separated)",
+            *(
+                DeclareLaunchArgument(k, default_value=v, description=d)
+                for k, (v, d) in ARGUMENTS.items()
             ),
             OpaqueFunction(function=_nodes),
         ]

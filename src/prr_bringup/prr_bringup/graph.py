@@ -21,6 +21,13 @@ def namespace_of(name: str) -> str:
     return f"/{name}" if name else ""
 
 
+def namespace_remaps(namespace: str) -> list[tuple[str, str]]:
+    """The remappings a graph in ``namespace`` needs besides the namespace itself: its own
+    clock, ``("/clock", "/NAME/clock")`` (``/clock`` is global in ROS). ``[]`` at the root."""
+    ns = namespace_of(namespace)
+    return [(topics.CLOCK, topics.clock_of(ns))] if ns else []
+
+
 def namespace_args(namespace: str) -> list[str]:
     """ROS arguments that move a process's nodes into ``namespace``: ``-r __ns:=/NAME``
     (every relative name of ``prr_msgs_py.topics`` follows) and ``-r /clock:=/NAME/clock``
@@ -28,7 +35,10 @@ def namespace_args(namespace: str) -> list[str]:
     ns = namespace_of(namespace)
     if not ns:
         return []
-    return ["-r", f"__ns:={ns}", "-r", f"{topics.CLOCK}:={topics.clock_of(ns)}"]
+    args = ["-r", f"__ns:={ns}"]
+    for src, dst in namespace_remaps(ns):
+        args += ["-r", f"{src}:={dst}"]
+    return args
 
 
 def _param_args(params: dict, node: str | None = None) -> list[str]:
@@ -45,11 +55,12 @@ def _param_args(params: dict, node: str | None = None) -> list[str]:
     return out
 
 
-def _namespaced_file(spec: NodeSpec) -> Path:
+def namespaced_file(spec: NodeSpec) -> Path:
     """One ``--params-file`` for ``spec`` in its namespace: its package file's parameters
-    and its overrides, keyed by its fully qualified name (``/left/mujoco_plant``). rcl
-    matches a file's ``mujoco_plant:`` and a ``-p mujoco_plant:key:=value`` only in the root
-    namespace. Named by its content, so concurrent graphs never share a half-written one."""
+    and its overrides, keyed by its fully qualified name (``/left/mujoco_plant``; at the
+    root ``/mujoco_plant``). rcl matches a file's ``mujoco_plant:`` and a
+    ``-p mujoco_plant:key:=value`` only in the root namespace. Named by its content, so
+    concurrent graphs never share a half-written one."""
     values = {}
     if spec.params_file is not None:
         data = yaml.safe_load(spec.params_file.read_text(encoding="utf-8")) or {}
@@ -92,7 +103,7 @@ class NodeSpec:
         """``--ros-args`` for this node (namespace, parameter file, then single overrides)."""
         args = ["--ros-args", *namespace_args(self.namespace)]
         if self.namespace:
-            return [*args, "--params-file", str(_namespaced_file(self))]
+            return [*args, "--params-file", str(namespaced_file(self))]
         if self.params_file is not None:
             args += ["--params-file", str(self.params_file)]
         return args + _param_args(self.params)
@@ -129,7 +140,7 @@ class ContainerSpec:
         args += [*self.plugins, "--ros-args", *namespace_args(self.namespace)]
         if self.namespace:
             return args + [
-                a for m in self.members for a in ("--params-file", str(_namespaced_file(m)))
+                a for m in self.members for a in ("--params-file", str(namespaced_file(m)))
             ]
         for m in self.members:
             if m.params_file is not None:
