@@ -3,7 +3,9 @@
 Two lockstep graphs (``bringup --namespace a`` and ``--namespace b``, two processes, one ROS
 domain) give the same contact metrics and torque commands as one graph alone, with no
 cross-talk: no source guard sees a stranger, each plant steps its own samples on its own
-clock, and nothing reaches the root topics. ``--only`` starts just the named container,
+clock, and nothing reaches the root topics. On the shared, absolute ``/diagnostics`` each
+graph's statuses carry its namespace (name and hardware_id). ``--only`` starts just the
+named container,
 and the graph split into two ``--only`` processes (as on two machines) is the same graph.
 The test process listens from the root namespace, where ``topics.resolve`` names the
 graphs' topics.
@@ -20,6 +22,7 @@ from pathlib import Path
 
 import pytest
 import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
 from helpers import ros
 from rclpy.executors import SingleThreadedExecutor
 
@@ -47,6 +50,13 @@ class Listener:
         self.cmds: dict[str, dict[int, tuple]] = {}
         self.metrics: dict[str, list[dict]] = {}
         self.clock: dict[str, int] = {}
+        self.diag: dict[str, str] = {}  # status name: hardware_id, as heard on /diagnostics
+        self.node.create_subscription(
+            DiagnosticArray,
+            "/diagnostics",
+            lambda m: self.diag.update({s.name: s.hardware_id for s in m.status}),
+            50,
+        )
         for ns in namespaces:
             self.cmds[ns], self.metrics[ns], self.clock[ns] = {}, [], 0
             self._sub(topics.JOINT_COMMAND, ns, self._on_cmd, raw=True)
@@ -153,6 +163,14 @@ def test_two_graphs_in_two_namespaces_on_one_domain_do_not_talk(alone, tmp_path)
         assert _metrics(listen.metrics[ns]) == ref_metrics, n
         assert listen.clock[ns] > 0
     assert listen.cmds["/"] == {} and listen.metrics["/"] == [] and listen.clock["/"] == 0
+    by_ns: dict[str, set[str]] = {"a": set(), "b": set()}
+    for name, hw in listen.diag.items():
+        node, _, task = name.partition(": ")
+        ns, _, local = node.strip("/").partition("/")
+        assert ns in by_ns and hw == f"prr/{ns}", (name, hw)
+        by_ns[ns].add(f"{local}: {task}")
+    for ns in by_ns:  # the plant's status at its last step, and what else came in time
+        assert "mujoco_plant: prr_sim/mujoco_plant" in by_ns[ns], sorted(listen.diag)
 
 
 def test_the_recorder_in_a_namespace_records_the_resolved_names(tmp_path):
