@@ -186,6 +186,8 @@ def test_states_published_commands_forwarded_watchdog_trips(rig):
 
     node.publish_diagnostics()
     (diag,) = n.sent["/diagnostics"]
+    assert diag.status[0].name == "/hardware_bridge: prr_hardware/hardware_bridge"
+    assert diag.status[0].hardware_id == "prr"
     vals = {kv.key: kv.value for kv in diag.status[0].values}
     assert vals["trips"] in ("1", "2") and vals["latched"] == "0"
     assert float(vals["publish_latency_p50_us"]) > 0

@@ -207,6 +207,7 @@ def test_nan_command_rejected_and_missed_samples_counted(ros_node):
     assert "lockstep misses 3" in out
     assert "zero-torque steps 3" in out
     final = cmd.diag[-1].status[0]
+    assert (final.name, final.hardware_id) == ("/mujoco_plant: prr_sim/mujoco_plant", "prr")
     values = {kv.key: kv.value for kv in final.values}
     assert values["lockstep_misses"] == "3"
     assert values["rejected torque command"] == "1"
