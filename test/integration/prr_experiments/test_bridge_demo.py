@@ -6,16 +6,18 @@ Reference: the in-process loop, which the lockstep graph reproduces bit for bit
 hardware_bridge + udp_device, ``prr_experiments.bridge_demo.run_bridge``. Every contact metric
 within 5 % of the reference, or within one sample.
 
-At 1 kHz real time the whole graph does not keep up on this 2-core machine today (see
-the README); that run is skipped unless ``PRR_BRIDGE_REALTIME=1``. The same path runs here
-with the target 10 times slower than real time, where every sample's command is back
-before the target's next step.
+The bridge sits in the plant's place in ``prr_loop``, beside the controller, as
+``bringup --hardware`` runs it. The same path runs at 1 kHz real time, and with the target
+10 times slower than real time, where every sample's command is back before the target's
+next step. The 1 kHz run skips only by the measured load rule of the 1 kHz bridge tests
+(``helpers.bridge_loop.host_keeps_real_time``): when an undisturbed 1 kHz loop of bridge,
+controller and target, run just before, shows that this host cannot close one now.
 """
 
 import json
-import os
 
 import pytest
+from helpers.bridge_loop import host_keeps_real_time, run_loop
 
 from prr_experiments.bridge_demo import compare, run_bridge, table
 from prr_experiments.loop import InProcessLoop
@@ -61,11 +63,10 @@ def test_demo_through_the_bridge_slowed_down(reference, tmp_path):
     assert got["device"]["command_age_p99"] <= 1
 
 
-@pytest.mark.skipif(
-    os.environ.get("PRR_BRIDGE_REALTIME") != "1",
-    reason="the whole graph does not keep 1 kHz real time on this machine yet "
-    "(set PRR_BRIDGE_REALTIME=1 to run)",
-)
 def test_demo_through_the_bridge_real_time(reference, tmp_path):
+    why = host_keeps_real_time(run_loop(tmp_path / "load_rule", 1.5))
+    if why:
+        pytest.skip(why)
     got = run_bridge(SCENARIO, DURATION, tmp_path, time_scale=1.0)
     check(reference, got, "real time (1 kHz)")
+    assert got["device"]["zero_torque_steps"] == 0
