@@ -53,7 +53,7 @@ experiments: build
 	$(ROS_ENV) && export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST && python -m prr_experiments.experiments --graph-check
 
 bench: build
-	$(ROS_ENV) && export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST && python bench/cores.py && python bench/plant_lockstep.py && python bench/graph_rate.py && python bench/realtime_latency.py
+	$(ROS_ENV) && export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST && python bench/cores.py && python bench/plant_lockstep.py && python bench/graph_rate.py && python bench/realtime_latency.py && python bench/bridge_realtime.py
 
 clean:
 	rm -rf build install log $(STAMP)

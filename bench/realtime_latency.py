@@ -8,10 +8,12 @@ the demo scenario. The plant measures, per sample, the wall time from publishing
 state to receiving the torque command stamped with that sample, and counts a deadline
 miss for each step taken without its own sample's command. ``--fifo P`` runs the
 ``prr_loop`` container under SCHED_FIFO at priority P (graph.yaml ``fifo:``).
-``--loop-only`` runs the ``prr_loop`` container alone (plant, controller, FTS evaluator):
-without a planner the controller answers every sample with the safe state, so this times
-the plant's in-process path to the controller and back without the estimation's load on
-the other core. Writes
+Each repeat runs the whole graph and then, as its reference in the same minutes, the
+``prr_loop`` container alone (plant, controller, FTS evaluator): without a planner the
+controller answers every sample with the safe state, so this times the plant's in-process
+path to the controller and back without the estimation's load on the other core.
+``--loop-only`` runs only that. Prints the targets (whole graph: misses at most 1.5 times
+the loop alone's, p99 under 1 ms) beside the medians, and writes
 ``results/bench_realtime.json`` with the machine's state before and after
 (``bench/machine.py``).
 """
@@ -107,19 +109,48 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=Path("results/bench_realtime.json"))
     a = ap.parse_args()
     before = calibrate()
-    runs = [run(a.seconds, a.scenario, a.fifo, a.loop_only) for _ in range(a.repeats)]
+    kinds = ["loop_only"] if a.loop_only else ["graph", "loop_only"]
+    runs: dict[str, list[dict]] = {k: [] for k in kinds}
+    for _ in range(a.repeats):  # alternating: both see the same machine
+        for kind in kinds:
+            runs[kind].append(run(a.seconds, a.scenario, a.fifo, kind == "loop_only"))
     keys = ("latency_p50_ms", "latency_p99_ms", "deadline_miss_percent")
+    med = {k: {key: statistics.median(r[key] for r in v) for key in keys} for k, v in runs.items()}
     res = {
         "runs": runs,
-        "median": {k: statistics.median(r[k] for r in runs) for k in keys},
+        "median": med,
         "scenario": a.scenario,
+        "seconds": a.seconds,
         "fifo": a.fifo,
-        "loop_only": a.loop_only,
         "machine": {"before": before, "after": calibrate()},
     }
     a.out.parent.mkdir(parents=True, exist_ok=True)
     a.out.write_text(json.dumps(res, indent=2))
     print(json.dumps(res, indent=2))
+    if a.loop_only:
+        return
+    from graph_rate import print_targets
+
+    g, ref = med["graph"], med["loop_only"]
+    ratio = g["deadline_miss_percent"] / max(ref["deadline_miss_percent"], 1e-9)
+    print_targets(
+        res["machine"],
+        [
+            (
+                f"real time, whole graph: deadline misses / the loop alone's ({g['deadline_miss_percent']:.2f}"
+                f" / {ref['deadline_miss_percent']:.2f} %)",
+                ratio,
+                "<= 1.5",
+                g["deadline_miss_percent"] <= 1.5 * ref["deadline_miss_percent"],
+            ),
+            (
+                f"real time, whole graph: p99 joint state to command, ms (the loop alone: {ref['latency_p99_ms']:.3f})",
+                g["latency_p99_ms"],
+                "< 1",
+                g["latency_p99_ms"] < 1.0,
+            ),
+        ],
+    )
 
 
 if __name__ == "__main__":
