@@ -10,8 +10,9 @@ from helpers.ros import InProcessNode
 from prr_model.kinematics import Kinematics
 from prr_model.params import load_params
 from prr_msgs_py import convert, topics
-from prr_reaction.classifier import MLP, MODEL_DIR, ContactClassifier
+from prr_reaction.classifier import FEATURE_SETS, MLP, MODEL_DIR, ContactClassifier, raw_inputs
 from prr_reaction.classifier_node import ClassifierNode
+from prr_reaction.features import FastFeatures
 from prr_reaction.planner import ReactionConfig
 from prr_sim.scenario import load_scenario
 
@@ -134,6 +135,23 @@ def reference_inputs(F, Ff, x, xd, feature_set, task, kin):
         return inputs(features(Ff, kin.inverse(x, check=False)), "paper", "chain")
     row = fast_reference(Ff, x, xd, kin)
     return row[:10] if feature_set == "fast" else row
+
+
+@pytest.mark.parametrize("task", ["clamp", "chain"])
+def test_every_feature_sets_compiled_inputs_equal_the_numpy_reference(task):
+    """raw_inputs (what classify feeds the networks) of every candidate feature set."""
+    kin = Kinematics(load_params())
+    args = FastFeatures(kin)._args
+    rng = np.random.default_rng(5)
+    home = np.array(load_scenario("free_motion").start_pose)
+    for feature_set in FEATURE_SETS[task]:
+        for _ in range(50):
+            x = home + rng.normal(0, [0.03, 0.03, 0.1])
+            F, Ff = rng.normal(0, [30, 30, 3]), rng.normal(0, [10, 10, 1])
+            xd = rng.normal(0, [0.2, 0.2, 0.5])
+            got = raw_inputs(np.concatenate([F, Ff, x, xd]), feature_set, task, args)
+            ref = reference_inputs(F, Ff, x, xd, feature_set, task, kin)
+            np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-12, err_msg=feature_set)
 
 
 def test_compiled_classify_equals_the_numpy_reference():
