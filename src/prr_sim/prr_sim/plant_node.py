@@ -234,7 +234,10 @@ class PlantNode(Node):
         current sample.
 
         ``fill=False`` re-sends the messages of the sample without measuring again, so a
-        re-send draws no new sensor noise.
+        re-send draws no new sensor noise; it re-sends the clock of the sample too, whatever
+        the clock period: a node whose ``/clock`` reader matched after the last clock went
+        out would otherwise wait for a clock the stalled lockstep never sends, refusing the
+        sample as ahead of its clock.
         """
         m = self._msgs
         if fill:
@@ -242,7 +245,7 @@ class PlantNode(Node):
             stamps.clock_msg(ns, m["clock"])
             meas = self.plant.measure()
             m["js"] = wire.joint_state_to_raw(ns, meas.q, meas.qd, meas.tau)
-        if self.plant.sample % self.clock_period == 0:
+        if not fill or self.plant.sample % self.clock_period == 0:
             self.pub_clock.publish(m["clock"])
         self.pub_js.publish(m["js"])
         if self.mode == "realtime":

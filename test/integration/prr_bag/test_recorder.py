@@ -171,9 +171,7 @@ def test_killed_before_the_first_message_recovers_an_empty_bag_with_its_topics(t
     assert cli.main(["recover", str(out), "-o", str(recovered)]) == 0
     with Reader(recovered) as reader:
         assert reader.message_count == 0
-        assert {c.topic for c in reader.connections} == {
-            topics.resolve(t) for t in topics.TOPIC_TYPES
-        }
+        assert {c.topic for c in reader.connections} == {topics.resolve(t) for t in topics.RECORDED}
 
 
 def test_recover_tolerates_a_file_cut_anywhere(publisher, tmp_path):

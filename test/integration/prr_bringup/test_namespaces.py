@@ -184,7 +184,7 @@ def test_the_recorder_in_a_namespace_records_the_resolved_names(tmp_path):
     with Reader(bag) as reader:
         names = {c.topic for c in reader.connections}
     assert names == {topics.clock_of("/r")} | {
-        topics.resolve(t, "/r") for t in topics.TOPIC_TYPES if t != topics.CLOCK
+        topics.resolve(t, "/r") for t in topics.RECORDED if t != topics.CLOCK
     }
     msgs = read_bag(bag, [topics.JOINT_STATES, topics.CLOCK], namespace="/r")
     # the initial state and every step (a sample the plant sent again is recorded again)

@@ -154,9 +154,11 @@ def test_lockstep_clock_stamps_and_states(ros_node):
     assert code == 0, out
     stamps_ = sorted({s[0] for s in cmd.states})
     assert stamps_ == [k * 1_000_000 for k in range(501)]  # samples 0..500, none missing
-    clock = sorted(set(cmd.clock))  # every clock_period = 10 samples
-    assert clock[0] == 0 and clock[-1] == 500_000_000
-    assert np.all(np.diff(clock) == 10_000_000)
+    clock = sorted(set(cmd.clock))  # every clock_period = 10 samples (and a re-sent one's)
+    regular = [c for c in clock if c % 10_000_000 == 0]
+    assert regular == [k * 10_000_000 for k in range(51)]
+    if len(regular) < len(clock):
+        assert "re-sent samples 0" not in out
     # at rest with zero torque and no gravity in the plane: the pose stays the start pose
     start = load_scenario("free_motion").start_pose
     cfg = Kinematics(_params()).inverse(start)
@@ -169,12 +171,14 @@ def test_lockstep_clock_stamps_and_states(ros_node):
 
 
 def test_a_lost_command_is_asked_for_again(ros_node):
-    """Sample 50's command never comes while the commander stays alive: the plant re-sends
-    sample 50 after ``resend_interval`` and the run goes on with no miss."""
+    """Sample 55's command never comes while the commander stays alive: the plant re-sends
+    sample 55 after ``resend_interval``, with its clock (off the 10-sample clock period: a
+    node that missed the last clock would wait for one otherwise), and the run goes on with
+    no miss."""
 
     def setup(c):
         c.torque = np.array([0.5, 0.5, 0.5])
-        c.drop_once_at = 50
+        c.drop_once_at = 55
 
     cmd, code, out = run_plant(
         ros_node,
@@ -185,8 +189,9 @@ def test_a_lost_command_is_asked_for_again(ros_node):
     assert code == 0, out
     assert "lockstep misses 0" in out and "zero-torque steps 0" in out, out
     received = [s[0] for s in cmd.states]
-    assert received.count(50_000_000) >= 2  # sent, then sent again
+    assert received.count(55_000_000) >= 2  # sent, then sent again
     assert sorted(set(received)) == [k * 1_000_000 for k in range(101)]
+    assert 55_000_000 in cmd.clock
     resent = int(out.split("re-sent samples ")[1].split()[0])
     assert resent >= 1
 
