@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import collections
 import dataclasses
+import math
 import time
 
 import numpy as np
@@ -54,6 +55,10 @@ from prr_runtime.node_tools import (
 )
 from prr_sim.plant import Plant, Realism
 from prr_sim.scenario import ScenarioError, load_scenario
+
+TIMEOUT_LOG_PERIOD = 1.0
+"""Wall s: real time logs the start of a spell without a valid command at most this often
+(every spell is counted, in the summary)."""
 
 
 class PlantNode(Node):
@@ -175,6 +180,9 @@ class PlantNode(Node):
         self.duplicates = 0
         self.zero_torque_steps = 0
         self._in_timeout = False
+        self.timeout_episodes = 0  # real time: spells without a valid command
+        self._timeout_logged = -math.inf  # monotonic s of the last such log line
+        self._spell_logged = False  # the current spell's start was logged
         self._diag_wall = time.monotonic()
         self._ignored = False  # a command was ignored while a stranger published
         self.executor_ = make_executor(self.context)
@@ -260,18 +268,22 @@ class PlantNode(Node):
         if not self.with_ground_truth:
             return
         m = self._msgs
-        if fill:
+        if fill:  # the pose and twist only for a listener (a tool, the recorder)
             ns = self.stamp_ns
             gt = self.plant.ground_truth()
-            m["pose"] = wire.pose_to_raw(ns, gt.pose)
-            m["twist"] = wire.twist_to_raw(ns, gt.twist)
+            wanted = (
+                self.pub_pose.get_subscription_count() or self.pub_twist.get_subscription_count()
+            )
+            m["pose"] = wire.pose_to_raw(ns, gt.pose) if wanted else None
+            m["twist"] = wire.twist_to_raw(ns, gt.twist) if wanted else None
             w = np.zeros(6)
             if gt.sensor is not None:
                 w[:2] = gt.sensor.force
                 w[5] = gt.sensor.torque
             m["wrench"] = wire.wrench6_to_raw(ns, w)
-        self.pub_pose.publish(m["pose"])
-        self.pub_twist.publish(m["twist"])
+        if m["pose"] is not None:
+            self.pub_pose.publish(m["pose"])
+            self.pub_twist.publish(m["twist"])
         self.pub_wrench.publish(m["wrench"])
 
     def _step(self, tau: np.ndarray | None) -> None:
@@ -428,12 +440,18 @@ class PlantNode(Node):
                 ex.spin_once(timeout_sec=left)
             if truth_due:  # its command is late
                 self.publish_ground_truth()
-            fresh = time.monotonic() - self.latest_cmd_wall <= self.command_timeout
+            now = time.monotonic()
+            fresh = now - self.latest_cmd_wall <= self.command_timeout
             if not fresh and not self._in_timeout:
-                self.get_logger().warning(
-                    f"no valid command for {self.command_timeout * 1e3:.1f} ms: zero torque"
-                )
-            elif fresh and self._in_timeout:
+                self.timeout_episodes += 1
+                self._spell_logged = now - self._timeout_logged >= TIMEOUT_LOG_PERIOD
+                if self._spell_logged:  # a log line costs loop time: one per period at most
+                    self._timeout_logged = now
+                    self.get_logger().warning(
+                        f"no valid command for {self.command_timeout * 1e3:.1f} ms: zero "
+                        f"torque (spell {self.timeout_episodes})"
+                    )
+            elif fresh and self._in_timeout and self._spell_logged:
                 self.get_logger().info("commands back")
             self._in_timeout = not fresh
             if self.latest_cmd_stamp != self.stamp_ns:
@@ -491,7 +509,8 @@ class PlantNode(Node):
             st = self.latency_stats()
             line += (
                 f"; command latency p50 {st['latency_p50_ms']:.3f} ms p99 {st['latency_p99_ms']:.3f} ms, "
-                f"deadline misses {st['deadline_misses']} ({100 * st['deadline_miss_share']:.3f} %)"
+                f"deadline misses {st['deadline_misses']} ({100 * st['deadline_miss_share']:.3f} %), "
+                f"spells without a command {self.timeout_episodes}"
             )
         return line
 
