@@ -8,7 +8,9 @@ Each repeat runs ``prr_experiments.bridge_demo``'s comparison of the demo scenar
 ``mujoco_plant`` run just before it. Prints, per run, every contact metric beside the
 reference and the target's zero-torque steps; then the targets (every metric within 5 % or
 one sample, no zero-torque step) for the median run, with the reading of
-``bench/machine.py``; writes ``results/bench_bridge_realtime.json``.
+``bench/machine.py``; writes ``results/bench_bridge_realtime.json``. ``--separate`` runs the
+bridge in its own process (every node its own), ``--time-scale S`` the target S times
+slower than real time (the targets are for 1).
 """
 
 from __future__ import annotations
@@ -35,6 +37,8 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--scenario", default="platform_collision")
     ap.add_argument("--duration", type=float, default=1.5, help="simulated s")
+    ap.add_argument("--time-scale", type=float, default=1.0, help="wall s per simulated s")
+    ap.add_argument("--separate", action="store_true", help="every node its own process")
     ap.add_argument("--out", type=Path, default=Path("results/bench_bridge_realtime.json"))
     a = ap.parse_args()
     before = calibrate()
@@ -42,14 +46,17 @@ def main() -> None:
     for _ in range(a.repeats):
         work = Path(tempfile.mkdtemp(prefix="prr_bridge_rt_"))
         ref = run_reference(a.scenario, a.duration, work)
-        got = run_bridge(a.scenario, a.duration, work, time_scale=1.0)
+        got = run_bridge(
+            a.scenario, a.duration, work, time_scale=a.time_scale, compose=not a.separate
+        )
         rows = compare(ref, got, 0.05)
         dev = got.get("device", {})
         print(table(rows))
         print(
             f"device: overruns {dev.get('overruns')}, zero-torque steps "
             f"{dev.get('zero_torque_steps')}, command age p50 {dev.get('command_age_p50')} "
-            f"p99 {dev.get('command_age_p99')} samples\n{got.get('bridge', '')}",
+            f"p99 {dev.get('command_age_p99')} samples, round trip at the target p50 "
+            f"{dev.get('round_trip_us', {}).get('p50', float('nan')):.0f} us\n{got.get('bridge', '')}",
             flush=True,
         )
         runs.append(
@@ -60,6 +67,7 @@ def main() -> None:
                 "zero_torque_steps": dev.get("zero_torque_steps"),
                 "command_age_p99": dev.get("command_age_p99"),
                 "overruns": dev.get("overruns"),
+                "round_trip_us": dev.get("round_trip_us"),
             }
         )
     res = {
@@ -76,14 +84,14 @@ def main() -> None:
         res["machine"],
         [
             (
-                f"bridge at 1 kHz: contact metrics within 5 % of lockstep (of {runs[0]['metrics']}; "
+                f"bridge at time scale {a.time_scale:g}: contact metrics within 5 % of lockstep (of {runs[0]['metrics']}; "
                 f"each run: {[r['within'] for r in runs]})",
                 within,
                 f"= {runs[0]['metrics']}",
                 within == runs[0]["metrics"],
             ),
             (
-                f"bridge at 1 kHz: zero-torque steps at the target (each run: {zero})",
+                f"bridge at time scale {a.time_scale:g}: zero-torque steps at the target (each run: {zero})",
                 zero_med,
                 "= 0",
                 zero_med == 0,

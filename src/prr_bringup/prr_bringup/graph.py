@@ -132,12 +132,16 @@ class ContainerSpec:
         """The executables (node names) composed here."""
         return [m.executable for m in self.members]
 
-    def ros_args(self) -> list[str]:
-        """Node classes, then ``--ros-args``: every member's file and its own overrides."""
+    def options(self) -> list[str]:
+        """The arguments before ``--ros-args``: the priority options, then the node classes."""
         args = ["--nice", str(self.nice)] if self.nice else []
         if self.fifo:
             args += ["--fifo", str(self.fifo)]
-        args += [*self.plugins, "--ros-args", *namespace_args(self.namespace)]
+        return [*args, *self.plugins]
+
+    def ros_args(self) -> list[str]:
+        """Node classes, then ``--ros-args``: every member's file and its own overrides."""
+        args = [*self.options(), "--ros-args", *namespace_args(self.namespace)]
         if self.namespace:
             return args + [
                 a for m in self.members for a in ("--params-file", str(namespaced_file(m)))
@@ -194,7 +198,6 @@ def load_graph(
     path: str | os.PathLike | None = None,
     use_sim_time: bool = True,
     compose: bool = True,
-    plant: bool = True,
     record: str | os.PathLike | None = None,
     visualize: bool = False,
     namespace: str = "",
@@ -205,7 +208,7 @@ def load_graph(
 
     With ``compose`` the nodes of each of the file's ``containers`` are one
     :class:`ContainerSpec`, in the place of the first of them; without, every node is its own
-    process. ``plant`` False leaves ``mujoco_plant`` out (a hardware bridge takes its place).
+    process.
     ``record``: a bag directory; the recorder joins the container (``compose`` only).
     ``visualize``: also the nodes marked ``optional`` (the visualizer), each its own process.
     ``namespace``: every node's (``left``: ``/left/prr/joint_states``, ``/left/clock``).
@@ -232,8 +235,6 @@ def load_graph(
             box["nodes"] = [hw["executable"] if m == hw["replaces"] else m for m in box["nodes"]]
         overrides = {**(overrides or {}), hw["executable"]: dict(hardware)}
         use_sim_time = False
-    elif not plant:
-        raw["nodes"] = [n for n in raw["nodes"] if n["executable"] != "mujoco_plant"]
     if record is not None:
         box = next((b for b in raw.get("containers") or [] if b.get("record")), None)
         if not compose or box is None:
@@ -270,10 +271,8 @@ def load_graph(
     plugins = {n["executable"]: n.get("plugin") for n in raw["nodes"]}
     for box in boxes:
         members = [s for s in out if s.executable in box["nodes"]]
-        if not members:
-            continue  # e.g. the plant's container on hardware
         members.sort(key=lambda s: box["nodes"].index(s.executable))  # the container's order
-        missing = sorted(set(box["nodes"]) - {s.executable for s in members} - {"mujoco_plant"})
+        missing = sorted(set(box["nodes"]) - {s.executable for s in members})
         if missing or any(not plugins[s.executable] for s in members):
             raise ValueError(
                 f"container nodes not in the graph or without a plugin: {box['nodes']}"
@@ -308,10 +307,3 @@ def select(
         where = f"; it runs in container {box}" if box else ""
         raise ValueError(f"no process {name!r} in the graph{where}; processes: {labels}")
     return [s for s in specs if s.label in only]
-
-
-def bridge_spec(params: dict, namespace: str = "") -> NodeSpec:
-    """The ``hardware_bridge`` node with its parameter file and overrides."""
-    cfg = share_dir("prr_hardware") / "config" / "hardware_bridge.yaml"
-    file = cfg if cfg.is_file() else None
-    return NodeSpec("prr_hardware", "hardware_bridge", file, params, namespace_of(namespace))

@@ -59,13 +59,6 @@ class LaunchNode:
         }
 
 
-def _container_arguments(spec: ContainerSpec) -> list[str]:
-    args = ["--nice", str(spec.nice)] if spec.nice else []
-    if spec.fifo:
-        args += ["--fifo", str(spec.fifo)]
-    return args + list(spec.plugins)
-
-
 def launch_node(spec: NodeSpec | ContainerSpec) -> LaunchNode:
     """The :class:`LaunchNode` of one process of :func:`~prr_bringup.graph.load_graph`."""
     ns = namespace_of(spec.namespace)
@@ -77,7 +70,7 @@ def launch_node(spec: NodeSpec | ContainerSpec) -> LaunchNode:
         namespace=ns or None,
         parameters=tuple(str(namespaced_file(m)) for m in members),
         remappings=tuple(namespace_remaps(ns)),
-        arguments=tuple(_container_arguments(spec) if isinstance(spec, ContainerSpec) else ()),
+        arguments=tuple(spec.options() if isinstance(spec, ContainerSpec) else ()),
         nodes=tuple(f"{ns}/{m.executable}" for m in members),
         ends_launch=any(m.executable == PLANT for m in members),
     )

@@ -316,6 +316,19 @@ def planar_twist_values(vx: float, vy: float, wz: float) -> tuple[float, ...]:
     return (vx, vy, 0.0, 0.0, 0.0, wz)
 
 
+def planar_wrench_values(fx: float, fy: float, mz: float) -> tuple[float, ...]:
+    """The 6 numbers of a planar wrench in message order: force x, y, z, torque x, y, z."""
+    return (fx, fy, 0.0, 0.0, 0.0, mz)
+
+
+def _read_planar_wrench(wrench, field: str) -> Vec:
+    """``(f_x, f_y, m_z)`` of a Wrench; ``force.z``, ``torque.x`` and ``torque.y`` are ignored
+    but must be finite."""
+    fx, fy, _ = _xyz(wrench.force, f"{field}.force")
+    _, _, mz = _xyz(wrench.torque, f"{field}.torque")
+    return np.array((fx, fy, mz))
+
+
 def _write_planar_pose(
     translation: Point | Vector3, rotation: Quaternion, px: float, py: float, yaw: float
 ) -> None:
@@ -461,10 +474,7 @@ def wrench_from_msg(msg: WrenchStamped, frame_id: str | None = None) -> tuple[in
     is given, ``header.frame_id`` must equal it.
     """
     stamp_ns = _read_stamp(msg, frame_id)
-    wrench = msg.wrench
-    fx, fy, _ = _xyz(wrench.force, "wrench.force")
-    _, _, mz = _xyz(wrench.torque, "wrench.torque")
-    return stamp_ns, np.array((fx, fy, mz))
+    return stamp_ns, _read_planar_wrench(msg.wrench, "wrench")
 
 
 class EstimateData(NamedTuple):
@@ -488,23 +498,11 @@ def estimate_values(
 ) -> tuple[float, ...]:
     """The 28 float64 of an ``Estimate`` in message order (validated; units at
     :class:`EstimateData`)."""
-    fx, fy, mz = _vector(F, 3, "F")
-    gx, gy, gz = _vector(F_fast, 3, "F_fast")
     return (
         *planar_pose_values(*_vector(x, 3, "x")),
         *planar_twist_values(*_vector(xd, 3, "xd")),
-        fx,
-        fy,
-        0.0,
-        0.0,
-        0.0,
-        mz,
-        gx,
-        gy,
-        0.0,
-        0.0,
-        0.0,
-        gz,
+        *planar_wrench_values(*_vector(F, 3, "F")),
+        *planar_wrench_values(*_vector(F_fast, 3, "F_fast")),
         *_vector(tau_fast, 3, "tau_fast", ACTIVE_JOINT_NAMES),
     )
 
@@ -546,14 +544,10 @@ def estimate_from_msg(msg: Estimate) -> EstimateData:
     pose = msg.pose
     x = _read_planar_pose(pose.position, pose.orientation, "pose.position", "pose.orientation")
     xd = _read_planar_twist(msg.twist, "twist")
-    wrenches = []
-    for name in ("wrench", "detection_wrench"):
-        wrench = getattr(msg, name)
-        fx, fy, _ = _xyz(wrench.force, f"{name}.force")
-        _, _, mz = _xyz(wrench.torque, f"{name}.torque")
-        wrenches.append(np.array((fx, fy, mz)))
+    F = _read_planar_wrench(msg.wrench, "wrench")
+    F_fast = _read_planar_wrench(msg.detection_wrench, "detection_wrench")
     tau = _fixed3(msg.detection_joint_torque, "detection_joint_torque", ACTIVE_JOINT_NAMES)
-    return EstimateData(stamp_ns, x, xd, wrenches[0], wrenches[1], tau)
+    return EstimateData(stamp_ns, x, xd, F, F_fast, tau)
 
 
 def wrench6_to_msg(

@@ -397,8 +397,7 @@ def twist_to_raw(stamp_ns: int, xd: ArrayLike) -> bytes:
 
 def wrench_to_raw(stamp_ns: int, F: ArrayLike) -> bytes:
     """``convert.wrench_to_msg`` (platform_aligned) serialized: F = (f_x, f_y [N], m_z [N m])."""
-    fx, fy, mz = convert._vector(F, 3, "F")
-    return WRENCH.encode(stamp_ns, (fx, fy, 0.0, 0.0, 0.0, mz))
+    return WRENCH.encode(stamp_ns, convert.planar_wrench_values(*convert._vector(F, 3, "F")))
 
 
 def wrench6_to_raw(stamp_ns: int, w: ArrayLike) -> bytes:
