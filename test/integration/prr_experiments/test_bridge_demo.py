@@ -11,7 +11,9 @@ The bridge sits in the plant's place in ``prr_loop``, beside the controller, as
 10 times slower than real time, where every sample's command is back before the target's
 next step. The 1 kHz run skips only by the measured load rule of the 1 kHz bridge tests
 (``helpers.bridge_loop.host_keeps_real_time``): when an undisturbed 1 kHz loop of bridge,
-controller and target, run just before, shows that this host cannot close one now.
+controller and target, run just before, shows that this host cannot close one now. Where
+the host can, the whole graph still cannot keep up yet: a strict xfail of issue 16, which
+turns into a failure the day it passes.
 """
 
 import json
@@ -63,6 +65,11 @@ def test_demo_through_the_bridge_slowed_down(reference, tmp_path):
     assert got["device"]["command_age_p99"] <= 1
 
 
+@pytest.mark.xfail(
+    strict=True,
+    reason="issue 16: the whole graph does not keep 1 kHz through the bridge on this 2-core "
+    "host (each of its processes needs about 1.2 ms of CPU per sample; docs/timing.md)",
+)
 def test_demo_through_the_bridge_real_time(reference, tmp_path):
     why = host_keeps_real_time(run_loop(tmp_path / "load_rule", 1.5))
     if why:
