@@ -2,13 +2,25 @@
 
 import os
 import random
+import signal
 import tempfile
+import time
 
 import pytest
+from helpers import dds
 
-# DDS isolation for every test session: loopback only, a random domain, logs in a temp dir.
+
+def _free_domain() -> int:
+    """A random ROS domain in 1..101 that no process on this host uses now."""
+    domains = list(range(1, 102))
+    random.SystemRandom().shuffle(domains)
+    return next((d for d in domains if not dds.in_use(d)), domains[0])
+
+
+# DDS isolation for every test session: loopback only, a random free domain, logs in a
+# temp dir.
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-os.environ.setdefault("ROS_DOMAIN_ID", str(random.SystemRandom().randint(1, 101)))
+os.environ.setdefault("ROS_DOMAIN_ID", str(_free_domain()))
 os.environ["ROS_LOG_DIR"] = tempfile.mkdtemp(prefix="prr_ros_log_")
 
 
@@ -29,3 +41,34 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if str(item.path).startswith(INTEGRATION + os.sep):
             item.add_marker(pytest.mark.integration)
+
+
+LEFT_OVER_WAIT = 15.0
+"""Wall s a module's processes get to leave the domain after its last test (a node stops
+within its own 10 s shutdown budget)."""
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _no_participant_outlives_its_module():
+    """After each test module, no other process holds a participant on this session's
+    domain: a node a test left running is killed, and the module errors naming it.
+
+    Rather than a slow cascade through every later graph test (from the 33rd participant on,
+    nobody discovers anybody), the module that leaked fails.
+    """
+    yield
+    domain, me = int(os.environ["ROS_DOMAIN_ID"]), os.getpid()
+    end = time.monotonic() + LEFT_OVER_WAIT
+    while True:
+        others = {p: ids for p, ids in dds.participants(domain).items() if p != me}
+        if not others or time.monotonic() > end:
+            break
+        time.sleep(0.2)
+    if others:
+        said = {p: dds.command(p)[-160:] for p in others}
+        for p in others:
+            try:
+                os.kill(p, signal.SIGKILL)
+            except OSError:
+                pass
+        pytest.fail(f"processes left on ROS domain {domain} after this module: {said}")

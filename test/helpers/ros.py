@@ -33,7 +33,15 @@ def start(package: str, name: str, params: dict | None = None, log_dir: Path | N
         cmd += ["-p", f"{k}:={v}"]
     log_dir = Path(log_dir or os.environ.get("ROS_LOG_DIR", "/tmp"))
     out = open(log_dir / f"{name}.out", "w")
-    proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, env=os.environ.copy())
+    from prr_bringup.children import die_with_parent
+
+    proc = subprocess.Popen(
+        cmd,
+        stdout=out,
+        stderr=subprocess.STDOUT,
+        env=os.environ.copy(),
+        preexec_fn=die_with_parent(),
+    )
     proc.log_path = log_dir / f"{name}.out"
     return proc
 

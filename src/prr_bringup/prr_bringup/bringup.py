@@ -38,6 +38,7 @@ from pathlib import Path
 
 import yaml
 
+from prr_bringup.children import die_with_parent
 from prr_bringup.graph import (
     ContainerSpec,
     NodeSpec,
@@ -85,7 +86,13 @@ def start(
     """
     exe = str(executable_path(spec.package, spec.executable))
     cmd = [sys.executable, exe, *(args or []), *spec.ros_args()]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    proc = subprocess.Popen(
+        cmd,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        preexec_fn=die_with_parent(),
+    )
     proc.up = threading.Event()  # type: ignore[attr-defined]
     proc.over = threading.Event()  # type: ignore[attr-defined]
     threading.Thread(target=_pump, args=(proc, spec.label, quiet), daemon=True).start()

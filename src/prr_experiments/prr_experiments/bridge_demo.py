@@ -34,6 +34,7 @@ import sys
 import time
 from pathlib import Path
 
+from prr_bringup.children import die_with_parent
 from prr_bringup.graph import (
     NodeSpec,
     executable_path,
@@ -78,7 +79,7 @@ def start_logged(cmd: list[str], log: Path) -> subprocess.Popen:
     """Start a process with stdout and stderr to ``log``."""
     log.parent.mkdir(parents=True, exist_ok=True)
     out = open(log, "w")
-    proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT)
+    proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, preexec_fn=die_with_parent())
     proc.log_path = log
     return proc
 
@@ -122,6 +123,17 @@ def device_cmd(scenario: str, port: int, peer_port: int, **opts) -> list[str]:
     return cmd
 
 
+def _log_tails(procs, lines: int = 8) -> str:
+    """The last ``lines`` lines of each started process's log, for an error message."""
+    said = []
+    for p in procs:
+        path = getattr(p, "log_path", None)
+        if path is not None and Path(path).exists():
+            tail = Path(path).read_text(errors="replace").splitlines()[-lines:]
+            said.append(f"\n--- {Path(path).name}:\n" + "\n".join(tail))
+    return "".join(said)
+
+
 def wait_graph_ready(
     timeout: float, needs: dict[str, int], procs=(), publishers: dict[str, int] | None = None
 ) -> None:
@@ -149,7 +161,9 @@ def wait_graph_ready(
             if dead:
                 raise RuntimeError(f"a node exited while starting: {[p.args for p in dead]}")
             if time.monotonic() > end:
-                raise TimeoutError(f"graph not ready after {timeout} s: {missing}")
+                raise TimeoutError(
+                    f"graph not ready after {timeout} s: {missing}{_log_tails(procs)}"
+                )
             time.sleep(0.05)
     finally:
         node.destroy_node()
@@ -233,20 +247,24 @@ def run_bridge(
     procs = {n.label: start_logged(node_cmd(n), out / "logs" / f"{n.label}.log") for n in specs}
     from prr_msgs_py import topics
 
-    wait_graph_ready(
-        ready_timeout,
-        {
-            topics.JOINT_STATES: 2,  # observer, controller
-            topics.JOINT_COMMAND: 1,  # bridge
-            topics.DESIRED_TRAJECTORY: 1,  # controller
-            topics.GT_CONTACT_WRENCH: 1,  # FTS evaluator
-            topics.PLANNER_EVENTS: 1,  # FTS evaluator
-        },
-        procs.values(),
-        # planner and classifier get the estimates inside their container (no DDS readers):
-        # the planner's set-point publisher says that container is up
-        publishers={topics.DESIRED_TRAJECTORY: 1, topics.CLASSIFICATION: 1},
-    )
+    try:
+        wait_graph_ready(
+            ready_timeout,
+            {
+                topics.JOINT_STATES: 2,  # observer, controller
+                topics.JOINT_COMMAND: 1,  # bridge
+                topics.DESIRED_TRAJECTORY: 1,  # controller
+                topics.GT_CONTACT_WRENCH: 1,  # FTS evaluator
+                topics.PLANNER_EVENTS: 1,  # FTS evaluator
+            },
+            procs.values(),
+            # planner and classifier get the estimates inside their container (no DDS
+            # readers): the planner's set-point publisher says that container is up
+            publishers={topics.DESIRED_TRAJECTORY: 1, topics.CLASSIFICATION: 1},
+        )
+    except BaseException:
+        stop_all(procs.values())
+        raise
     summary = out / "device_summary.json"
     dev = start_logged(
         device_cmd(
