@@ -205,8 +205,10 @@ def check_bag(path: Path, n_samples: int) -> dict:
             "missing": len(missing),
             "first_missing": missing[:10],
             "duplicates": sum(v - 1 for v in d.values()),
-            # the plant re-sends sample 0 until the controller answers (start-up handshake)
+            # the plant re-sends sample 0 until the controller answers (start-up handshake),
+            # and later a sample left unanswered for its resend_interval (a stalled host)
             "duplicated_samples": sorted(k for k, v in d.items() if v > 1)[:10],
+            "duplicates_after_start": sum(v - 1 for k, v in d.items() if k > 0),
         }
     report["complete"] = all(t["missing"] == 0 for t in report["topics"].values())
     return report
@@ -217,7 +219,7 @@ def plant_summary(log: Path) -> dict:
     text = log.read_text(errors="replace")
     m = re.search(
         r"simulated ([0-9.]+) s in (\d+) steps, ([0-9.]+) steps per wall s; "
-        r"lockstep misses (\d+), zero-torque steps (\d+), rejected (.*)",
+        r"lockstep misses (\d+), zero-torque steps (\d+), rejected (.*), re-sent samples (\d+)",
         text,
     )
     if not m:
@@ -229,6 +231,7 @@ def plant_summary(log: Path) -> dict:
         "lockstep_misses": int(m.group(4)),
         "zero_torque_steps": int(m.group(5)),
         "rejected": m.group(6).strip(),
+        "resent_samples": int(m.group(7)),
     }
 
 
@@ -341,9 +344,11 @@ def soak(a: argparse.Namespace) -> dict:
         report["bag"]["bytes"] = sum(f.stat().st_size for f in bag.iterdir())
     report["memory"] = memory_report(samples, list(cmds), a.warmup * a.minutes)
     report["memory_samples"] = samples
+    resent = report["plant"].get("resent_samples", 0)
     report["ok"] = bool(
         report["bag"]
         and report["bag"]["complete"]
+        and all(t["duplicates_after_start"] <= resent for t in report["bag"]["topics"].values())
         and not ended_early
         and report["plant"].get("steps") == n_samples
     )

@@ -17,8 +17,10 @@ def test_soak_script_runs_the_graph_and_checks_the_bag(tmp_path):
     report = json.loads(out.read_text())
     assert report["ok"] and report["plant"]["steps"] == 1200
     assert report["plant"]["lockstep_misses"] == 0
+    resent = report["plant"]["resent_samples"]  # a sample the loaded host left unanswered
     for topic, t in report["bag"]["topics"].items():
-        assert t["missing"] == 0 and t["duplicated_samples"] in ([], [0]), topic
+        assert t["missing"] == 0 and t["duplicates_after_start"] <= resent, topic
+        assert len(t["duplicated_samples"]) <= 1 + resent, topic
     memory = report["memory"]
     assert set(memory) == {"prr_loop", "prr_estimation"}  # the shipped graph
     assert all(m["start_kb"] > 10_000 for m in memory.values())
