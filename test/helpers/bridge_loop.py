@@ -30,6 +30,10 @@ AMPLITUDE = 0.04  # m, peak to peak along x
 FREQ = 0.5  # Hz
 LAG_NS = 50_000_000  # set-points stamped this far behind the wall clock
 PERIOD = 0.005  # s between set-points
+REST_NS = 200_000_000  # at rest this long after the device's first sample
+SOURCE = "setpoint_source"
+"""This process's node, the planner's stand-in: the controller expects its set-points from it
+(and would take any other writer for a stranger)."""
 DT_NS = 1_000_000
 
 _IMP = Impedance()
@@ -87,34 +91,39 @@ def run_loop(tmp: Path, duration: float = 3.0, record: bool = False, **device_op
         tmp,
     )
     ctl = ros.start(
-        "prr_control", "impedance_controller", {"sync": "latest", "use_sim_time": False}, tmp
+        "prr_control",
+        "impedance_controller",
+        {"sync": "latest", "use_sim_time": False, "expected_setpoint_publisher": SOURCE},
+        tmp,
     )
     ctx = rclpy.Context()
     rclpy.init(context=ctx)
-    node = rclpy.create_node("setpoint_source", context=ctx)
+    node = rclpy.create_node(SOURCE, context=ctx)
     ex = SingleThreadedExecutor(context=ctx)
     ex.add_node(node)
     pub = publisher(node, topics.DESIRED_TRAJECTORY)
     sent: list[tuple[int, np.ndarray]] = []
     received: list[tuple[float, int, int]] = []
-    t_start = [time.time_ns() + 10**12]  # the motion starts when the device does
-    if record:
-        node.create_subscription(
-            topics.TOPIC_TYPES[topics.JOINT_STATES],
-            topics.JOINT_STATES,
-            lambda m: received.append(
-                (
-                    time.monotonic(),
-                    m.header.stamp.sec * 10**9 + m.header.stamp.nanosec,
-                    time.time_ns(),
-                )
-            ),
-            topics.TOPIC_QOS[topics.JOINT_STATES],
-        )
+    motion_start: list[int] = []  # the stamp (ns) REST_NS after the device's first sample
+
+    def on_joint_state(m) -> None:
+        stamp = m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
+        if not motion_start:
+            motion_start.append(stamp + REST_NS)
+        if record:
+            received.append((time.monotonic(), stamp, time.time_ns()))
+
+    node.create_subscription(
+        topics.TOPIC_TYPES[topics.JOINT_STATES],
+        topics.JOINT_STATES,
+        on_joint_state,
+        topics.TOPIC_QOS[topics.JOINT_STATES],
+    )
 
     def publish_setpoint():
         stamp = ((time.time_ns() - LAG_NS) // DT_NS) * DT_NS
-        x, xd, xdd = desired((stamp - t_start[0]) * 1e-9, x0)
+        t = (stamp - motion_start[0]) * 1e-9 if motion_start else 0.0
+        x, xd, xdd = desired(t, x0)
         pub.publish(convert.setpoint_to_msg(stamp, x, xd, xdd, NOMINAL))
         sent.append((stamp, x))
 
@@ -134,7 +143,6 @@ def run_loop(tmp: Path, duration: float = 3.0, record: bool = False, **device_op
             publish_setpoint()
             ex.spin_once(timeout_sec=0.005)
         node.create_timer(PERIOD, publish_setpoint)
-        t_start[0] = time.time_ns() + LAG_NS + 200_000_000  # 0.2 s at rest first
         dev = device(tmp, dev_port, br_port, duration, **device_opts)
         ros.wait_for(
             lambda: dev.poll() is not None,

@@ -19,6 +19,7 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 
 from helpers import ros
+from prr_bringup.children import die_with_parent
 from prr_bringup.graph import executable_path, load_graph, process_of
 from prr_msgs_py import convert, topics, wire
 from prr_runtime.node_tools import UP_LINE
@@ -49,6 +50,7 @@ class SeparateGraph:
         self.procs: dict[str, subprocess.Popen] = {}
         self.cmds: list[tuple[float, int, np.ndarray]] = []
         self.joint_state = None  # the last joint-state message heard
+        self.heard = 0  # messages heard on every topic
 
     def __enter__(self) -> SeparateGraph:
         self.ctx = rclpy.Context()
@@ -66,12 +68,12 @@ class SeparateGraph:
         self.node.create_subscription(
             topics.TOPIC_TYPES[topics.JOINT_STATES],
             topics.JOINT_STATES,
-            lambda m: setattr(self, "joint_state", m),
+            self._counted(lambda m: setattr(self, "joint_state", m)),
             topics.TOPIC_QOS[topics.JOINT_STATES],
         )
         for topic, callback in self.listen.items():
             self.node.create_subscription(
-                topics.TOPIC_TYPES[topic], topic, callback, topics.TOPIC_QOS[topic]
+                topics.TOPIC_TYPES[topic], topic, self._counted(callback), topics.TOPIC_QOS[topic]
             )
         try:
             for s in self.specs:
@@ -99,12 +101,23 @@ class SeparateGraph:
         cmd = [sys.executable, str(executable_path(spec.package, spec.executable))]
         path = self.log_dir / f"{spec.label}.out"
         return subprocess.Popen(
-            [*cmd, *spec.ros_args()], stdout=open(path, "w"), stderr=subprocess.STDOUT
+            [*cmd, *spec.ros_args()],
+            stdout=open(path, "w"),
+            stderr=subprocess.STDOUT,
+            preexec_fn=die_with_parent(),
         )
+
+    def _counted(self, callback):
+        def counted(msg):
+            self.heard += 1
+            callback(msg)
+
+        return counted
 
     def _on_cmd(self, data: bytes) -> None:
         stamp, tau = convert.torque_command_from_msg(wire.TORQUE_COMMAND.message(data))
         self.cmds.append((time.monotonic(), stamp, tau))
+        self.heard += 1
 
     def spin(self) -> None:
         """Serve the listener once (up to 10 ms)."""
@@ -118,9 +131,16 @@ class SeparateGraph:
         """Every node's output, for a failure message."""
         return "\n".join(f"--- {n}\n{self.log(n)}" for n in self.procs)
 
+    def drain(self) -> None:
+        """Serve the listener until what the graph sent has all arrived (:func:`ros.drain`)."""
+        ros.drain(self.spin, lambda: self.heard)
+
     def wait_commands(self, n: int, timeout: float = 120.0) -> None:
-        """Until ``n`` commands have been heard in all."""
-        ros.wait_for(lambda: len(self.cmds) >= n, timeout, self.spin, f"{n} commands")
+        """Until ``n`` commands have been heard in all (a timeout names every node's output)."""
+        try:
+            ros.wait_for(lambda: len(self.cmds) >= n, timeout, self.spin, f"{n} commands")
+        except TimeoutError as exc:
+            raise TimeoutError(f"{exc}; {len(self.cmds)} heard\n{self.logs()}") from None
 
     def safe_commands(self, since: int = 0) -> int:
         """Safe-state (zero-torque) commands heard from index ``since`` on."""

@@ -63,6 +63,21 @@ def wait_for(pred, timeout: float, spin=None, what: str = "condition") -> None:
             time.sleep(0.005)
 
 
+def drain(spin, count, quiet: float = 1.0, timeout: float = 60.0) -> None:
+    """Spin until ``count()`` (messages heard so far) has not grown for ``quiet`` wall s:
+    what a finished graph still had in flight has arrived, however far behind a loaded host
+    left this listener. Fails after ``timeout`` wall s."""
+    end = time.monotonic() + timeout
+    last, since = count(), time.monotonic()
+    while time.monotonic() - since < quiet:
+        if time.monotonic() > end:
+            raise TimeoutError(f"messages still arriving after {timeout} s")
+        spin()
+        n = count()
+        if n != last:
+            last, since = n, time.monotonic()
+
+
 def stop(proc, timeout: float = 10.0) -> int:
     """SIGINT the process and wait for it; kill if it hangs."""
     if proc.poll() is None:
@@ -97,8 +112,9 @@ class InProcessNode:
         overrides = [Parameter(k, value=v) for k, v in self.params.items()]
         try:
             self.node = self.cls(context=self.ctx, parameter_overrides=overrides)
-        except Exception:
+        except Exception:  # the traceback keeps the context: free its participant now
             rclpy.try_shutdown(context=self.ctx)
+            self.ctx.destroy()
             raise
         import copy
 
@@ -125,4 +141,5 @@ class InProcessNode:
 
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.ctx)
+        self.ctx.destroy()
         return False

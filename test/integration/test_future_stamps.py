@@ -58,8 +58,13 @@ def test_future_stamped_joint_states_do_not_wedge_the_loop(tmp_path):
             "the controller to see the stranger gone",
         )
         assert "a stranger publishes" in g.log("impedance_controller")
-        g.wait_commands(len(g.cmds) + 50)  # what was in flight when it left
-        n0 = len(g.cmds)
+        # the safe-state commands still in flight when it left (many, on a loaded host) end
+        # at the first real command
+        gone = len(g.cmds)
+        ros.wait_for(
+            lambda: g.safe_commands(gone) < len(g.cmds) - gone, 60.0, g.spin, "a real command"
+        )
+        n0 = gone + next(i for i, (_, _, tau) in enumerate(g.cmds[gone:]) if np.any(tau != 0.0))
         g.wait_commands(n0 + 500, timeout=60.0)
         after = g.cmds[n0:]
         steps = np.diff([s for _, s, _ in after])

@@ -55,8 +55,7 @@ def test_two_busy_loops_change_no_command_of_a_lockstep_run(tmp_path):
                 g.spin,
                 "the plant to finish",
             )
-            for _ in range(100):
-                g.spin()
+            g.drain()
             plant_log, logs = g.log("mujoco_plant"), g.logs()
     finally:
         for p in load:

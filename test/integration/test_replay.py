@@ -85,8 +85,7 @@ def test_a_replay_into_another_domain_carries_the_recorded_stamps():
             text=True,
         )
         ros.wait_for(lambda: proc.poll() is not None, 120.0, lambda: ex.spin_once(timeout_sec=0.01))
-        for _ in range(50):
-            ex.spin_once(timeout_sec=0.01)
+        ros.drain(lambda: ex.spin_once(timeout_sec=0.01), lambda: len(heard))
         out = proc.stdout.read()
     finally:
         rclpy.try_shutdown(context=ctx)

@@ -88,6 +88,14 @@ class Listener:
     def spin(self) -> None:
         self.ex.spin_once(timeout_sec=0.01)
 
+    def count(self) -> int:
+        """Commands, metrics and clock ticks heard so far."""
+        return (
+            sum(map(len, self.cmds.values()))
+            + sum(map(len, self.metrics.values()))
+            + sum(self.clock.values())
+        )
+
     def close(self) -> None:
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.ctx)
@@ -119,8 +127,7 @@ def _run(tmp_path: Path, runs: dict[str, list[str]], namespaces: list[str]) -> t
             listen.spin,
             "the graphs to finish",
         )
-        for _ in range(50):
-            listen.spin()
+        ros.drain(listen.spin, listen.count)
     finally:
         codes = {n: ros.stop(p) for n, p in procs.items()}
         listen.close()

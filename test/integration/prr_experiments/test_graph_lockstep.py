@@ -67,8 +67,7 @@ def graph_run(request):
             lambda: ex.spin_once(timeout_sec=0.01),
             "the plant to finish",
         )
-        for _ in range(100):
-            ex.spin_once(timeout_sec=0.01)
+        ros.drain(lambda: ex.spin_once(timeout_sec=0.01), lambda: len(poses) + len(wrenches))
     finally:
         for p in procs.values():
             if p.poll() is None:

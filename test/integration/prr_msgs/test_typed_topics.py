@@ -55,8 +55,7 @@ def test_a_second_process_reads_the_typed_topics_of_a_lockstep_graph(tmp_path):
     over = {"mujoco_plant": {"duration": DURATION}}
     with SeparateGraph(tmp_path, SCENARIO, over, listen=listen) as g:
         ros.wait_for(lambda: g.procs["mujoco_plant"].poll() is not None, 600.0, g.spin, "the plant")
-        for _ in range(100):
-            g.spin()
+        g.drain()
         found = dict(g.node.get_topic_names_and_types())
         logs = g.logs()
     for topic, type_name in TYPES.items():

@@ -140,8 +140,10 @@ def run_plant(ros_node, commander_setup, params, exit_timeout=60.0):
             lambda: ex.spin_once(timeout_sec=0.01),
             "plant exit",
         )
-        for _ in range(50):  # collect what is still in flight
-            ex.spin_once(timeout_sec=0.01)
+        ros.drain(  # collect what is still in flight
+            lambda: ex.spin_once(timeout_sec=0.01),
+            lambda: len(cmd.states) + len(cmd.clock) + len(cmd.diag) + len(cmd.poses),
+        )
     finally:
         code = ros.stop(proc)
     return cmd, code, ros.output(proc)
