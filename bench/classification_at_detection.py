@@ -6,7 +6,7 @@
 The data set of :mod:`prr_experiments.dataset` holds, for every contact run (the planner
 retracting), the classifier's raw inputs from the sample before detection to 20 samples
 after it. This runs the shipped networks (``ContactClassifier.classify``, the node's
-code) on the held-out configurations 12-17 at each of those samples, one sample per run,
+code) on the held-out configurations (``TEST_CONFIGS``) at each of those samples, one sample per run,
 and prints the collision row, the clamping row, the head-on platform hits' row and the
 chain rows. The planner reads the class of the sample ``classify_delay`` - 1 ms after
 detection (marked); its classification before detection is the ``-1`` row.

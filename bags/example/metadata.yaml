@@ -7,11 +7,11 @@ rosbag2_bagfile_information:
   files:
   - duration:
       nanoseconds: 1200000000
-    message_count: 14564
+    message_count: 14537
     path: demo_bag.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 14564
+  message_count: 14537
   relative_file_paths:
   - demo_bag.mcap
   ros_distro: jazzy
@@ -19,7 +19,7 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 123
+  - message_count: 121
     topic_metadata:
       name: /clock
       offered_qos_profiles:
@@ -42,7 +42,7 @@ rosbag2_bagfile_information:
       type: rosgraph_msgs/msg/Clock
       type_description_hash: 
         RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
-  - message_count: 1203
+  - message_count: 1201
     topic_metadata:
       name: /prr/joint_states
       offered_qos_profiles:
@@ -65,7 +65,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/JointState
       type_description_hash: 
         RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-  - message_count: 1203
+  - message_count: 1201
     topic_metadata:
       name: /prr/ground_truth/platform_pose
       offered_qos_profiles:
@@ -88,7 +88,7 @@ rosbag2_bagfile_information:
       type: geometry_msgs/msg/PoseStamped
       type_description_hash: 
         RIHS01_10f3786d7d40fd2b54367835614bff85d4ad3b5dab62bf8bca0cc232d73b4cd8
-  - message_count: 1203
+  - message_count: 1201
     topic_metadata:
       name: /prr/ground_truth/platform_twist
       offered_qos_profiles:
@@ -111,7 +111,7 @@ rosbag2_bagfile_information:
       type: geometry_msgs/msg/TwistStamped
       type_description_hash: 
         RIHS01_5f0fcd4f81d5d06ad9b4c4c63e3ea51b82d6ae4d0558f1d475229b1121db6f64
-  - message_count: 1203
+  - message_count: 1201
     topic_metadata:
       name: /prr/ground_truth/contact_wrench
       offered_qos_profiles:
@@ -134,7 +134,7 @@ rosbag2_bagfile_information:
       type: geometry_msgs/msg/WrenchStamped
       type_description_hash: 
         RIHS01_8dc3deaf06b2ab281f9f9a742a8961c328ca7cec16e3fd6586d3a5c83fa78f77
-  - message_count: 1203
+  - message_count: 1201
     topic_metadata:
       name: /prr/estimation/platform_pose
       offered_qos_profiles:
@@ -157,7 +157,7 @@ rosbag2_bagfile_information:
       type: geometry_msgs/msg/PoseStamped
       type_description_hash: 
         RIHS01_10f3786d7d40fd2b54367835614bff85d4ad3b5dab62bf8bca0cc232d73b4cd8
-  - message_count: 1203
+  - message_count: 1201
     topic_metadata:
       name: /prr/estimation/platform_twist
       offered_qos_profiles:
@@ -180,7 +180,7 @@ rosbag2_bagfile_information:
       type: geometry_msgs/msg/TwistStamped
       type_description_hash: 
         RIHS01_5f0fcd4f81d5d06ad9b4c4c63e3ea51b82d6ae4d0558f1d475229b1121db6f64
-  - message_count: 1203
+  - message_count: 1201
     topic_metadata:
       name: /prr/estimation/external_wrench
       offered_qos_profiles:
@@ -203,7 +203,7 @@ rosbag2_bagfile_information:
       type: geometry_msgs/msg/WrenchStamped
       type_description_hash: 
         RIHS01_8dc3deaf06b2ab281f9f9a742a8961c328ca7cec16e3fd6586d3a5c83fa78f77
-  - message_count: 1203
+  - message_count: 1201
     topic_metadata:
       name: /prr/estimation/detection_wrench
       offered_qos_profiles:
@@ -226,7 +226,7 @@ rosbag2_bagfile_information:
       type: geometry_msgs/msg/WrenchStamped
       type_description_hash: 
         RIHS01_8dc3deaf06b2ab281f9f9a742a8961c328ca7cec16e3fd6586d3a5c83fa78f77
-  - message_count: 1203
+  - message_count: 1201
     topic_metadata:
       name: /prr/estimation/detection_joint_torque
       offered_qos_profiles:
@@ -249,7 +249,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/JointState
       type_description_hash: 
         RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-  - message_count: 1203
+  - message_count: 1201
     topic_metadata:
       name: /prr/reaction/classification
       offered_qos_profiles:
@@ -272,7 +272,7 @@ rosbag2_bagfile_information:
       type: prr_msgs/msg/Classification
       type_description_hash: 
         RIHS01_c11988a2cf75732ab924e52524cfd1fe4ad7a8d2cd1973f2aaf620458626bdd0
-  - message_count: 1206
+  - message_count: 1202
     topic_metadata:
       name: /prr/planner/desired_trajectory
       offered_qos_profiles:
@@ -295,7 +295,7 @@ rosbag2_bagfile_information:
       type: prr_msgs/msg/ImpedanceSetpoint
       type_description_hash: 
         RIHS01_f0a1b9454a58442e8396f3cd0d7ee23605ec80b9cb8ab2a727be39c9dabd8b1f
-  - message_count: 1201
+  - message_count: 1200
     topic_metadata:
       name: /prr/joint_torque_command
       offered_qos_profiles:

@@ -6,6 +6,17 @@ import pytest
 from prr_experiments.train import balanced, balanced_accuracy, confusion, rows_at, train_net
 
 
+@pytest.fixture(autouse=True)
+def one_torch_thread():
+    """As train.main: small networks train faster on one thread of the shared cores."""
+    import torch
+
+    n = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(n)
+
+
 def test_balanced_takes_equal_numbers_of_each_class_without_repeats():
     y = np.array([0] * 50 + [1] * 7 + [2] * 20)
     idx = np.arange(len(y))
@@ -34,3 +45,59 @@ def test_a_trained_network_separates_separable_classes_and_is_reproducible():
         np.testing.assert_array_equal(a, b)  # fixed seeds
     p = net.probabilities(X[:3])
     np.testing.assert_allclose(p.sum(axis=1), 1.0, rtol=1e-12)
+
+
+def _synthetic_task(rng, n_cfg=24, runs=12, window=range(-1, 9)):
+    """A TaskData of two separable classes on every configuration, one row per sample."""
+    from prr_experiments.train import TaskData
+
+    rows = [(c, r, s) for c in range(n_cfg) for r in range(runs) for s in window]
+    cfg, run, since = (np.array(v) for v in zip(*rows, strict=True))
+    y = run % 2
+    td = TaskData.__new__(TaskData)
+    td.task, td.n_cls, td.y = "clamp", 2, y
+    td.mask = np.ones(len(y), bool)
+    td.cfg, td.since = cfg, since
+    td.extra = np.zeros(len(y), bool)
+    td.head_on = np.zeros(len(y), bool)
+    td.near = np.abs(since - 4) <= 4
+    td.X = {"paper": np.column_stack([2.0 * y - 1.0 + 0.3 * rng.normal(size=len(y)), cfg])}
+    return td
+
+
+def test_the_folds_split_the_training_configurations_and_leave_the_test_ones_out():
+    from prr_experiments.dataset import TEST_CONFIGS, TRAIN_CONFIGS
+    from prr_experiments.train import FOLDS
+
+    flat = [c for f in FOLDS for c in f]
+    assert sorted(flat) == sorted(TRAIN_CONFIGS)  # each training configuration once
+    assert not set(flat) & set(TEST_CONFIGS)
+
+
+def test_cross_validation_never_reads_a_test_configuration():
+    from prr_experiments.dataset import TEST_CONFIGS
+    from prr_experiments.train import cross_validate
+
+    td = _synthetic_task(np.random.default_rng(0))
+    cand = {"features": "paper", "depth": 1, "width": 4, "l2": 1e-4}
+    cand |= {"collision_weight": 1.0, "extra": False}
+    clean = cross_validate(td, cand)
+    assert clean["cv_worst_row"] > 0.9
+    assert clean["cv_runs"] == 18 * 12  # one sample per run of the training configurations
+    test = np.isin(td.cfg, TEST_CONFIGS)
+    td.X["paper"][test] = np.nan  # a read of the test set would spoil every score
+    td.y = np.where(test, 1, td.y)
+    assert cross_validate(td, cand) == clean
+
+
+def test_the_choice_is_the_best_worst_row_then_the_best_mean_row():
+    from prr_experiments.train import choose
+
+    results = [
+        {"task": "clamp", "features": "a", "cv_worst_row": 0.95, "cv_mean_row": 0.97},
+        {"task": "clamp", "features": "b", "cv_worst_row": 0.96, "cv_mean_row": 0.96},
+        {"task": "clamp", "features": "c", "cv_worst_row": 0.96, "cv_mean_row": 0.965},
+        {"task": "chain", "features": "d", "cv_worst_row": 1.0, "cv_mean_row": 1.0},
+    ]
+    assert choose("clamp", results)["features"] == "c"
+    assert choose("chain", results)["features"] == "d"

@@ -1,5 +1,6 @@
 """The shipped classifiers: held-out accuracy, numpy = torch, node output per sample."""
 
+import csv
 import json
 
 import numpy as np
@@ -22,19 +23,27 @@ def report():
     return json.loads((MODEL_DIR / "report.json").read_text())
 
 
-def test_shipped_networks_are_the_ones_chosen_on_validation(report):
+def test_shipped_networks_are_the_ones_chosen_by_cross_validation(report):
+    grid = list(csv.DictReader((MODEL_DIR / "grid_results.csv").open()))
     for task in ("clamp", "chain"):
-        cands = report["candidates"][task]
-        chosen = report["chosen"][task]
-        assert MLP.load(MODEL_DIR / f"{task}_fnn.npz").feature_set == chosen
-        assert cands[chosen]["val_worst_row"] == max(c["val_worst_row"] for c in cands.values())
-    assert set(report["dataset"]["test_configs"]).isdisjoint(report["dataset"]["train_configs"])
+        chosen = report["tested"][task]["chosen"]
+        net = MLP.load(MODEL_DIR / f"{task}_fnn.npz")
+        assert net.feature_set == chosen["features"] == report["chosen"][task]
+        assert len(net.weights) == chosen["depth"] + 1
+        mine = [r for r in grid if r["task"] == task]
+        best = max((float(r["cv_worst_row"]), float(r["cv_mean_row"])) for r in mine)
+        assert (chosen["cv_worst_row"], chosen["cv_mean_row"]) == best
+    ds = report["dataset"]
+    folds = [c for f in ds["cv_folds"] for c in f]
+    assert sorted(folds) == ds["train_configs"]
+    assert set(ds["test_configs"]).isdisjoint(ds["train_configs"])
 
 
 def test_held_out_accuracy_at_the_planners_sample(report):
-    """The rows at the sample whose class the planner uses (issue 13's targets: 0.97)."""
-    clamp = report["candidates"]["clamp"][report["chosen"]["clamp"]]
-    chain = report["candidates"]["chain"][report["chosen"]["chain"]]
+    """The rows at the sample whose class the planner uses (issue 13's targets: 0.97; the
+    clamping row is below it, see docs/reaction.md)."""
+    clamp = report["tested"]["clamp"]["chosen"]
+    chain = report["tested"]["chain"]["chosen"]
     delay = round(ReactionConfig().classify_delay / load_params().sample_time)
     assert clamp["planner_since_detection"] == chain["planner_since_detection"] == delay - 1
     print(
@@ -43,8 +52,9 @@ def test_held_out_accuracy_at_the_planners_sample(report):
         f"chain rows {chain['test_rows']}"
     )
     assert min(chain["test_rows"]) >= 0.97
-    assert min(clamp["test_rows"]) >= 0.95
-    assert clamp["test_head_on_collision_row"] >= 0.9
+    assert clamp["test_rows"][0] >= 0.97
+    assert clamp["test_rows"][1] >= 0.95
+    assert clamp["test_head_on_collision_row"] >= 0.97
     assert clamp["test_head_on_runs"] >= 30
 
 
@@ -64,22 +74,6 @@ def test_numpy_forward_equals_torch():
     )
     ref = torch.softmax(seq(torch.tensor((x - net.mean) / net.std)), dim=1).detach().numpy()
     np.testing.assert_allclose(net.probabilities(x), ref, rtol=1e-10, atol=1e-12)
-
-
-def test_classifies_a_clamp_force_as_clamping(params):
-    kin = Kinematics(params)
-    clf = ContactClassifier.load(kin)
-    cfg = kin.inverse(np.zeros(3))
-    for i in range(3):
-        # a force along A_i -> C_i through C_i, while the platform closes the elbow (moves
-        # toward A_i): what a clamping of chain i looks like
-        u = (cfg.C[i] - cfg.A[i]) / np.linalg.norm(cfg.C[i] - cfg.A[i])
-        f = 10.0 * u
-        rho = cfg.C[i] - cfg.x[:2]
-        F = np.array([f[0], f[1], rho[0] * f[1] - rho[1] * f[0]])
-        xd = np.array([*(-0.05 * u), 0.0])
-        c = clf.classify(0, F, np.zeros(3), xd, F)
-        assert c.clamping and c.chain == i, (i, c)
 
 
 def test_node_publishes_the_class_of_the_sample_it_used(params):

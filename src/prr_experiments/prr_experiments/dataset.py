@@ -38,9 +38,9 @@ from prr_sim.plant import Realism
 from prr_sim.scenario import Scenario
 
 BODIES = ("platform", *[f"chain{i + 1}_link{j}" for i in range(3) for j in (1, 2)])
-N_CONFIGS = 18
-TRAIN_CONFIGS = tuple(range(12))  # training and model selection
-TEST_CONFIGS = tuple(range(12, 18))  # never used before the final test
+N_CONFIGS = 24
+TRAIN_CONFIGS = tuple(range(18))  # training and model selection (cross-validation)
+TEST_CONFIGS = tuple(range(18, 24))  # never used before the final test of the chosen model
 WINDOW = 20  # samples kept after detection
 
 
@@ -53,6 +53,7 @@ class Case:
     body: str  # a robot body for collisions, "clampN" for a clamping at chain N
     scenario: Scenario
     head_on: bool = False  # a platform hit toward a base joint
+    extra: bool = False  # an added link-2 collision of a training configuration
 
     @property
     def clamping(self) -> bool:
@@ -225,9 +226,13 @@ def make_cases(
     collisions_per_body: int = 3,
     clamps_per_chain: int = 7,
     head_on_per_chain: int = 3,
+    extra_link2_per_chain: int = 4,
     seed: int = 7,
 ) -> list[Case]:
-    """All cases of all configurations (deterministic)."""
+    """All cases of all configurations (deterministic). Every configuration has the same
+    mix; training configurations also get ``extra_link2_per_chain`` more link-2
+    collisions per chain (the class the classifier confuses with a clamping), marked
+    ``extra``: training may use them, no score counts them."""
     kin = Kinematics(load_params())
     cases = []
     for c, x0 in enumerate(configurations()):
@@ -253,6 +258,16 @@ def make_cases(
                 idx += 1
                 if case is not None:
                     cases.append(case)
+        if c not in TRAIN_CONFIGS:
+            continue
+        rng = np.random.default_rng(seed + 2000 + c)
+        idx = 950
+        for chain in range(3):
+            for _ in range(extra_link2_per_chain):
+                case = collision_case(kin, x0, f"chain{chain + 1}_link2", rng, c, idx)
+                idx += 1
+                if case is not None:
+                    cases.append(dataclasses.replace(case, extra=True))
     return cases
 
 
@@ -283,6 +298,7 @@ def run_case(case: Case) -> dict:
         "case": np.full(len(X), 1000 * case.config + case.index),
         "body": np.array([case.body] * len(X)),
         "head_on": np.full(len(X), case.head_on),
+        "extra": np.full(len(X), case.extra),
     }
 
 

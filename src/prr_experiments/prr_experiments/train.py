@@ -1,4 +1,4 @@
-"""Train the two classifiers (torch): feature sets and networks chosen on validation data.
+"""Train the two classifiers (torch): feature sets and networks chosen by cross-validation.
 
     python -m prr_experiments.dataset --out results/classifier/dataset.npz
     python -m prr_experiments.train --data results/classifier/dataset.npz
@@ -6,16 +6,25 @@
 The planner uses the class of one sample per contact: with the default
 ``classify_delay`` of 5 ms, the classifier's output for the sample 4 ms after detection
 (:data:`PLANNER_SINCE`). Accuracy is measured there, one sample per contact run.
-Training takes the samples within ``SPAN`` of it. For each task (FNN 1: collision or
-clamping; FNN 2: which chain) and each candidate feature set of
-:data:`prr_reaction.classifier.FEATURE_SETS`, a grid search over depth, width and L2
-(tanh hidden layers, Adam) trains on configurations 0-8 and validates on 9-11; its score
-is the worst row of the confusion matrix at the planner's sample. The feature set and
-network with the best validation score are retrained on 0-11 and shipped. Every
-candidate is also tested on configurations 12-17, which neither training nor selection
-has seen, for the report (the paper's feature sets among them). Training sets are
-balanced by subsampling; seeds are fixed. Writes models/{clamp,chain}_fnn.npz,
-models/grid_results.csv, models/report.json and row-normalised confusion matrices as PNG.
+Training takes the samples within ``SPAN`` of it.
+
+Model selection sees the training configurations only
+(:data:`prr_experiments.dataset.TRAIN_CONFIGS`). For each task (FNN 1: collision or
+clamping; FNN 2: which chain), every candidate (a feature set of
+:data:`prr_reaction.classifier.FEATURE_SETS` and a point of :data:`GRID`: depth, width,
+L2; for FNN 1 on the detection residual (:data:`BALANCE_SEARCHED`) also the loss weight
+of the collision class and whether the extra link-2 collisions are trained on) is
+cross-validated over :data:`FOLDS` (groups of configurations): trained on
+the other folds, it predicts the held-back fold. Its score is the worst row of the
+confusion matrix of the pooled out-of-fold predictions at the planner's sample (the extra
+cases are never scored); ties go to the higher mean row, then to the first candidate. The
+best candidate of each task is retrained on all training configurations, shipped, and
+tested once on :data:`prr_experiments.dataset.TEST_CONFIGS`, which no choice has seen.
+Training runs on one torch thread.
+The paper's feature sets, at their best cross-validated point, are tested the same way
+for the comparison figure. Training sets are balanced by subsampling; seeds are fixed.
+Writes models/{clamp,chain}_fnn.npz, models/grid_results.csv (every candidate's
+cross-validation), models/report.json and row-normalised confusion matrices as PNG.
 """
 
 from __future__ import annotations
@@ -31,16 +40,21 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from prr_experiments.dataset import TEST_CONFIGS
+from prr_experiments.dataset import TEST_CONFIGS, TRAIN_CONFIGS
 from prr_model.kinematics import Kinematics
 from prr_model.params import load_params
 from prr_reaction.classifier import FEATURE_SETS, MLP, MODEL_DIR, inputs_from_raw
 from prr_reaction.planner import ReactionConfig
 
-GRID = {"depth": (2, 3), "width": (30,), "l2": (1e-4, 1e-3)}
-SEARCH_TRAIN = tuple(range(9))
-SEARCH_VAL = (9, 10, 11)
-FINAL_TRAIN = tuple(range(12))
+GRID = {
+    "depth": (2, 3),
+    "width": (30,),
+    "l2": (1e-4, 1e-3),
+    "collision_weight": (1.0, 2.0),  # FNN 1 only: loss weight of the collision class
+    "extra": (False, True),  # FNN 1 only: train on the extra link-2 collisions too
+}
+BALANCE_SEARCHED = ("fast", "fast_motion")  # FNN 1 sets searched on collision_weight, extra
+FOLDS = tuple(tuple(TRAIN_CONFIGS[i::3]) for i in range(3))
 MAX_PER_CLASS = 12000
 EPOCHS = 30
 SEED = 0
@@ -57,8 +71,11 @@ def balanced(
     return np.concatenate([rng.choice(idx[y[idx] == c], n, replace=False) for c in classes])
 
 
-def train_net(X, y, n_classes, depth, width, l2, seed=SEED, epochs=EPOCHS) -> MLP:
-    """Train one tanh MLP with Adam and an L2 penalty; returns it as a numpy MLP."""
+def train_net(
+    X, y, n_classes, depth, width, l2, seed=SEED, epochs=EPOCHS, class_weights=None
+) -> MLP:
+    """Train one tanh MLP with Adam and an L2 penalty (cross-entropy, weighted per class by
+    ``class_weights`` if given); returns it as a numpy MLP."""
     torch.manual_seed(seed)
     mean, std = X.mean(axis=0), X.std(axis=0) + 1e-9
     Xt = torch.tensor((X - mean) / std, dtype=torch.float32)
@@ -70,7 +87,8 @@ def train_net(X, y, n_classes, depth, width, l2, seed=SEED, epochs=EPOCHS) -> ML
     layers.append(torch.nn.Linear(d, n_classes))
     net = torch.nn.Sequential(*layers)
     opt = torch.optim.Adam(net.parameters(), lr=3e-3)
-    loss_fn = torch.nn.CrossEntropyLoss()
+    w = None if class_weights is None else torch.tensor(class_weights, dtype=torch.float32)
+    loss_fn = torch.nn.CrossEntropyLoss(weight=w)
     weights = [m.weight for m in net if isinstance(m, torch.nn.Linear)]
     g = torch.Generator().manual_seed(seed)
     for _ in range(epochs):
@@ -118,67 +136,119 @@ def rows_at(net: MLP, X, y, n_cls, sel) -> list[float]:
     return np.diag(C).round(4).tolist()
 
 
-def search_and_test(data, X, feature_set, task, rows, rng) -> tuple[MLP, dict]:
-    """Grid search (train 0-8, validate 9-11 at the planner's sample), retrain on 0-11,
-    test on 12-17 at the planner's sample and at every other sample of the window."""
-    mask, y, n_cls = _task_data(data, task)
-    cfg, since = data["config"], data["since_detection"]
-    near = np.abs(since - PLANNER_SINCE) <= SPAN
+def candidates(task: str) -> list[dict]:
+    """Every candidate of a task: feature set and grid point."""
+    out = []
+    for fs in FEATURE_SETS[task]:
+        keys = ["depth", "width", "l2"]
+        if task == "clamp" and fs in BALANCE_SEARCHED:
+            keys += ["collision_weight", "extra"]
+        for point in itertools.product(*(GRID[k] for k in keys)):
+            c = {"features": fs, **dict(zip(keys, point, strict=True))}
+            c.setdefault("collision_weight", 1.0)
+            c.setdefault("extra", False)
+            out.append(c)
+    return out
 
-    def idx(configs, sel):
-        return np.nonzero(mask & np.isin(cfg, configs) & sel)[0]
 
-    tr = balanced(idx(SEARCH_TRAIN, near), y, rng)
-    va = idx(SEARCH_VAL, since == PLANNER_SINCE)
-    best = None
-    for depth, width, l2 in itertools.product(GRID["depth"], GRID["width"], GRID["l2"]):
-        net = train_net(X[tr], y[tr], n_cls, depth, width, l2)
-        score = min(rows_at(net, X, y, n_cls, va))
-        rows.append(
-            {
-                "task": task,
-                "features": feature_set,
-                "depth": depth,
-                "width": width,
-                "l2": l2,
-                "val_worst_row": round(score, 4),
-            }
+class TaskData:
+    """One task's labels, inputs per feature set, and row selections."""
+
+    def __init__(self, data: dict, task: str, kin: Kinematics):
+        self.task = task
+        self.mask, self.y, self.n_cls = _task_data(data, task)
+        self.cfg, self.since = data["config"], data["since_detection"]
+        self.extra = data["extra"].astype(bool)
+        self.head_on = data["head_on"].astype(bool)
+        self.near = np.abs(self.since - PLANNER_SINCE) <= SPAN
+        self.X = {fs: inputs_from_raw(data["X"], fs, task, kin) for fs in FEATURE_SETS[task]}
+
+    def idx(self, configs, sel, extra=False) -> np.ndarray:
+        """Rows of the task in ``configs`` where ``sel``, with the extra cases if ``extra``."""
+        keep = self.mask & np.isin(self.cfg, configs) & sel
+        if not extra:
+            keep &= ~self.extra
+        return np.nonzero(keep)[0]
+
+    def fit(self, cand: dict, configs, rng: np.random.Generator) -> tuple[MLP, int]:
+        """Train a candidate on ``configs`` (balanced samples near the planner's); the
+        network and its number of training samples."""
+        tr = balanced(self.idx(configs, self.near, cand["extra"]), self.y, rng)
+        weights = None
+        if self.task == "clamp":
+            weights = [cand["collision_weight"], 1.0]
+        X = self.X[cand["features"]]
+        net = train_net(
+            X[tr],
+            self.y[tr],
+            self.n_cls,
+            cand["depth"],
+            cand["width"],
+            cand["l2"],
+            class_weights=weights,
         )
-        if best is None or score > best[0]:
-            best = (score, depth, width, l2)
-    _, depth, width, l2 = best
-    tr = balanced(idx(FINAL_TRAIN, near), y, rng)
+        net.feature_set, net.task = cand["features"], self.task
+        return net, len(tr)
+
+    def predict(self, net: MLP, rows: np.ndarray) -> np.ndarray:
+        """The class of each row."""
+        return np.argmax(net.probabilities(self.X[net.feature_set][rows]), axis=1)
+
+
+def cross_validate(td: TaskData, cand: dict) -> dict:
+    """Pooled out-of-fold rows at the planner's sample over :data:`FOLDS`."""
+    truth, pred, fold_worst = [], [], []
+    for k, held in enumerate(FOLDS):
+        train = [c for c in TRAIN_CONFIGS if c not in held]
+        net, _ = td.fit(cand, train, np.random.default_rng(SEED + k))
+        va = td.idx(held, td.since == PLANNER_SINCE)
+        p = td.predict(net, va)
+        truth.append(td.y[va])
+        pred.append(p)
+        fold_worst.append(float(np.diag(confusion(td.y[va], p, td.n_cls)).min()))
+    C = confusion(np.concatenate(truth), np.concatenate(pred), td.n_cls)
+    rows = np.diag(C)
+    return {
+        "cv_worst_row": round(float(rows.min()), 4),
+        "cv_mean_row": round(float(rows.mean()), 4),
+        "cv_rows": rows.round(4).tolist(),
+        "cv_fold_worst_rows": np.round(fold_worst, 4).tolist(),
+        "cv_runs": int(sum(len(t) for t in truth)),
+    }
+
+
+def test_once(td: TaskData, cand: dict, cv: dict) -> tuple[MLP, dict]:
+    """Retrain ``cand`` on all training configurations and test it on the held-out ones
+    at the planner's sample (and, for the report, at every sample of the window)."""
     t0 = time.monotonic()
-    net = train_net(X[tr], y[tr], n_cls, depth, width, l2)
+    net, n_train = td.fit(cand, TRAIN_CONFIGS, np.random.default_rng(SEED))
     train_s = time.monotonic() - t0
-    net.feature_set, net.task = feature_set, task
-    te = idx(TEST_CONFIGS, since == PLANNER_SINCE)
-    C = confusion(y[te], np.argmax(net.probabilities(X[te]), axis=1), n_cls)
+    te = td.idx(TEST_CONFIGS, td.since == PLANNER_SINCE)
+    C = confusion(td.y[te], td.predict(net, te), td.n_cls)
+    X = td.X[cand["features"]]
     rep = {
-        "inputs": FEATURE_SETS[task][feature_set],
-        "depth": depth,
-        "width": width,
-        "l2": l2,
-        "val_worst_row": round(best[0], 4),
+        "inputs": FEATURE_SETS[td.task][cand["features"]],
+        **{k: cand[k] for k in ("depth", "width", "l2", "collision_weight", "extra")},
+        **cv,
         "planner_since_detection": PLANNER_SINCE,
         "test_rows": np.diag(C).round(4).tolist(),
         "test_confusion": C.round(4).tolist(),
         "test_runs": len(te),
         "test_rows_by_since": {
-            int(s): rows_at(net, X, y, n_cls, idx(TEST_CONFIGS, since == s))
-            for s in np.unique(since)
+            int(s): rows_at(net, X, td.y, td.n_cls, td.idx(TEST_CONFIGS, td.since == s))
+            for s in np.unique(td.since)
         },
-        "train_samples": len(tr),
+        "train_samples": n_train,
         "final_train_seconds": round(train_s, 1),
     }
-    if task == "clamp":
-        ho = idx(TEST_CONFIGS, (since == PLANNER_SINCE) & data["head_on"].astype(bool))
-        rep["test_head_on_collision_row"] = rows_at(net, X, y, n_cls, ho)[0]
+    if td.task == "clamp":
+        ho = td.idx(TEST_CONFIGS, (td.since == PLANNER_SINCE) & td.head_on)
+        rep["test_head_on_collision_row"] = rows_at(net, X, td.y, td.n_cls, ho)[0]
         rep["test_head_on_runs"] = len(ho)
     return net, rep
 
 
-def plot_confusions(report: dict, sets: dict, path: Path) -> None:
+def plot_confusions(report: dict, label: str, path: Path) -> None:
     """Row-normalised confusion matrices like the paper's figure, at the planner's sample."""
     import matplotlib
 
@@ -189,8 +259,8 @@ def plot_confusions(report: dict, sets: dict, path: Path) -> None:
     labels = {"clamp": ["collision", "clamping"], "chain": ["C1", "C2", "C3"]}
     titles = {"clamp": "(a) collision vs clamping", "chain": "(b) clamping chain"}
     for ax, task in zip(axes, ("clamp", "chain"), strict=True):
-        chosen = sets[task]
-        C = np.array(report["candidates"][task][chosen]["test_confusion"])
+        rep = report["tested"][task][label]
+        C = np.array(rep["test_confusion"])
         ax.imshow(C, cmap="Blues", vmin=0, vmax=1)
         for i, j in itertools.product(range(len(C)), range(len(C))):
             ax.text(
@@ -205,15 +275,21 @@ def plot_confusions(report: dict, sets: dict, path: Path) -> None:
         ax.set_yticks(range(len(C)), labels[task])
         ax.set_xlabel("predicted")
         ax.set_ylabel("true")
-        ax.set_title(f"{titles[task]}: {chosen}")
+        ax.set_title(f"{titles[task]}: {rep['features']}")
     fig.suptitle(f"held-out configurations, {PLANNER_SINCE} ms after detection (the planner's)")
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
 
 
+def choose(task: str, results: list[dict]) -> dict:
+    """The best cross-validated candidate of a task (worst row, then mean row, then order)."""
+    mine = [r for r in results if r["task"] == task]
+    return max(mine, key=lambda r: (r["cv_worst_row"], r["cv_mean_row"]))
+
+
 def main(argv=None) -> None:
-    """Command line: choose, train, test and write the shipped models."""
+    """Command line: cross-validate, choose, train, test once and write the shipped models."""
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
@@ -221,54 +297,62 @@ def main(argv=None) -> None:
     ap.add_argument("--models", type=Path, default=MODEL_DIR)
     ap.add_argument("--figures", type=Path, default=Path("docs"))
     a = ap.parse_args(argv)
-    torch.set_num_threads(2)
+    torch.set_num_threads(1)  # small networks: one thread is faster on shared cores
     data = dict(np.load(a.data))
     kin = Kinematics(load_params())
-    rng = np.random.default_rng(SEED)
-    rows: list[dict] = []
+    t0 = time.monotonic()
+    tds = {task: TaskData(data, task, kin) for task in ("clamp", "chain")}
+    jobs = [(task, c) for task in ("clamp", "chain") for c in candidates(task)]
+    results = []
+    for task, cand in tqdm(jobs, desc="cross-validation", disable=None):
+        results.append({"task": task, **cand, **cross_validate(tds[task], cand)})
+    cv_s = time.monotonic() - t0
     report: dict = {
         "dataset": {
             "samples": len(data["X"]),
             "contact_runs": int(data["n_cases"]),
             "detected_runs": len(np.unique(data["case"])),
+            "extra_link2_runs": len(np.unique(data["case"][data["extra"].astype(bool)])),
             "generation_seconds": round(float(data["generation_seconds"]), 1),
-            "train_configs": list(FINAL_TRAIN),
+            "train_configs": list(TRAIN_CONFIGS),
+            "cv_folds": [list(f) for f in FOLDS],
             "test_configs": list(TEST_CONFIGS),
         },
-        "candidates": {},
+        "cv_candidates": len(results),
+        "cv_seconds": round(cv_s, 1),
         "chosen": {},
+        "tested": {},
     }
-    t0 = time.monotonic()
-    nets = {}
-    searches = [(t, f) for t in ("clamp", "chain") for f in FEATURE_SETS[t]]
-    for task, feature_set in tqdm(searches, desc="feature sets", disable=None):
-        X = inputs_from_raw(data["X"], feature_set, task, kin)
-        net, rep = search_and_test(data, X, feature_set, task, rows, rng)
-        nets[(task, feature_set)] = net
-        report["candidates"].setdefault(task, {})[feature_set] = rep
-    report["training_seconds_total"] = round(time.monotonic() - t0, 1)
     a.models.mkdir(parents=True, exist_ok=True)
     for task in ("clamp", "chain"):
-        cands = report["candidates"][task]
-        chosen = max(cands, key=lambda f: cands[f]["val_worst_row"])  # first of equals
-        report["chosen"][task] = chosen
-        nets[(task, chosen)].save(a.models / f"{task}_fnn.npz")
+        best = choose(task, results)
+        paper = choose(task, [r for r in results if r["features"] == "paper"])
+        report["chosen"][task] = best["features"]
+        for label, r in (("chosen", best), ("paper", paper)):
+            cand = {
+                k: r[k] for k in ("features", "depth", "width", "l2", "collision_weight", "extra")
+            }
+            cv = {k: v for k, v in r.items() if k.startswith("cv_")}
+            net, rep = test_once(tds[task], cand, cv)
+            report["tested"].setdefault(task, {})[label] = {"features": r["features"], **rep}
+            if label == "chosen":
+                net.save(a.models / f"{task}_fnn.npz")
+    report["training_seconds_total"] = round(time.monotonic() - t0, 1)
     with open(a.models / "grid_results.csv", "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w = csv.DictWriter(f, fieldnames=list(results[0]))
         w.writeheader()
-        w.writerows(rows)
+        w.writerows(results)
     (a.models / "report.json").write_text(json.dumps(report, indent=2))
     a.figures.mkdir(parents=True, exist_ok=True)
-    plot_confusions(report, report["chosen"], a.figures / "classifier_confusion_ours.png")
-    paper = {"clamp": "paper", "chain": "paper"}
-    plot_confusions(report, paper, a.figures / "classifier_confusion_paper.png")
+    plot_confusions(report, "chosen", a.figures / "classifier_confusion_ours.png")
+    plot_confusions(report, "paper", a.figures / "classifier_confusion_paper.png")
     for task in ("clamp", "chain"):
-        for fs, rep in report["candidates"][task].items():
-            mark = "*" if report["chosen"][task] == fs else " "
+        for label, rep in report["tested"][task].items():
             print(
-                f"{mark} {task:5s} {fs:12s} validation worst row {rep['val_worst_row']:.3f}, "
+                f"{label:6s} {task:5s} {rep['features']:12s} cross-validated rows {rep['cv_rows']}, "
                 f"held-out rows {rep['test_rows']} ({rep['test_runs']} runs)"
             )
+    print(f"cross-validation {cv_s:.0f} s, total {report['training_seconds_total']:.0f} s")
 
 
 if __name__ == "__main__":
