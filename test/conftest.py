@@ -5,6 +5,7 @@ import random
 import signal
 import tempfile
 import time
+import uuid
 
 import pytest
 from helpers import dds
@@ -22,6 +23,9 @@ def _free_domain() -> int:
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.setdefault("ROS_DOMAIN_ID", str(_free_domain()))
 os.environ["ROS_LOG_DIR"] = tempfile.mkdtemp(prefix="prr_ros_log_")
+SESSION = "PRR_TEST_SESSION"
+"""Environment variable that every process this session starts inherits (orphans too)."""
+os.environ[SESSION] = uuid.uuid4().hex
 
 
 @pytest.fixture(scope="session")
@@ -51,7 +55,8 @@ within its own 10 s shutdown budget)."""
 @pytest.fixture(autouse=True, scope="module")
 def _no_participant_outlives_its_module():
     """After each test module, no other process holds a participant on this session's
-    domain: a node a test left running is killed, and the module errors naming it.
+    domain. One this session started is killed, and the module errors naming it; one from
+    outside (a domain set by hand, another session) is named, and left alone.
 
     Rather than a slow cascade through every later graph test (from the 33rd participant on,
     nobody discovers anybody), the module that leaked fails.
@@ -60,13 +65,20 @@ def _no_participant_outlives_its_module():
     domain, me = int(os.environ["ROS_DOMAIN_ID"]), os.getpid()
     end = time.monotonic() + LEFT_OVER_WAIT
     while True:
-        others = {p: ids for p, ids in dds.participants(domain).items() if p != me}
+        others = [p for p in dds.participants(domain) if p != me]
         if not others or time.monotonic() > end:
             break
         time.sleep(0.2)
     if others:
-        said = {p: dds.command(p)[-160:] for p in others}
-        for p in others:
+        ours = [p for p in others if dds.has_env(p, SESSION, os.environ[SESSION])]
+        said = {
+            p: (
+                "this session's: killed" if p in ours else "not this session's",
+                dds.command(p)[-160:],
+            )
+            for p in others
+        }
+        for p in ours:
             try:
                 os.kill(p, signal.SIGKILL)
             except OSError:

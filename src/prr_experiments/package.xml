@@ -15,6 +15,7 @@
   <exec_depend>prr_model</exec_depend>
   <exec_depend>prr_msgs_py</exec_depend>
   <exec_depend>prr_reaction</exec_depend>
+  <exec_depend>prr_runtime</exec_depend>
   <exec_depend>prr_sim</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-numpy</exec_depend>

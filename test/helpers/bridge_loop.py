@@ -87,7 +87,7 @@ def run_loop(tmp: Path, duration: float = 3.0, record: bool = False, **device_op
     bridge = ros.start(
         "prr_hardware",
         "hardware_bridge",
-        {"port": br_port, "peer_port": dev_port, "min_subscribers": 1},
+        {"port": br_port, "peer_port": dev_port, "min_subscribers": 2},  # controller, us
         tmp,
     )
     ctl = ros.start(
@@ -131,7 +131,7 @@ def run_loop(tmp: Path, duration: float = 3.0, record: bool = False, **device_op
     try:
         ros.wait_for(
             lambda: (
-                node.count_subscribers(topics.JOINT_STATES) >= 1
+                node.count_subscribers(topics.JOINT_STATES) >= 2  # the controller and us
                 and node.count_subscribers(topics.JOINT_COMMAND) >= 1
                 and pub.get_subscription_count() >= 1
             ),

@@ -14,12 +14,16 @@ from pathlib import Path
 
 PORT_BASE, DOMAIN_GAIN, UNICAST_OFFSET, PARTICIPANT_GAIN = 7400, 250, 10, 2
 MAX_IDS = 120
+EPHEMERAL = 32768
+"""Linux's first ephemeral port: above it any socket may sit, so no port there is read as a
+participant's."""
 
 
 def metatraffic_ports(domain: int) -> dict[int, int]:
-    """{metatraffic unicast port: participant id} of ``domain``."""
+    """{metatraffic unicast port: participant id} of ``domain`` (below :data:`EPHEMERAL`)."""
     base = PORT_BASE + DOMAIN_GAIN * domain + UNICAST_OFFSET
-    return {base + PARTICIPANT_GAIN * i: i for i in range(MAX_IDS)}
+    ports = (base + PARTICIPANT_GAIN * i for i in range(MAX_IDS))
+    return {port: i for i, port in enumerate(ports) if port < EPHEMERAL}
 
 
 def _bound_inodes(ports: dict[int, int]) -> dict[int, int]:
@@ -67,6 +71,15 @@ def participants(domain: int) -> dict[int, list[int]]:
                 if ident is not None:
                     held.setdefault(int(pid), []).append(ident)
     return held
+
+
+def has_env(pid: int, name: str, value: str) -> bool:
+    """Whether process ``pid`` was started with ``name=value`` in its environment."""
+    try:
+        raw = Path(f"/proc/{pid}/environ").read_bytes()
+    except OSError:
+        return False
+    return f"{name}={value}".encode() in raw.split(b"\0")
 
 
 def command(pid: int) -> str:

@@ -19,10 +19,10 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 
 from helpers import ros
-from prr_bringup.children import die_with_parent
 from prr_bringup.graph import executable_path, load_graph, process_of
 from prr_msgs_py import convert, topics, wire
 from prr_runtime.node_tools import UP_LINE
+from prr_runtime.parent import child_env
 
 
 class SeparateGraph:
@@ -104,7 +104,7 @@ class SeparateGraph:
             [*cmd, *spec.ros_args()],
             stdout=open(path, "w"),
             stderr=subprocess.STDOUT,
-            preexec_fn=die_with_parent(),
+            env=child_env(),
         )
 
     def _counted(self, callback):

@@ -8,6 +8,8 @@ import sys
 import time
 from pathlib import Path
 
+from prr_runtime.parent import child_env
+
 ROOT = Path(__file__).resolve().parents[2]
 
 MODULES = {("prr_sim", "mujoco_plant"): "prr_sim.plant_node"}
@@ -33,14 +35,11 @@ def start(package: str, name: str, params: dict | None = None, log_dir: Path | N
         cmd += ["-p", f"{k}:={v}"]
     log_dir = Path(log_dir or os.environ.get("ROS_LOG_DIR", "/tmp"))
     out = open(log_dir / f"{name}.out", "w")
-    from prr_bringup.children import die_with_parent
-
     proc = subprocess.Popen(
         cmd,
         stdout=out,
         stderr=subprocess.STDOUT,
-        env=os.environ.copy(),
-        preexec_fn=die_with_parent(),
+        env=child_env(),
     )
     proc.log_path = log_dir / f"{name}.out"
     return proc

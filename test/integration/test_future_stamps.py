@@ -20,7 +20,7 @@ from helpers import ros
 from helpers.graph import SeparateGraph
 
 from prr_model.params import load_params
-from prr_msgs_py import stamps, topics
+from prr_msgs_py import qos, stamps, topics
 
 SAMPLE_NS = round(load_params().sample_time * 1e9)
 
@@ -58,13 +58,14 @@ def test_future_stamped_joint_states_do_not_wedge_the_loop(tmp_path):
             "the controller to see the stranger gone",
         )
         assert "a stranger publishes" in g.log("impedance_controller")
-        # the safe-state commands still in flight when it left (many, on a loaded host) end
-        # at the first real command
+        # the safe-state commands still in flight when it left end at the first real one;
+        # a reliable reader holds at most the writer's history of them
         gone = len(g.cmds)
         ros.wait_for(
             lambda: g.safe_commands(gone) < len(g.cmds) - gone, 60.0, g.spin, "a real command"
         )
         n0 = gone + next(i for i, (_, _, tau) in enumerate(g.cmds[gone:]) if np.any(tau != 0.0))
+        assert n0 - gone <= qos.DEPTH, g.logs()
         g.wait_commands(n0 + 500, timeout=60.0)
         after = g.cmds[n0:]
         steps = np.diff([s for _, s, _ in after])

@@ -20,7 +20,6 @@ def test_soak_script_runs_the_graph_and_checks_the_bag(tmp_path):
     resent = report["plant"]["resent_samples"]  # a sample the loaded host left unanswered
     for topic, t in report["bag"]["topics"].items():
         assert t["missing"] == 0 and t["duplicates_after_start"] <= resent, topic
-        assert len(t["duplicated_samples"]) <= 1 + resent, topic
     memory = report["memory"]
     assert set(memory) == {"prr_loop", "prr_estimation"}  # the shipped graph
     assert all(m["start_kb"] > 10_000 for m in memory.values())

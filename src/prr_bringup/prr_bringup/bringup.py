@@ -38,7 +38,6 @@ from pathlib import Path
 
 import yaml
 
-from prr_bringup.children import die_with_parent
 from prr_bringup.graph import (
     ContainerSpec,
     NodeSpec,
@@ -47,6 +46,7 @@ from prr_bringup.graph import (
     process_of,
     select,
 )
+from prr_runtime.parent import child_env
 
 
 def parse_overrides(items: list[str]) -> dict[str, dict]:
@@ -91,7 +91,7 @@ def start(
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
         text=True,
-        preexec_fn=die_with_parent(),
+        env=child_env(),
     )
     proc.up = threading.Event()  # type: ignore[attr-defined]
     proc.over = threading.Event()  # type: ignore[attr-defined]

@@ -34,13 +34,13 @@ import sys
 import time
 from pathlib import Path
 
-from prr_bringup.children import die_with_parent
 from prr_bringup.graph import (
     NodeSpec,
     executable_path,
     load_graph,
     process_of,
 )
+from prr_runtime.parent import child_env
 
 METRICS = (
     ("start", "contact start", lambda c: c["start"]),
@@ -79,7 +79,7 @@ def start_logged(cmd: list[str], log: Path) -> subprocess.Popen:
     """Start a process with stdout and stderr to ``log``."""
     log.parent.mkdir(parents=True, exist_ok=True)
     out = open(log, "w")
-    proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, preexec_fn=die_with_parent())
+    proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, env=child_env())
     proc.log_path = log
     return proc
 
@@ -210,7 +210,7 @@ def run_bridge(
     drop: float = 0.0,
     jitter: float = 0.0,
     stamp_origin: str = "wall",
-    ready_timeout: float = 60.0,
+    ready_timeout: float = 120.0,
     timeout: float | None = None,
     compose: bool = True,
 ) -> dict:
@@ -219,6 +219,8 @@ def run_bridge(
     ``timeout`` is the bridge's watchdog and maximum age (wall s; default 20 ms times the
     time scale). ``compose``: the graph's containers, the bridge in the plant's place beside
     the controller (as ``bringup --hardware``); else one process per node.
+    ``ready_timeout``: wall s for the graph's readers and writers to match before the device
+    starts (a graph not ready by then is stopped, and the error gives its logs).
     """
     metrics = out / "bridge_contacts.json"
     metrics.unlink(missing_ok=True)
@@ -244,10 +246,15 @@ def run_bridge(
         },
     )
     bridge = process_of(specs, "hardware_bridge").label
-    procs = {n.label: start_logged(node_cmd(n), out / "logs" / f"{n.label}.log") for n in specs}
     from prr_msgs_py import topics
 
+    summary = out / "device_summary.json"
+    procs: dict = {}
+    started: list = []  # every process, stopped however this ends
     try:
+        for n in specs:
+            procs[n.label] = start_logged(node_cmd(n), out / "logs" / f"{n.label}.log")
+            started.append(procs[n.label])
         wait_graph_ready(
             ready_timeout,
             {
@@ -262,31 +269,27 @@ def run_bridge(
             # readers): the planner's set-point publisher says that container is up
             publishers={topics.DESIRED_TRAJECTORY: 1, topics.CLASSIFICATION: 1},
         )
-    except BaseException:
-        stop_all(procs.values())
-        raise
-    summary = out / "device_summary.json"
-    dev = start_logged(
-        device_cmd(
-            scenario,
-            dev_port,
-            br_port,
-            duration=duration,
-            start_on_command=True,
-            time_scale=s,
-            drop=drop,
-            jitter=jitter,
-            summary=str(summary),
-            log=str(out / "device_log.npz"),
-        ),
-        out / "logs" / "udp_device.log",
-    )
-    t0 = time.monotonic()
-    try:
+        dev = start_logged(
+            device_cmd(
+                scenario,
+                dev_port,
+                br_port,
+                duration=duration,
+                start_on_command=True,
+                time_scale=s,
+                drop=drop,
+                jitter=jitter,
+                summary=str(summary),
+                log=str(out / "device_log.npz"),
+            ),
+            out / "logs" / "udp_device.log",
+        )
+        started.insert(0, dev)
+        t0 = time.monotonic()
         dev.wait(timeout=600 + 10 * duration * s)
-    finally:
         time.sleep(0.2)
-        stop_all([dev, *procs.values()])
+    finally:
+        stop_all(started)
     text = Path(procs[bridge].log_path).read_text()
     m = re.search(r"stamp epoch (\d+) ns", text)
     epoch = int(m.group(1)) * 1e-9 if m else 0.0

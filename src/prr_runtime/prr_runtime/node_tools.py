@@ -29,6 +29,7 @@ from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
 
 from prr_runtime.liveness import Liveliness
+from prr_runtime.parent import follow_parent
 from prr_runtime.sources import SourceGuard
 
 EXECUTOR_ENV = "PRR_EXECUTOR"
@@ -532,6 +533,7 @@ def take_signals() -> None:
     """
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, _on_stop_signal)
+    follow_parent()
     threading.Thread(target=_complete_spins, name="prr_stop", daemon=True).start()
 
 
