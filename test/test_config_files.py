@@ -49,7 +49,12 @@ def test_graph_lists_every_node_with_its_parameter_file():
     specs = load_graph("platform_collision", {"mujoco_plant": {"duration": 1.0}}, compose=False)
     assert {(s.package, s.executable) for s in specs} == set(NODES)
     plant = next(s for s in specs if s.executable == "mujoco_plant")
-    assert plant.params == {"scenario": "platform_collision", "duration": 1.0}
+    # the plant waits for the /clock readers of the five other nodes, each its own process
+    assert plant.params == {
+        "scenario": "platform_collision",
+        "duration": 1.0,
+        "min_clock_subscribers": 5,
+    }
     assert all(s.params_file is not None and s.params_file.is_file() for s in specs)
     args = plant.ros_args()
     assert args[:2] == ["--ros-args", "--params-file"] and "scenario:=platform_collision" in args
@@ -126,3 +131,19 @@ def test_hardware_graph_puts_the_bridge_in_the_plants_place():
     separate = load_graph("platform_collision", compose=False, hardware={})
     assert "hardware_bridge" in [s.label for s in separate]
     assert "mujoco_plant" not in [s.label for s in separate]
+
+
+def test_the_plant_waits_for_the_clock_readers_of_the_other_processes(tmp_path):
+    def readers(**kw) -> int:
+        specs = load_graph("free_motion", **kw)
+        box = process_of(specs, "mujoco_plant")
+        members = box.members if isinstance(box, ContainerSpec) else [box]
+        (plant,) = [m for m in members if m.executable == "mujoco_plant"]
+        return plant.params.get("min_clock_subscribers")
+
+    assert readers() == 3  # observer, classifier, planner; the loop's own get /clock locally
+    assert readers(record=tmp_path / "bag") == 4  # and the recorder beside them
+    assert readers(visualize=True) == 3  # the optional visualizer is not waited for
+    assert readers(compose=False, visualize=True) == 5
+    assert readers(overrides={"mujoco_plant": {"min_clock_subscribers": 1}}) == 1
+    assert readers(use_sim_time=False) is None  # wall time: no /clock

@@ -302,11 +302,6 @@ def _unknown_process(specs: list[NodeSpec | ContainerSpec], only: list[str] | No
     return None
 
 
-def _node_names(specs: list[NodeSpec | ContainerSpec]) -> set[str]:
-    """The executables (node names) ``specs`` start, the containers' members included."""
-    return {n for s in specs for n in (s.names if isinstance(s, ContainerSpec) else [s.label])}
-
-
 def dump_params(specs: list[NodeSpec], directory: str | Path) -> list[Path]:
     """Each node's parameters, the ones bring-up gives it on the command line, as a
     ``--params-file`` YAML ``DIR/<node>.yaml`` (its package's file still comes first; in a
@@ -390,23 +385,21 @@ def main(argv=None) -> int:
         print(f"[bringup] refused, nothing started: {refused}", file=sys.stderr, flush=True)
         return 2
     if a.dump_params:
-        specs = load_graph(
-            a.scenario, overrides, a.graph, compose=False, visualize=True, namespace=a.namespace
+        processes = load_graph(
+            a.scenario,
+            overrides,
+            a.graph,
+            compose=not a.separate,
+            visualize=True,
+            namespace=a.namespace,
         )
         if a.only:
-            processes = load_graph(
-                a.scenario,
-                overrides,
-                a.graph,
-                compose=not a.separate,
-                visualize=True,
-                namespace=a.namespace,
-            )
             refused = _unknown_process(processes, a.only)
             if refused is not None:
                 print(f"[bringup] refused: {refused}", file=sys.stderr, flush=True)
                 return 2
-            specs = [s for s in specs if s.executable in _node_names(select(processes, a.only))]
+            processes = select(processes, a.only)
+        specs = [n for s in processes for n in (s.members if isinstance(s, ContainerSpec) else [s])]
         for path in dump_params(specs, a.dump_params):
             print(path)
         return 0

@@ -221,6 +221,7 @@ def load_graph(
     ns = namespace_of(namespace)
     path = Path(path) if path else share_dir("prr_bringup") / "config" / "graph.yaml"
     raw = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
+    optional = {n["executable"] for n in raw["nodes"] if n.get("optional")}
     if not visualize:
         raw["nodes"] = [n for n in raw["nodes"] if not n.get("optional")]
     if hardware is not None:
@@ -267,7 +268,7 @@ def load_graph(
         raise ValueError(f"overrides for nodes not in the graph: {sorted(unknown)}")
     boxes = raw.get("containers") or []
     if not compose or not boxes:
-        return select(out, only)
+        return select(_clock_readers(out, overrides, use_sim_time, optional), only)
     plugins = {n["executable"]: n.get("plugin") for n in raw["nodes"]}
     for box in boxes:
         members = [s for s in out if s.executable in box["nodes"]]
@@ -288,7 +289,35 @@ def load_graph(
             namespace=ns,
         )
         out = rest[:first] + [spec] + rest[first:]
-    return select(out, only)
+    return select(_clock_readers(out, overrides, use_sim_time, optional), only)
+
+
+def _clock_readers(
+    out: list[NodeSpec | ContainerSpec], overrides: dict, use_sim_time: bool, optional: set[str]
+) -> list[NodeSpec | ContainerSpec]:
+    """``out`` with the plant's ``min_clock_subscribers`` set to the number of sim-time nodes
+    in other processes (those of its own container get ``/clock`` through the bus; the
+    ``optional`` ones are not waited for), unless ``overrides`` set it."""
+    if not use_sim_time or "min_clock_subscribers" in overrides.get("mujoco_plant", {}):
+        return out
+
+    def nodes(s: NodeSpec | ContainerSpec) -> list[NodeSpec]:
+        return s.members if isinstance(s, ContainerSpec) else [s]
+
+    plant = next((s for s in out if any(n.executable == "mujoco_plant" for n in nodes(s))), None)
+    if plant is None:
+        return out
+    readers = sum(
+        1
+        for s in out
+        if s is not plant
+        for n in nodes(s)
+        if n.params.get("use_sim_time") and n.executable not in optional
+    )
+    for n in nodes(plant):
+        if n.executable == "mujoco_plant":
+            n.params["min_clock_subscribers"] = readers
+    return out
 
 
 def select(

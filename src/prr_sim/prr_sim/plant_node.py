@@ -128,6 +128,23 @@ class PlantNode(Node):
             0,
             100,
         )
+        self.min_clock_subscribers = declare(
+            self,
+            "min_clock_subscribers",
+            0,
+            "/clock subscribers (the sim-time nodes of other processes) to wait for before the "
+            "first step: a node that matches the clock later refuses the samples as ahead of it",
+            0,
+            100,
+        )
+        self.clock_wait = declare(
+            self,
+            "clock_wait",
+            10.0,
+            "wall s to wait for min_clock_subscribers before stepping without them (warned)",
+            0.0,
+            3600.0,
+        )
         try:
             self.scenario = load_scenario(self.scenario_name)
         except (ScenarioError, FileNotFoundError) as exc:
@@ -379,13 +396,25 @@ class PlantNode(Node):
         self.get_logger().info(self.summary())
 
     def _wait_for_subscribers(self, t0: float) -> bool:
-        """Wait until ``min_subscribers`` joint-state subscribers are matched."""
+        """Wait until ``min_subscribers`` joint-state and ``min_clock_subscribers`` /clock
+        subscribers are matched."""
         ex = self.executor_
-        while ok(self.context) and self.pub_js.get_subscription_count() < self.min_subscribers:
+
+        def short() -> str:
+            js, ck = self.pub_js.get_subscription_count(), self.pub_clock.get_subscription_count()
+            said = (
+                [f"{js} of {self.min_subscribers} subscribers"] if js < self.min_subscribers else []
+            )
+            if ck < self.min_clock_subscribers:
+                said.append(f"{ck} of {self.min_clock_subscribers} /clock subscribers")
+                if time.monotonic() - t0 > self.clock_wait:
+                    self.get_logger().warning(f"stepping with {said.pop()}")
+                    self.min_clock_subscribers = ck
+            return ", ".join(said)
+
+        while ok(self.context) and short():
             if self.startup_timeout > 0 and time.monotonic() - t0 > self.startup_timeout:
-                self.get_logger().error(
-                    f"only {self.pub_js.get_subscription_count()} of {self.min_subscribers} subscribers: giving up"
-                )
+                self.get_logger().error(f"only {short()}: giving up")
                 return False
             ex.spin_once(timeout_sec=0.01)
         return True

@@ -172,6 +172,28 @@ def test_lockstep_clock_stamps_and_states(ros_node):
     assert "lockstep misses 0" in out
 
 
+CLOCK_RUN = {"scenario": "free_motion", "realism": False, "duration": 0.1}
+
+
+def test_the_first_step_waits_for_the_clock_readers_it_is_told_of(ros_node):
+    """The commander is the one /clock reader: the plant told of one steps without a word."""
+    cmd, code, out = run_plant(ros_node, lambda c: None, {**CLOCK_RUN, "min_clock_subscribers": 1})
+    assert code == 0 and "/clock subscribers" not in out, out
+    assert len({s[0] for s in cmd.states}) == 101
+
+
+def test_a_missing_clock_reader_delays_the_first_step_by_clock_wait_only(ros_node):
+    """Told of two /clock readers, with one there: the plant waits ``clock_wait``, then
+    steps without the second, warned."""
+    t0 = time.monotonic()
+    over = {**CLOCK_RUN, "min_clock_subscribers": 2, "clock_wait": 1.5}
+    cmd, code, out = run_plant(ros_node, lambda c: None, over)
+    assert code == 0, out
+    assert "stepping with 1 of 2 /clock subscribers" in out
+    assert time.monotonic() - t0 > 1.5
+    assert len({s[0] for s in cmd.states}) == 101
+
+
 def test_a_lost_command_is_asked_for_again(ros_node):
     """Sample 55's command never comes while the commander stays alive: the plant re-sends
     sample 55 after ``resend_interval``, with its clock (off the 10-sample clock period: a
