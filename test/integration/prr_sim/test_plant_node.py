@@ -1,5 +1,6 @@
 """The mujoco_plant node in its own process, commanded over topics (DDS on loopback)."""
 
+import re
 import time
 
 import numpy as np
@@ -183,13 +184,14 @@ def test_the_first_step_waits_for_the_clock_readers_it_is_told_of(ros_node):
 
 
 def test_a_missing_clock_reader_delays_the_first_step_by_clock_wait_only(ros_node):
-    """Told of two /clock readers, with one there: the plant waits ``clock_wait``, then
-    steps without the second, warned."""
+    """Told of more /clock readers than there are (a reader of an earlier test may still be
+    matched for a moment, so not just one more): the plant waits ``clock_wait``, then steps
+    without them, warned."""
     t0 = time.monotonic()
-    over = {**CLOCK_RUN, "min_clock_subscribers": 2, "clock_wait": 1.5}
+    over = {**CLOCK_RUN, "min_clock_subscribers": 50, "clock_wait": 1.5}
     cmd, code, out = run_plant(ros_node, lambda c: None, over)
     assert code == 0, out
-    assert "stepping with 1 of 2 /clock subscribers" in out
+    assert re.search(r"stepping with \d+ of 50 /clock subscribers", out), out
     assert time.monotonic() - t0 > 1.5
     assert len({s[0] for s in cmd.states}) == 101
 
