@@ -49,7 +49,7 @@ def test_graph_lists_every_node_with_its_parameter_file():
     specs = load_graph("platform_collision", {"mujoco_plant": {"duration": 1.0}}, compose=False)
     assert {(s.package, s.executable) for s in specs} == set(NODES)
     plant = next(s for s in specs if s.executable == "mujoco_plant")
-    # the plant waits for the /clock readers of the five other nodes, each its own process
+    # the plant waits for the /clock readers of the five other nodes
     assert plant.params == {
         "scenario": "platform_collision",
         "duration": 1.0,
@@ -137,13 +137,12 @@ def test_the_plant_waits_for_the_clock_readers_of_the_other_processes(tmp_path):
     def readers(**kw) -> int:
         specs = load_graph("free_motion", **kw)
         box = process_of(specs, "mujoco_plant")
-        members = box.members if isinstance(box, ContainerSpec) else [box]
-        (plant,) = [m for m in members if m.executable == "mujoco_plant"]
+        (plant,) = [m for m in box.members if m.executable == "mujoco_plant"]
         return plant.params.get("min_clock_subscribers")
 
-    assert readers() == 3  # observer, classifier, planner; the loop's own get /clock locally
-    assert readers(record=tmp_path / "bag") == 4  # and the recorder beside them
-    assert readers(visualize=True) == 3  # the optional visualizer is not waited for
+    assert readers() == 5  # observer, controller, classifier, planner, FTS evaluator
+    assert readers(record=tmp_path / "bag") == 6  # and the recorder
+    assert readers(visualize=True) == 5  # the optional visualizer is not waited for
     assert readers(compose=False, visualize=True) == 5
     assert readers(overrides={"mujoco_plant": {"min_clock_subscribers": 1}}) == 1
     assert readers(use_sim_time=False) is None  # wall time: no /clock

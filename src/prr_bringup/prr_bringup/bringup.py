@@ -275,7 +275,7 @@ def check_overrides(specs: list[NodeSpec | ContainerSpec]) -> str | None:
     double, an array for a scalar) is dropped by rcl without a word, so the node would run
     with the file's value; an integer for a double is fine (the node takes it as a float).
     """
-    nodes = [m for s in specs for m in (s.members if isinstance(s, ContainerSpec) else [s])]
+    nodes = [m for s in specs for m in s.members]
     for n in nodes:
         if n.params_file is None:
             continue
@@ -399,7 +399,7 @@ def main(argv=None) -> int:
                 print(f"[bringup] refused: {refused}", file=sys.stderr, flush=True)
                 return 2
             processes = select(processes, a.only)
-        specs = [n for s in processes for n in (s.members if isinstance(s, ContainerSpec) else [s])]
+        specs = [n for s in processes for n in s.members]
         for path in dump_params(specs, a.dump_params):
             print(path)
         return 0

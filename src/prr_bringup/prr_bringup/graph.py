@@ -99,6 +99,11 @@ class NodeSpec:
         """The process's name in logs and process tables."""
         return self.executable
 
+    @property
+    def members(self) -> list[NodeSpec]:
+        """The nodes of this process: this one (as :attr:`ContainerSpec.members`)."""
+        return [self]
+
     def ros_args(self) -> list[str]:
         """``--ros-args`` for this node (namespace, parameter file, then single overrides)."""
         args = ["--ros-args", *namespace_args(self.namespace)]
@@ -295,28 +300,19 @@ def load_graph(
 def _clock_readers(
     out: list[NodeSpec | ContainerSpec], overrides: dict, use_sim_time: bool, optional: set[str]
 ) -> list[NodeSpec | ContainerSpec]:
-    """``out`` with the plant's ``min_clock_subscribers`` set to the number of sim-time nodes
-    in other processes (those of its own container get ``/clock`` through the bus; the
-    ``optional`` ones are not waited for), unless ``overrides`` set it."""
+    """``out`` with the plant's ``min_clock_subscribers`` set to the number of the other
+    sim-time nodes (a container's own time sources are DDS readers of its ``/clock`` too, fed
+    through the bus; the ``optional`` nodes are not waited for), unless ``overrides`` set it."""
     if not use_sim_time or "min_clock_subscribers" in overrides.get("mujoco_plant", {}):
         return out
-
-    def nodes(s: NodeSpec | ContainerSpec) -> list[NodeSpec]:
-        return s.members if isinstance(s, ContainerSpec) else [s]
-
-    plant = next((s for s in out if any(n.executable == "mujoco_plant" for n in nodes(s))), None)
-    if plant is None:
+    try:
+        plant = process_of(out, "mujoco_plant")
+    except KeyError:
         return out
-    readers = sum(
-        1
-        for s in out
-        if s is not plant
-        for n in nodes(s)
-        if n.params.get("use_sim_time") and n.executable not in optional
-    )
-    for n in nodes(plant):
-        if n.executable == "mujoco_plant":
-            n.params["min_clock_subscribers"] = readers
+    nodes = [n for s in out for n in s.members]
+    readers = sum(1 for n in nodes if n.params.get("use_sim_time") and n.executable not in optional)
+    (node,) = [n for n in plant.members if n.executable == "mujoco_plant"]
+    node.params["min_clock_subscribers"] = readers
     return out
 
 

@@ -62,7 +62,7 @@ class LaunchNode:
 def launch_node(spec: NodeSpec | ContainerSpec) -> LaunchNode:
     """The :class:`LaunchNode` of one process of :func:`~prr_bringup.graph.load_graph`."""
     ns = namespace_of(spec.namespace)
-    members = spec.members if isinstance(spec, ContainerSpec) else [spec]
+    members = spec.members
     return LaunchNode(
         package=spec.package,
         executable=spec.executable,

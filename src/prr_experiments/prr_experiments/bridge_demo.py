@@ -250,11 +250,10 @@ def run_bridge(
 
     summary = out / "device_summary.json"
     procs: dict = {}
-    started: list = []  # every process, stopped however this ends
-    try:
+    dev = None
+    try:  # every process started is stopped, however this ends
         for n in specs:
             procs[n.label] = start_logged(node_cmd(n), out / "logs" / f"{n.label}.log")
-            started.append(procs[n.label])
         wait_graph_ready(
             ready_timeout,
             {
@@ -284,12 +283,11 @@ def run_bridge(
             ),
             out / "logs" / "udp_device.log",
         )
-        started.insert(0, dev)
         t0 = time.monotonic()
         dev.wait(timeout=600 + 10 * duration * s)
         time.sleep(0.2)
     finally:
-        stop_all(started)
+        stop_all([p for p in (dev, *procs.values()) if p is not None])
     text = Path(procs[bridge].log_path).read_text()
     m = re.search(r"stamp epoch (\d+) ns", text)
     epoch = int(m.group(1)) * 1e-9 if m else 0.0

@@ -14,6 +14,6 @@ mujoco_plant:
     publish_ground_truth: true
     clock_period: 10           # samples between /clock messages (10: 100 Hz)
     min_subscribers: 0         # joint-state subscribers to wait for before the first step
-    min_clock_subscribers: 0   # /clock subscribers to wait for (bringup: the sim-time nodes of other processes)
+    min_clock_subscribers: 0   # /clock subscribers to wait for (bringup: the graph's other sim-time nodes)
     clock_wait: 10.0           # wall s to wait for them before stepping without them (warned)
     expected_command_publisher: impedance_controller  # the only node commanding torques ("": any one)

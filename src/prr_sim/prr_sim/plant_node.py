@@ -132,7 +132,7 @@ class PlantNode(Node):
             self,
             "min_clock_subscribers",
             0,
-            "/clock subscribers (the sim-time nodes of other processes) to wait for before the "
+            "/clock subscribers (the graph's other sim-time nodes) to wait for before the "
             "first step: a node that matches the clock later refuses the samples as ahead of it",
             0,
             100,
@@ -399,22 +399,23 @@ class PlantNode(Node):
         """Wait until ``min_subscribers`` joint-state and ``min_clock_subscribers`` /clock
         subscribers are matched."""
         ex = self.executor_
-
-        def short() -> str:
+        clock_needed = self.min_clock_subscribers  # none once clock_wait is over
+        while ok(self.context):
             js, ck = self.pub_js.get_subscription_count(), self.pub_clock.get_subscription_count()
-            said = (
+            if ck < clock_needed and time.monotonic() - t0 > self.clock_wait:
+                self.get_logger().warning(
+                    f"stepping with {ck} of {clock_needed} /clock subscribers"
+                )
+                clock_needed = 0
+            short = (
                 [f"{js} of {self.min_subscribers} subscribers"] if js < self.min_subscribers else []
             )
-            if ck < self.min_clock_subscribers:
-                said.append(f"{ck} of {self.min_clock_subscribers} /clock subscribers")
-                if time.monotonic() - t0 > self.clock_wait:
-                    self.get_logger().warning(f"stepping with {said.pop()}")
-                    self.min_clock_subscribers = ck
-            return ", ".join(said)
-
-        while ok(self.context) and short():
+            if ck < clock_needed:
+                short.append(f"{ck} of {clock_needed} /clock subscribers")
+            if not short:
+                break
             if self.startup_timeout > 0 and time.monotonic() - t0 > self.startup_timeout:
-                self.get_logger().error(f"only {short()}: giving up")
+                self.get_logger().error(f"only {', '.join(short)}: giving up")
                 return False
             ex.spin_once(timeout_sec=0.01)
         return True
