@@ -4,9 +4,10 @@
         [--out results/classification]
 
 The data set of :mod:`prr_experiments.dataset` holds, for every contact run (the planner
-retracting), the classifier's raw inputs from the sample before detection to 20 samples
-after it. This runs the shipped networks (``ContactClassifier.classify``, the node's
-code) on the held-out configurations (``TEST_CONFIGS``) at each of those samples, one sample per run,
+retracting), the classifier's raw inputs from ``PRE`` samples before detection to 20
+samples after it. This runs the shipped networks (``ContactClassifier.classify``, the
+node's code, fed each run's samples in order as the node is) on the held-out
+configurations (``TEST_CONFIGS``) at each of those samples, one sample per run,
 and prints the collision row, the clamping row, the head-on platform hits' row and the
 chain rows. The planner reads the class of the sample ``classify_delay`` - 1 ms after
 detection (marked); its classification before detection is the ``-1`` row.
@@ -38,11 +39,17 @@ def main(argv=None) -> int:
     d = dict(np.load(a.data))
     clf = ContactClassifier.load(Kinematics(load_params()))
     test = np.isin(d["config"], TEST_CONFIGS)
+    X, got_at = d["X"], {}
+    for case in np.unique(d["case"][test]):
+        clf.reset()
+        for i in np.nonzero(d["case"] == case)[0]:  # in sample order
+            got_at[i] = clf.classify(0, X[i, 0:3], X[i, 6:9], X[i, 9:12], X[i, 3:6])
     out, lines = {}, []
     for s in np.unique(d["since_detection"]):
+        if s < -1:
+            continue
         idx = np.nonzero(test & (d["since_detection"] == s))[0]
-        X = d["X"]
-        got = [clf.classify(0, X[i, 0:3], X[i, 6:9], X[i, 9:12], X[i, 3:6]) for i in idx]
+        got = [got_at[i] for i in idx]
         p = np.array([c.clamping for c in got])
         ch = np.array([c.chain for c in got])
         y, chain, head_on = d["clamping"][idx], d["chain"][idx], d["head_on"][idx].astype(bool)

@@ -47,7 +47,7 @@ def test_a_trained_network_separates_separable_classes_and_is_reproducible():
     np.testing.assert_allclose(p.sum(axis=1), 1.0, rtol=1e-12)
 
 
-def _synthetic_task(rng, n_cfg=24, runs=12, window=range(-1, 9)):
+def _synthetic_task(rng, n_cfg=30, runs=12, window=range(-1, 9)):
     """A TaskData of two separable classes on every configuration, one row per sample."""
     from prr_experiments.train import TaskData
 
@@ -62,6 +62,7 @@ def _synthetic_task(rng, n_cfg=24, runs=12, window=range(-1, 9)):
     td.head_on = np.zeros(len(y), bool)
     td.near = np.abs(since - 4) <= 4
     td.X = {"paper": np.column_stack([2.0 * y - 1.0 + 0.3 * rng.normal(size=len(y)), cfg])}
+    td.valid = {"paper": np.ones(len(y), bool)}
     return td
 
 
@@ -72,6 +73,30 @@ def test_the_folds_split_the_training_configurations_and_leave_the_test_ones_out
     flat = [c for f in FOLDS for c in f]
     assert sorted(flat) == sorted(TRAIN_CONFIGS)  # each training configuration once
     assert not set(flat) & set(TEST_CONFIGS)
+    assert len(FOLDS) >= 4
+
+
+def test_the_first_configurations_stay_when_more_are_drawn():
+    """The fresh test configurations are added after the earlier ones, which stay."""
+    from prr_experiments.dataset import N_CONFIGS, TEST_CONFIGS, TRAIN_CONFIGS, configurations
+
+    np.testing.assert_array_equal(configurations(24), configurations(N_CONFIGS)[:24])
+    assert sorted(TRAIN_CONFIGS + TEST_CONFIGS) == list(range(N_CONFIGS))
+    assert min(TEST_CONFIGS) >= 24  # 18-23 were opened by the previous test
+
+
+def test_a_lagged_row_is_the_same_runs_row_lag_samples_earlier():
+    from prr_experiments.train import lagged_rows
+
+    case = np.array([7, 7, 7, 7, 9, 9, 9])
+    since = np.array([-2, -1, 0, 1, -1, 0, 1])
+    X = np.arange(7.0)[:, None] * np.ones((1, 12))
+    data = {"X": X, "case": case, "since_detection": since}
+    L, ok = lagged_rows(data, 2)
+    assert ok.tolist() == [False, False, True, True, False, False, True]
+    assert L[:, 0].tolist() == [0.0, 1.0, 0.0, 1.0, 4.0, 5.0, 4.0]  # no other run's rows
+    L0, ok0 = lagged_rows(data, 0)
+    assert ok0.all() and np.array_equal(L0, X)
 
 
 def test_cross_validation_never_reads_a_test_configuration():
@@ -83,7 +108,7 @@ def test_cross_validation_never_reads_a_test_configuration():
     cand |= {"collision_weight": 1.0, "extra": False}
     clean = cross_validate(td, cand)
     assert clean["cv_worst_row"] > 0.9
-    assert clean["cv_runs"] == 18 * 12  # one sample per run of the training configurations
+    assert clean["cv_runs"] == 24 * 12  # one sample per run of the training configurations
     test = np.isin(td.cfg, TEST_CONFIGS)
     td.X["paper"][test] = np.nan  # a read of the test set would spoil every score
     td.y = np.where(test, 1, td.y)

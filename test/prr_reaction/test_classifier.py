@@ -11,7 +11,14 @@ from helpers.ros import InProcessNode
 from prr_model.kinematics import Kinematics
 from prr_model.params import load_params
 from prr_msgs_py import convert, topics
-from prr_reaction.classifier import FEATURE_SETS, MLP, MODEL_DIR, ContactClassifier, raw_inputs
+from prr_reaction.classifier import (
+    FEATURE_SETS,
+    MLP,
+    MODEL_DIR,
+    ContactClassifier,
+    lag_of,
+    raw_inputs,
+)
 from prr_reaction.classifier_node import ClassifierNode
 from prr_reaction.features import FastFeatures
 from prr_reaction.planner import ReactionConfig
@@ -40,8 +47,7 @@ def test_shipped_networks_are_the_ones_chosen_by_cross_validation(report):
 
 
 def test_held_out_accuracy_at_the_planners_sample(report):
-    """The rows at the sample whose class the planner uses (issue 13's targets: 0.97; the
-    clamping row is below it, see docs/reaction.md)."""
+    """The rows at the sample whose class the planner uses (issue 13's targets: 0.97)."""
     clamp = report["tested"]["clamp"]["chosen"]
     chain = report["tested"]["chain"]["chosen"]
     delay = round(ReactionConfig().classify_delay / load_params().sample_time)
@@ -53,7 +59,7 @@ def test_held_out_accuracy_at_the_planners_sample(report):
     )
     assert min(chain["test_rows"]) >= 0.97
     assert clamp["test_rows"][0] >= 0.97
-    assert clamp["test_rows"][1] >= 0.95
+    assert clamp["test_rows"][1] >= 0.97
     assert clamp["test_head_on_collision_row"] >= 0.97
     assert clamp["test_head_on_runs"] >= 30
 
@@ -79,12 +85,15 @@ def test_numpy_forward_equals_torch():
 def test_node_publishes_the_class_of_the_sample_it_used(params):
     with InProcessNode(ClassifierNode) as n:
         F, Ff, xd = (15.0, 0.0, 0.0), (6.0, -4.0, 0.2), (0.1, 0.0, 0.0)
+        Ff_before = (1.0, 2.0, 0.0)
+        ref_clf = ContactClassifier.load(Kinematics(params))
         for k in (3, 4):
             t = k * 1_000_000
-            n.node.on_estimate(convert.estimate_to_msg(t, np.zeros(3), xd, F, Ff, np.zeros(3)))
+            f_fast = Ff_before if k == 3 else Ff
+            n.node.on_estimate(convert.estimate_to_msg(t, np.zeros(3), xd, F, f_fast, np.zeros(3)))
+            ref = ref_clf.classify(k, F, np.zeros(3), xd, f_fast)  # the node's history too
         out = [convert.classification_from_msg(m) for m in n.sent[topics.CLASSIFICATION]]
         assert [o[0] for o in out] == [3_000_000, 4_000_000]
-        ref = ContactClassifier.load(Kinematics(params)).classify(4, F, np.zeros(3), xd, Ff)
         assert out[1][1:4] == (ref.clamping, ref.p_clamping, ref.chain)
         # the distances d_i the classifier computed: the line of action y = 0 through the
         # platform centre, so |C_i,y|, |A_i,y| and |B_i,y| at the home pose
@@ -116,7 +125,8 @@ def fast_reference(F, x, xd, kin):
     )  # fmt: skip
 
 
-def reference_inputs(F, Ff, x, xd, feature_set, task, kin):
+def reference_inputs(F, Ff, x, xd, feature_set, task, kin, lagged=None):
+    """The network input in numpy; ``lagged``: (Ff, x, xd) of the lagged sample."""
     from prr_reaction.classifier import inputs
     from prr_reaction.features import features
 
@@ -125,6 +135,8 @@ def reference_inputs(F, Ff, x, xd, feature_set, task, kin):
     if task == "chain":
         return inputs(features(Ff, kin.inverse(x, check=False)), "paper", "chain")
     row = fast_reference(Ff, x, xd, kin)
+    if lag_of(feature_set):
+        return np.concatenate([row, fast_reference(*(lagged or (Ff, x, xd)), kin)])
     return row[:10] if feature_set == "fast" else row
 
 
@@ -140,27 +152,71 @@ def test_every_feature_sets_compiled_inputs_equal_the_numpy_reference(task):
             x = home + rng.normal(0, [0.03, 0.03, 0.1])
             F, Ff = rng.normal(0, [30, 30, 3]), rng.normal(0, [10, 10, 1])
             xd = rng.normal(0, [0.2, 0.2, 0.5])
-            got = raw_inputs(np.concatenate([F, Ff, x, xd]), feature_set, task, args)
-            ref = reference_inputs(F, Ff, x, xd, feature_set, task, kin)
+            x2 = home + rng.normal(0, [0.03, 0.03, 0.1])
+            Ff2, xd2 = rng.normal(0, [10, 10, 1]), rng.normal(0, [0.2, 0.2, 0.5])
+            raw, old = np.concatenate([F, Ff, x, xd]), np.concatenate([F, Ff2, x2, xd2])
+            got = raw_inputs(raw, feature_set, task, args, old)
+            ref = reference_inputs(F, Ff, x, xd, feature_set, task, kin, (Ff2, x2, xd2))
             np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-12, err_msg=feature_set)
+            if lag_of(feature_set):  # the lagged sample's inputs are its own
+                assert not np.allclose(got, raw_inputs(raw, feature_set, task, args))
+
+
+def _random_net(task: str, feature_set: str, kin, rng) -> MLP:
+    """An untrained network of the right input size for a feature set."""
+    args = FastFeatures(kin)._args
+    d = len(raw_inputs(np.r_[1.0, 2.0, 0.1, 1.0, 2.0, 0.1, np.zeros(6)], feature_set, task, args))
+    n_out = 2 if task == "clamp" else 3
+    return MLP(
+        weights=[rng.normal(size=(d, 8)), rng.normal(size=(8, n_out))],
+        biases=[rng.normal(size=8), rng.normal(size=n_out)],
+        mean=rng.normal(size=d),
+        std=rng.uniform(0.5, 2.0, size=d),
+        feature_set=feature_set,
+        task=task,
+    )
+
+
+def _check_classify_sequence(clf: ContactClassifier, kin, rng, n=300) -> float:
+    """Classify n random samples in sequence; the worst difference to numpy features (with
+    the raw input ``lag`` samples earlier, the first while there are fewer) + MLP."""
+    home = np.array(load_scenario("free_motion").start_pose)
+    worst, seen = 0.0, []
+    for i in range(n):
+        x = home + rng.normal(0, [0.03, 0.03, 0.1])
+        F, Ff = rng.normal(0, [30, 30, 3]), rng.normal(0, [10, 10, 1])
+        xd = rng.normal(0, [0.2, 0.2, 0.5])
+        seen.append((Ff, x, xd))
+        refs = []
+        for task, net in (("clamp", clf.clamp), ("chain", clf.chain)):
+            old = seen[max(i - lag_of(net.feature_set), 0)]
+            refs.append(
+                net.probabilities(reference_inputs(F, Ff, x, xd, net.feature_set, task, kin, old))
+            )
+        c = clf.classify(i, F, x, xd, Ff)
+        worst = max(worst, abs(c.p_clamping - refs[0][1]), *np.abs(np.array(c.p_chain) - refs[1]))
+        assert c.chain == int(np.argmax(refs[1]))
+    return worst
 
 
 def test_compiled_classify_equals_the_numpy_reference():
     """classify (compiled features, IK and networks) = numpy features + MLP.probabilities."""
     kin = Kinematics(load_params())
     clf = ContactClassifier.load(kin)
-    rng = np.random.default_rng(3)
-    home = np.array(load_scenario("free_motion").start_pose)
-    worst = 0.0
-    for _ in range(300):
-        x = home + rng.normal(0, [0.03, 0.03, 0.1])
-        F, Ff = rng.normal(0, [30, 30, 3]), rng.normal(0, [10, 10, 1])
-        xd = rng.normal(0, [0.2, 0.2, 0.5])
-        xc = reference_inputs(F, Ff, x, xd, clf.clamp.feature_set, "clamp", kin)
-        xh = reference_inputs(F, Ff, x, xd, clf.chain.feature_set, "chain", kin)
-        p_ref = clf.clamp.probabilities(xc)[1]
-        chain_ref = clf.chain.probabilities(xh)
-        c = clf.classify(0, F, x, xd, Ff)
-        worst = max(worst, abs(c.p_clamping - p_ref), *np.abs(np.array(c.p_chain) - chain_ref))
-        assert c.chain == int(np.argmax(chain_ref))
+    clf.warm_up()  # as the node does: the warm-up sample is not kept
+    worst = _check_classify_sequence(clf, kin, np.random.default_rng(3))
     assert worst < 1e-12, worst
+
+
+@pytest.mark.parametrize("feature_set", list(FEATURE_SETS["clamp"]))
+def test_every_clamp_feature_set_classifies_a_sequence_as_the_numpy_reference(feature_set):
+    """Each candidate FNN 1 set (a lagged one with the sample lag calls earlier), with an
+    untrained network of its input size; reset forgets the earlier samples."""
+    kin = Kinematics(load_params())
+    rng = np.random.default_rng(11)
+    clf = ContactClassifier(
+        _random_net("clamp", feature_set, kin, rng), _random_net("chain", "fast", kin, rng), kin
+    )
+    assert _check_classify_sequence(clf, kin, np.random.default_rng(4), n=40) < 1e-12
+    clf.reset()
+    assert _check_classify_sequence(clf, kin, np.random.default_rng(5), n=10) < 1e-12

@@ -10,8 +10,8 @@ link 1 and link 2 while the task closes that elbow. Contact points, directions, 
 
 Each case runs with the planner reacting (retraction, the reaction every strategy starts
 with before the class is known) and its detection; the raw inputs of the classifier
-(:data:`prr_reaction.classifier.RAW_NAMES`) are kept for the sample before detection
-and the ``WINDOW`` samples after it, with ``since`` = sample - detection sample, and
+(:data:`prr_reaction.classifier.RAW_NAMES`) are kept for the ``PRE`` samples before
+detection and the ``WINDOW`` samples after it, with ``since`` = sample - detection sample, and
 the labels (paper III-C, at the samples the planner reads).
 
     python -m prr_experiments.dataset --out results/classifier/dataset.npz
@@ -20,6 +20,7 @@ the labels (paper III-C, at the samples the planner reads).
 from __future__ import annotations
 
 import argparse
+import collections
 import dataclasses
 import math
 import multiprocessing as mp
@@ -38,10 +39,11 @@ from prr_sim.plant import Realism
 from prr_sim.scenario import Scenario
 
 BODIES = ("platform", *[f"chain{i + 1}_link{j}" for i in range(3) for j in (1, 2)])
-N_CONFIGS = 24
-TRAIN_CONFIGS = tuple(range(18))  # training and model selection (cross-validation)
-TEST_CONFIGS = tuple(range(18, 24))  # never used before the final test of the chosen model
+N_CONFIGS = 30  # configurations(n) draws in sequence: the first poses stay as n grows
+TRAIN_CONFIGS = tuple(range(24))  # training and model selection (cross-validation)
+TEST_CONFIGS = tuple(range(24, 30))  # never used before the final test of the chosen model
 WINDOW = 20  # samples kept after detection
+PRE = 6  # samples kept before detection (the lagged feature sets look back to them)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -272,22 +274,23 @@ def make_cases(
 
 
 def run_case(case: Case) -> dict:
-    """Run one case with the planner retracting; the raw rows from the sample before
+    """Run one case with the planner retracting; the raw rows from ``PRE`` samples before
     detection to ``WINDOW`` samples after it (none if the contact is not detected)."""
     sc = dataclasses.replace(case.scenario, reaction={"strategy": "retraction"})
     loop = InProcessLoop(sc)
-    rows, k_det, prev = [], None, None
+    rows, k_det, before = [], None, collections.deque(maxlen=PRE)
     for k in range(round(sc.duration / loop.plant.dt)):
         _, obs, _ = loop.step()
         cur = np.concatenate([obs.F_ext, obs.F_fast, obs.x, obs.xd])
         if k_det is None and loop.planner.events and loop.planner.events[0].kind == "detection":
             k_det = k
-            rows.append(np.concatenate([prev, [-1]]))
+            n = len(before)
+            rows += [np.concatenate([r, [i - n]]) for i, r in enumerate(before)]
         if k_det is not None:
             if k - k_det > WINDOW:
                 break
             rows.append(np.concatenate([cur, [k - k_det]]))
-        prev = cur
+        before.append(cur)
     X = np.array(rows).reshape(-1, len(RAW_NAMES) + 1)
     return {
         "X": X[:, :-1],

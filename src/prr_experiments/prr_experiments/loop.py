@@ -73,6 +73,8 @@ class InProcessLoop:
             kinematics=self.observer.kin,
         )
         self.classifier = classifier
+        if classifier is not None:
+            classifier.reset()  # a new run: no raw inputs of another run's samples
         self.classification: Classification | None = None  # of the previous sample
         self.k = 0
         self.setpoint: Setpoint = self.planner.initial(0)

@@ -12,15 +12,17 @@ Model selection sees the training configurations only
 (:data:`prr_experiments.dataset.TRAIN_CONFIGS`). For each task (FNN 1: collision or
 clamping; FNN 2: which chain), every candidate (a feature set of
 :data:`prr_reaction.classifier.FEATURE_SETS` and a point of :data:`GRID`: depth, width,
-L2; for FNN 1 on the detection residual (:data:`BALANCE_SEARCHED`) also the loss weight
-of the collision class and whether the extra link-2 collisions are trained on) is
+L2; for FNN 1 (:data:`BALANCE_SEARCHED`: every set) also the loss weight of the
+collision class and whether the extra link-2 collisions are trained on) is
 cross-validated over :data:`FOLDS` (groups of configurations): trained on
 the other folds, it predicts the held-back fold. Its score is the worst row of the
 confusion matrix of the pooled out-of-fold predictions at the planner's sample (the extra
 cases are never scored); ties go to the higher mean row, then to the first candidate. The
 best candidate of each task is retrained on all training configurations, shipped, and
 tested once on :data:`prr_experiments.dataset.TEST_CONFIGS`, which no choice has seen.
-Training runs on one torch thread.
+Training runs on one torch thread per process (``--workers`` cross-validate at once).
+A lagged feature set (:data:`prr_reaction.classifier.LAGS`) takes its second raw row from
+the same run (the data set keeps ``PRE`` samples before detection for it).
 The paper's feature sets, at their best cross-validated point, are tested the same way
 for the comparison figure. Training sets are balanced by subsampling; seeds are fixed.
 Writes models/{clamp,chain}_fnn.npz, models/grid_results.csv (every candidate's
@@ -33,6 +35,7 @@ import argparse
 import csv
 import itertools
 import json
+import multiprocessing as mp
 import time
 from pathlib import Path
 
@@ -43,18 +46,19 @@ from tqdm import tqdm
 from prr_experiments.dataset import TEST_CONFIGS, TRAIN_CONFIGS
 from prr_model.kinematics import Kinematics
 from prr_model.params import load_params
-from prr_reaction.classifier import FEATURE_SETS, MLP, MODEL_DIR, inputs_from_raw
+from prr_reaction.classifier import FEATURE_SETS, MLP, MODEL_DIR, inputs_from_raw, lag_of
 from prr_reaction.planner import ReactionConfig
 
 GRID = {
     "depth": (2, 3),
     "width": (30,),
     "l2": (1e-4, 1e-3),
-    "collision_weight": (1.0, 2.0),  # FNN 1 only: loss weight of the collision class
+    "collision_weight": (0.5, 1.0, 2.0),  # FNN 1 only: loss weight of the collision class
     "extra": (False, True),  # FNN 1 only: train on the extra link-2 collisions too
 }
-BALANCE_SEARCHED = ("fast", "fast_motion")  # FNN 1 sets searched on collision_weight, extra
-FOLDS = tuple(tuple(TRAIN_CONFIGS[i::3]) for i in range(3))
+BALANCE_SEARCHED = tuple(FEATURE_SETS["clamp"])  # FNN 1: collision_weight and extra searched
+N_FOLDS = 4
+FOLDS = tuple(tuple(TRAIN_CONFIGS[i::N_FOLDS]) for i in range(N_FOLDS))
 MAX_PER_CLASS = 12000
 EPOCHS = 30
 SEED = 0
@@ -123,6 +127,20 @@ def balanced_accuracy(C: np.ndarray) -> float:
     return float(np.mean(np.diag(C)))
 
 
+def lagged_rows(data: dict, lag: int) -> tuple[np.ndarray, np.ndarray]:
+    """The raw row ``lag`` samples earlier in the same run for every row (n, 12), and
+    whether the data set holds it (where not, the row itself)."""
+    X, case, since = data["X"], data["case"], data["since_detection"]
+    if lag == 0:
+        return X, np.ones(len(X), bool)
+    where = {(c, s): i for i, (c, s) in enumerate(zip(case.tolist(), since.tolist(), strict=True))}
+    src = np.array(
+        [where.get((c, s - lag), -1) for c, s in zip(case.tolist(), since.tolist(), strict=True)]
+    )
+    ok = src >= 0
+    return X[np.where(ok, src, np.arange(len(X)))], ok
+
+
 def _task_data(data, task):
     if task == "clamp":
         return np.ones(len(data["X"]), bool), data["clamping"].astype(int), 2
@@ -161,19 +179,26 @@ class TaskData:
         self.extra = data["extra"].astype(bool)
         self.head_on = data["head_on"].astype(bool)
         self.near = np.abs(self.since - PLANNER_SINCE) <= SPAN
-        self.X = {fs: inputs_from_raw(data["X"], fs, task, kin) for fs in FEATURE_SETS[task]}
+        self.X, self.valid = {}, {}
+        for fs in FEATURE_SETS[task]:
+            lagged, ok = lagged_rows(data, lag_of(fs))
+            self.X[fs] = inputs_from_raw(data["X"], fs, task, kin, lagged)
+            self.valid[fs] = ok & np.all(np.isfinite(self.X[fs]), axis=1)
 
-    def idx(self, configs, sel, extra=False) -> np.ndarray:
-        """Rows of the task in ``configs`` where ``sel``, with the extra cases if ``extra``."""
+    def idx(self, configs, sel, extra=False, features: str | None = None) -> np.ndarray:
+        """Rows of the task in ``configs`` where ``sel``, with the extra cases if ``extra``,
+        and (given ``features``) where that set's inputs are there."""
         keep = self.mask & np.isin(self.cfg, configs) & sel
         if not extra:
             keep &= ~self.extra
+        if features is not None:
+            keep &= self.valid[features]
         return np.nonzero(keep)[0]
 
     def fit(self, cand: dict, configs, rng: np.random.Generator) -> tuple[MLP, int]:
         """Train a candidate on ``configs`` (balanced samples near the planner's); the
         network and its number of training samples."""
-        tr = balanced(self.idx(configs, self.near, cand["extra"]), self.y, rng)
+        tr = balanced(self.idx(configs, self.near, cand["extra"], cand["features"]), self.y, rng)
         weights = None
         if self.task == "clamp":
             weights = [cand["collision_weight"], 1.0]
@@ -235,8 +260,11 @@ def test_once(td: TaskData, cand: dict, cv: dict) -> tuple[MLP, dict]:
         "test_confusion": C.round(4).tolist(),
         "test_runs": len(te),
         "test_rows_by_since": {
-            int(s): rows_at(net, X, td.y, td.n_cls, td.idx(TEST_CONFIGS, td.since == s))
+            int(s): rows_at(
+                net, X, td.y, td.n_cls, td.idx(TEST_CONFIGS, td.since == s, False, cand["features"])
+            )
             for s in np.unique(td.since)
+            if s >= -1
         },
         "train_samples": n_train,
         "final_train_seconds": round(train_s, 1),
@@ -288,6 +316,16 @@ def choose(task: str, results: list[dict]) -> dict:
     return max(mine, key=lambda r: (r["cv_worst_row"], r["cv_mean_row"]))
 
 
+_TDS: dict = {}
+
+
+def _cv_job(job: tuple[str, dict]) -> dict:
+    """One candidate's cross-validation in a worker (deterministic: fixed seeds)."""
+    torch.set_num_threads(1)
+    task, cand = job
+    return {"task": task, **cand, **cross_validate(_TDS[task], cand)}
+
+
 def main(argv=None) -> None:
     """Command line: cross-validate, choose, train, test once and write the shipped models."""
     ap = argparse.ArgumentParser(
@@ -296,6 +334,7 @@ def main(argv=None) -> None:
     ap.add_argument("--data", type=Path, default=Path("results/classifier/dataset.npz"))
     ap.add_argument("--models", type=Path, default=MODEL_DIR)
     ap.add_argument("--figures", type=Path, default=Path("docs"))
+    ap.add_argument("--workers", type=int, default=2, help="cross-validation processes")
     a = ap.parse_args(argv)
     torch.set_num_threads(1)  # small networks: one thread is faster on shared cores
     data = dict(np.load(a.data))
@@ -303,9 +342,12 @@ def main(argv=None) -> None:
     t0 = time.monotonic()
     tds = {task: TaskData(data, task, kin) for task in ("clamp", "chain")}
     jobs = [(task, c) for task in ("clamp", "chain") for c in candidates(task)]
-    results = []
-    for task, cand in tqdm(jobs, desc="cross-validation", disable=None):
-        results.append({"task": task, **cand, **cross_validate(tds[task], cand)})
+    global _TDS
+    _TDS = tds  # the workers (forked) read the inputs from here
+    with mp.get_context("fork").Pool(a.workers) as pool:
+        results = list(
+            tqdm(pool.imap(_cv_job, jobs), total=len(jobs), desc="cross-validation", disable=None)
+        )
     cv_s = time.monotonic() - t0
     report: dict = {
         "dataset": {

@@ -8,10 +8,16 @@ softmax output), cheaper per sample than torch.
 A sample's raw input is F^_ext, F^_fast (the detection residual), the pose x and the
 twist xd (:data:`RAW_NAMES`); each network's ``feature_set`` says which inputs it takes
 (:data:`FEATURE_SETS`); :mod:`prr_experiments.train` chooses them on validation data.
+A lagged set (:data:`LAGS`) also takes the raw input of the sample ``lag`` estimates
+earlier: :class:`ContactClassifier` keeps the last raw inputs it classified, in the order
+they came (one per sample in lockstep). At the planner's sample, ``classify_delay`` - 1
+samples after detection, a lag of that many samples sees the detection sample, where a
+clamping's detection residual is loudest.
 """
 
 from __future__ import annotations
 
+import collections
 import dataclasses
 import math
 from pathlib import Path
@@ -43,6 +49,8 @@ FEATURE_SETS = {
         "ours": "LoA distances of F^_ext, sorted by chain (features.ours)",
         "fast": "LoA distances, signed line cosines, lever, |f|, |m| of F^_fast",
         "fast_motion": "fast, and the cosine of the platform velocity with f and the speed",
+        "fast_lag2": "fast_motion of this sample and of the sample 2 estimates earlier",
+        "fast_lag4": "fast_motion of this sample and of the sample 4 estimates earlier",
     },
     # FNN 2 (which chain)
     "chain": {
@@ -50,6 +58,13 @@ FEATURE_SETS = {
         "fast": "F^_fast and its d",
     },
 }
+LAGS = {"fast_lag2": 2, "fast_lag4": 4}
+"""Samples between a lagged feature set's two raw inputs (the other sets: 0)."""
+
+
+def lag_of(feature_set: str) -> int:
+    """How many estimates back a feature set's second raw input lies (0: none)."""
+    return LAGS.get(feature_set, 0)
 
 
 @dataclasses.dataclass
@@ -114,18 +129,27 @@ class MLP:
         return e / np.sum(e, axis=-1, keepdims=True)
 
 
-def raw_inputs(raw, feature_set: str, task: str, kin_args: tuple) -> np.ndarray:
-    """The network input of one raw row (12,) (:data:`RAW_NAMES`); kin_args are
+def raw_inputs(raw, feature_set: str, task: str, kin_args: tuple, lagged=None) -> np.ndarray:
+    """The network input of one raw row (12,) (:data:`RAW_NAMES`) and, for a lagged set,
+    the raw row :func:`lag_of` samples earlier (default: the same row); kin_args are
     :class:`FastFeatures` arguments (``FastFeatures(kin)._args``)."""
+    raw = np.asarray(raw, dtype=float)
+    old = raw if lagged is None else np.asarray(lagged, dtype=float)
     return _raw_inputs(
-        np.asarray(raw, dtype=float), _set_code(feature_set, task), task == "clamp", *kin_args
+        np.concatenate([raw, old]), _set_code(feature_set, task), task == "clamp", *kin_args
     )
 
 
-def inputs_from_raw(R: np.ndarray, feature_set: str, task: str, kin: Kinematics) -> np.ndarray:
-    """Network inputs (n, d) from raw rows (n, 12)."""
+def inputs_from_raw(
+    R: np.ndarray, feature_set: str, task: str, kin: Kinematics, lagged: np.ndarray | None = None
+) -> np.ndarray:
+    """Network inputs (n, d) from raw rows (n, 12) and their lagged rows (n, 12)."""
     args = FastFeatures(kin)._args
-    return np.array([raw_inputs(r, feature_set, task, args) for r in np.asarray(R, dtype=float)])
+    R = np.asarray(R, dtype=float)
+    L = R if lagged is None else np.asarray(lagged, dtype=float)
+    return np.array(
+        [raw_inputs(r, feature_set, task, args, old) for r, old in zip(R, L, strict=True)]
+    )
 
 
 def _set_code(feature_set: str, task: str) -> int:
@@ -136,6 +160,7 @@ def _set_code(feature_set: str, task: str) -> int:
 
 @numba.njit(cache=True)
 def _raw_inputs(raw, code, clamp, A, psi, beta, l1, l2, r, sign):
+    """Network input from a raw row and its lagged row, concatenated (24,)."""
     F, Ff, x, xd = raw[0:3].copy(), raw[3:6].copy(), raw[6:9].copy(), raw[9:12].copy()
     if clamp:
         if code == 0:
@@ -143,7 +168,12 @@ def _raw_inputs(raw, code, clamp, A, psi, beta, l1, l2, r, sign):
         if code == 1:
             return ours_row(_feature_row(F, x, A, psi, beta, l1, l2, r, sign))
         row = _fast_row(Ff, x, xd, A, psi, beta, l1, l2, r, sign)
-        return row[:10].copy() if code == 2 else row
+        if code <= 3:
+            return row[:10].copy() if code == 2 else row
+        old = _fast_row(
+            raw[15:18].copy(), raw[18:21].copy(), raw[21:24].copy(), A, psi, beta, l1, l2, r, sign
+        )
+        return np.concatenate((row, old))
     src = F if code == 0 else Ff
     return _feature_row(src, x, A, psi, beta, l1, l2, r, sign)[:6].copy()
 
@@ -169,6 +199,8 @@ class ContactClassifier:
         self.clamp, self.chain, self.kin = clamp, chain, kinematics
         self._fast: FastFeatures | None = None
         self._nets: tuple = ()
+        self._lags = (lag_of(clamp.feature_set), lag_of(chain.feature_set))
+        self._history: collections.deque = collections.deque(maxlen=max(self._lags) + 1)
 
     @classmethod
     def load(cls, kinematics: Kinematics, directory: str | Path = MODEL_DIR) -> ContactClassifier:
@@ -179,10 +211,18 @@ class ContactClassifier:
     def warm_up(self) -> None:
         """Load the compiled features and networks once, at the workspace centre."""
         self.classify(0, np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3))
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the raw inputs kept for the lagged feature sets (a new run)."""
+        self._history.clear()
 
     def classify(self, k: int, F, x, xd=None, F_fast=None) -> Classification:
         """Classify sample k from the estimate F^_ext (3,), the estimated pose x (3,) and
-        twist xd (3,) and the detection residual F^_fast (3,) (zeros when not given)."""
+        twist xd (3,) and the detection residual F^_fast (3,) (zeros when not given).
+
+        The raw input is kept: a lagged feature set takes the one ``lag`` calls earlier
+        (the oldest kept while there are fewer)."""
         if self._fast is None:
             self._fast = FastResidualFeatures(self.kin)
             self._nets = (
@@ -200,8 +240,19 @@ class ContactClassifier:
                 z if xd is None else np.asarray(xd, dtype=float),
             ]
         )
+        self._history.append(raw)
+        h = self._history
+        lagged = [h[max(len(h) - 1 - lag, 0)] for lag in self._lags]
         c1, c2, n1, n2 = self._nets
-        p_clamp, p_chain = _classify_raw(raw, c1, c2, self._fast._args, *n1, *n2)
+        p_clamp, p_chain = _classify_raw(
+            np.concatenate([raw, lagged[0]]),
+            np.concatenate([raw, lagged[1]]),
+            c1,
+            c2,
+            self._fast._args,
+            *n1,
+            *n2,
+        )
         if not math.isfinite(p_clamp) or not np.all(np.isfinite(p_chain)):
             raise ValueError("classifier input is not finite (or the pose is unreachable)")
         chain = int(np.argmax(p_chain))
@@ -222,10 +273,11 @@ def _mlp_probabilities(x, mean, std, Ws, bs):
     return e / np.sum(e)
 
 
-def _classify_raw(raw, c1, c2, kin_args, m1, s1, W1, b1, m2, s2, W2, b2):
-    """P(clamping) and P(chain) (3,) from a raw row (12,) and the two feature-set codes."""
-    xc = _raw_inputs(raw, c1, True, *kin_args)
-    xh = _raw_inputs(raw, c2, False, *kin_args)
+def _classify_raw(raw1, raw2, c1, c2, kin_args, m1, s1, W1, b1, m2, s2, W2, b2):
+    """P(clamping) and P(chain) (3,) from each network's raw and lagged rows (24,) and the
+    two feature-set codes."""
+    xc = _raw_inputs(raw1, c1, True, *kin_args)
+    xh = _raw_inputs(raw2, c2, False, *kin_args)
     if not (np.all(np.isfinite(xc)) and np.all(np.isfinite(xh))):
         return math.nan, np.full(3, math.nan)
     return _mlp_probabilities(xc, m1, s1, W1, b1)[1], _mlp_probabilities(xh, m2, s2, W2, b2)
