@@ -75,17 +75,20 @@ def test_a_second_process_reads_the_typed_topics_of_a_lockstep_graph(tmp_path):
     ks = sorted(s // dt_ns for s in cls if s < n * dt_ns)
     assert ks == list(range(n)), logs
     clamped = 0
-    for k in ks[::25] + ks[-300:]:
+    # every sample in order: a lagged feature set reads an earlier sample's inputs
+    from_graph = ContactClassifier.load(Kinematics(params), MODEL_DIR)
+    from_loop = ContactClassifier.load(Kinematics(params), MODEL_DIR)
+    for k in ks:
         x = convert.pose_from_msg(poses[k * dt_ns])[1]
         F = convert.wrench_from_msg(wrenches[k * dt_ns])[1]
         xd = convert.twist_from_msg(twists[k * dt_ns])[1]
         F_fast = convert.wrench_from_msg(fast[k * dt_ns])[1]
-        ref = classifier.classify(k, F, x, xd, F_fast)
+        ref = from_graph.classify(k, F, x, xd, F_fast)
         stamp, clamping, p, chain, p_chain = convert.classification_from_msg(cls[k * dt_ns])
         assert (stamp, clamping, chain) == (k * dt_ns, ref.clamping, ref.chain)
         assert p == ref.p_clamping and p_chain == ref.p_chain  # bit for bit
         o = obs_log[k]
-        loop_ref = classifier.classify(k, o.F_ext, o.x, o.xd, o.F_fast)
+        loop_ref = from_loop.classify(k, o.F_ext, o.x, o.xd, o.F_fast)
         assert (clamping, chain) == (loop_ref.clamping, loop_ref.chain)
         assert abs(p - loop_ref.p_clamping) < 1e-9
         clamped += clamping
