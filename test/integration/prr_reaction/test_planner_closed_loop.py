@@ -145,6 +145,26 @@ def test_clamping_structure_opening_opens_the_right_chain(params, classifier, ch
         assert released and np.all(f[end:] == 0)
 
 
+def test_a_classifier_shared_by_runs_starts_each_run_afresh(params, classifier):
+    """The shipped FNN 1 reads an earlier sample's inputs; a new loop forgets the last
+    run's, so a run classifies as with a fresh classifier."""
+    from prr_reaction.classifier import lag_of
+
+    assert lag_of(classifier.clamp.feature_set) > 0  # otherwise there is nothing to forget
+
+    def first_classes(clf):
+        loop = InProcessLoop(collision("retraction"), classifier=clf)
+        out = []
+        for _ in range(8):
+            loop.step()
+            out.append(loop.classification.p_clamping)
+        return out
+
+    run(collision("retraction"), 0.6, classifier)  # ends in the contact's reaction
+    fresh = ContactClassifier.load(Kinematics(params))
+    assert first_classes(classifier) == first_classes(fresh)
+
+
 def test_missing_classification_degrades_to_retraction():
     kin = Kinematics(load_params())
     case = clamp_case(kin, np.zeros(3), 0, np.random.default_rng(10), 0, 0)
