@@ -177,23 +177,31 @@ def _random_net(task: str, feature_set: str, kin, rng) -> MLP:
     )
 
 
-def _check_classify_sequence(clf: ContactClassifier, kin, rng, n=300) -> float:
-    """Classify n random samples in sequence; the worst difference to numpy features (with
-    the raw input ``lag`` samples earlier, the first while there are fewer) + MLP."""
+def _check_classify_sequence(clf: ContactClassifier, kin, rng, n=300, ks=None, skip=()) -> float:
+    """Classify random samples numbered ``ks`` (default 0..n-1, in units of ``clf.step``)
+    in sequence; the worst difference to numpy features (with the raw input of the newest
+    classified sample at least ``lag`` samples earlier, the oldest while there is none) +
+    MLP. Samples in ``skip`` get a NaN estimate, which must be refused and not kept."""
     home = np.array(load_scenario("free_motion").start_pose)
-    worst, seen = 0.0, []
-    for i in range(n):
+    worst, seen = 0.0, []  # seen: (k, (Ff, x, xd)) of the classified samples
+    for k in range(n) if ks is None else ks:
         x = home + rng.normal(0, [0.03, 0.03, 0.1])
         F, Ff = rng.normal(0, [30, 30, 3]), rng.normal(0, [10, 10, 1])
         xd = rng.normal(0, [0.2, 0.2, 0.5])
-        seen.append((Ff, x, xd))
+        if k in skip:
+            with pytest.raises(ValueError, match="not finite"):
+                clf.classify(k, F, x, xd, Ff * np.nan)
+            continue
         refs = []
         for task, net in (("clamp", clf.clamp), ("chain", clf.chain)):
-            old = seen[max(i - lag_of(net.feature_set), 0)]
+            before = k - lag_of(net.feature_set) * clf.step
+            older = [s for kk, s in seen if kk <= before]
+            old = (Ff, x, xd) if not seen else older[-1] if older else seen[0][1]
             refs.append(
                 net.probabilities(reference_inputs(F, Ff, x, xd, net.feature_set, task, kin, old))
             )
-        c = clf.classify(i, F, x, xd, Ff)
+        seen.append((k, (Ff, x, xd)))
+        c = clf.classify(k, F, x, xd, Ff)
         worst = max(worst, abs(c.p_clamping - refs[0][1]), *np.abs(np.array(c.p_chain) - refs[1]))
         assert c.chain == int(np.argmax(refs[1]))
     return worst
@@ -220,3 +228,68 @@ def test_every_clamp_feature_set_classifies_a_sequence_as_the_numpy_reference(fe
     assert _check_classify_sequence(clf, kin, np.random.default_rng(4), n=40) < 1e-12
     clf.reset()
     assert _check_classify_sequence(clf, kin, np.random.default_rng(5), n=10) < 1e-12
+
+
+def _lagged_classifier(step: int = 1) -> tuple[ContactClassifier, Kinematics]:
+    kin = Kinematics(load_params())
+    rng = np.random.default_rng(12)
+    nets = _random_net("clamp", "fast_lag4", kin, rng), _random_net("chain", "fast", kin, rng)
+    return ContactClassifier(*nets, kin, step=step), kin
+
+
+def test_a_missed_sample_shifts_no_lag():
+    """Real time may skip samples: the lagged input is the newest sample at least 4 before,
+    by stamp, not the one 4 calls before."""
+    ks = [0, 1, 2, 3, 5, 6, 9, 10, 11, 15, 16, 17, 18, 19, 20, 26, 27]
+    clf, kin = _lagged_classifier()
+    assert _check_classify_sequence(clf, kin, np.random.default_rng(6), ks=ks) < 1e-12
+    dt_ns = 1_000_000  # the node's stamps
+    clf, kin = _lagged_classifier(step=dt_ns)
+    stamps = [k * dt_ns for k in ks]
+    assert _check_classify_sequence(clf, kin, np.random.default_rng(6), ks=stamps) < 1e-12
+    # the same inputs by call order would differ: sample 10's lagged input is 6, not 3
+    by_calls = ContactClassifier(clf.clamp, clf.chain, kin, step=dt_ns)
+    rng = np.random.default_rng(6)
+    home = np.array(load_scenario("free_motion").start_pose)
+    for k in range(8):  # consecutive: as 8 samples with no gap
+        x = home + rng.normal(0, [0.03, 0.03, 0.1])
+        F, Ff = rng.normal(0, [30, 30, 3]), rng.normal(0, [10, 10, 1])
+        c = by_calls.classify(k * dt_ns, F, x, rng.normal(0, [0.2, 0.2, 0.5]), Ff)
+    with_gaps, _ = _lagged_classifier(step=dt_ns)
+    rng = np.random.default_rng(6)
+    for k in ks[:8]:
+        x = home + rng.normal(0, [0.03, 0.03, 0.1])
+        F, Ff = rng.normal(0, [30, 30, 3]), rng.normal(0, [10, 10, 1])
+        g = with_gaps.classify(k * dt_ns, F, x, rng.normal(0, [0.2, 0.2, 0.5]), Ff)
+    assert g.p_clamping != c.p_clamping
+
+
+def test_a_sample_that_cannot_be_classified_is_not_kept():
+    """A NaN estimate is refused, and the samples after it do not take it as their lagged
+    input (they would be refused too)."""
+    clf, kin = _lagged_classifier()
+    rng = np.random.default_rng(8)
+    assert _check_classify_sequence(clf, kin, rng, n=30, skip={7, 8, 20}) < 1e-12
+
+
+def test_a_replayed_sample_starts_afresh():
+    """Classifying k again, or an earlier k (a replay, a new run), forgets the kept
+    samples: it classifies as a fresh classifier does."""
+    clf, kin = _lagged_classifier()
+    assert _check_classify_sequence(clf, kin, np.random.default_rng(9), n=12) < 1e-12
+    fresh, _ = _lagged_classifier()
+    home = np.array(load_scenario("free_motion").start_pose)
+    rng = np.random.default_rng(10)
+    for k in range(6, 20):
+        x = home + rng.normal(0, [0.03, 0.03, 0.1])
+        F, Ff = rng.normal(0, [30, 30, 3]), rng.normal(0, [10, 10, 1])
+        xd = rng.normal(0, [0.2, 0.2, 0.5])
+        a, b = clf.classify(k, F, x, xd, Ff), fresh.classify(k, F, x, xd, Ff)
+        assert a.p_clamping == b.p_clamping, k
+
+
+def test_the_sample_step_must_be_positive():
+    kin = Kinematics(load_params())
+    clf = ContactClassifier.load(kin)
+    with pytest.raises(ValueError, match="step"):
+        ContactClassifier(clf.clamp, clf.chain, kin, step=0)

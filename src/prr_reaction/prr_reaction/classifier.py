@@ -9,8 +9,9 @@ A sample's raw input is F^_ext, F^_fast (the detection residual), the pose x and
 twist xd (:data:`RAW_NAMES`); each network's ``feature_set`` says which inputs it takes
 (:data:`FEATURE_SETS`); :mod:`prr_experiments.train` chooses them on validation data.
 A lagged set (:data:`LAGS`) also takes the raw input of the sample ``lag`` estimates
-earlier: :class:`ContactClassifier` keeps the last raw inputs it classified, in the order
-they came (one per sample in lockstep). At the planner's sample, ``classify_delay`` - 1
+earlier: :class:`ContactClassifier` keeps the raw inputs it classified, by sample stamp, and
+takes the newest at least ``lag`` samples older (a sample missed in real time shifts
+nothing). At the planner's sample, ``classify_delay`` - 1
 samples after detection, a lag of that many samples sees the detection sample, where a
 clamping's detection residual is loudest.
 """
@@ -75,7 +76,7 @@ class MLP:
     biases: list[np.ndarray]
     mean: np.ndarray
     std: np.ndarray
-    feature_set: str  # "paper" or "ours"
+    feature_set: str  # a key of FEATURE_SETS[task]
     task: str  # "clamp" or "chain"
 
     @classmethod
@@ -195,18 +196,26 @@ def inputs_from_matrix(X: np.ndarray, feature_set: str, task: str) -> np.ndarray
 class ContactClassifier:
     """Both networks plus the features; :meth:`classify` once per sample."""
 
-    def __init__(self, clamp: MLP, chain: MLP, kinematics: Kinematics):
+    """``step``: one sample in the unit of :meth:`classify`'s ``k`` (1 for sample numbers,
+    the sample time in ns for stamps)."""
+
+    def __init__(self, clamp: MLP, chain: MLP, kinematics: Kinematics, step: int = 1):
+        if step < 1:
+            raise ValueError(f"classifier sample step {step} must be >= 1")
         self.clamp, self.chain, self.kin = clamp, chain, kinematics
+        self.step = int(step)
         self._fast: FastFeatures | None = None
         self._nets: tuple = ()
         self._lags = (lag_of(clamp.feature_set), lag_of(chain.feature_set))
         self._history: collections.deque = collections.deque(maxlen=max(self._lags) + 1)
 
     @classmethod
-    def load(cls, kinematics: Kinematics, directory: str | Path = MODEL_DIR) -> ContactClassifier:
+    def load(
+        cls, kinematics: Kinematics, directory: str | Path = MODEL_DIR, step: int = 1
+    ) -> ContactClassifier:
         """The shipped (or another directory's) networks."""
         d = Path(directory)
-        return cls(MLP.load(d / "clamp_fnn.npz"), MLP.load(d / "chain_fnn.npz"), kinematics)
+        return cls(MLP.load(d / "clamp_fnn.npz"), MLP.load(d / "chain_fnn.npz"), kinematics, step)
 
     def warm_up(self) -> None:
         """Load the compiled features and networks once, at the workspace centre."""
@@ -221,8 +230,10 @@ class ContactClassifier:
         """Classify sample k from the estimate F^_ext (3,), the estimated pose x (3,) and
         twist xd (3,) and the detection residual F^_fast (3,) (zeros when not given).
 
-        The raw input is kept: a lagged feature set takes the one ``lag`` calls earlier
-        (the oldest kept while there are fewer)."""
+        The raw input of a classified sample is kept by k: a lagged feature set takes the
+        newest kept at least ``lag`` samples before k (the oldest kept while there is none).
+        A k at or before the newest kept one (a replay, a new run) starts afresh, as
+        :meth:`reset` does. A sample that cannot be classified is not kept."""
         if self._fast is None:
             self._fast = FastResidualFeatures(self.kin)
             self._nets = (
@@ -240,9 +251,10 @@ class ContactClassifier:
                 z if xd is None else np.asarray(xd, dtype=float),
             ]
         )
-        self._history.append(raw)
         h = self._history
-        lagged = [h[max(len(h) - 1 - lag, 0)] for lag in self._lags]
+        if h and h[-1][0] >= k:
+            h.clear()
+        lagged = [raw if lag == 0 else self._lagged(k - lag * self.step, raw) for lag in self._lags]
         c1, c2, n1, n2 = self._nets
         p_clamp, p_chain = _classify_raw(
             np.concatenate([raw, lagged[0]]),
@@ -255,8 +267,17 @@ class ContactClassifier:
         )
         if not math.isfinite(p_clamp) or not np.all(np.isfinite(p_chain)):
             raise ValueError("classifier input is not finite (or the pose is unreachable)")
+        h.append((k, raw))
         chain = int(np.argmax(p_chain))
         return Classification(k, p_clamp >= 0.5, p_clamp, chain, tuple(p_chain.tolist()))
+
+    def _lagged(self, before: int, raw: np.ndarray) -> np.ndarray:
+        """The newest kept raw input of a sample at or before ``before`` (the oldest kept
+        if none is; ``raw`` itself if nothing is kept)."""
+        for kk, old in reversed(self._history):
+            if kk <= before:
+                return old
+        return self._history[0][1] if self._history else raw
 
 
 @numba.njit(cache=True)

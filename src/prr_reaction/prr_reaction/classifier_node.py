@@ -42,7 +42,10 @@ class ClassifierNode(Node):
             self, "model_dir", "", "directory of clamp_fnn.npz and chain_fnn.npz (empty: shipped)"
         )
         try:
-            self.classifier = ContactClassifier.load(Kinematics(load_params()), models or MODEL_DIR)
+            params = load_params()
+            self.classifier = ContactClassifier.load(
+                Kinematics(params), models or MODEL_DIR, step=round(params.sample_time * 1e9)
+            )
         except (OSError, KeyError, ValueError, zipfile.BadZipFile) as exc:
             raise ParameterError(f"parameter 'model_dir': cannot load the networks: {exc}") from exc
         self.classifier.warm_up()  # before the first sample, not during it
