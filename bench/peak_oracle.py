@@ -3,20 +3,20 @@
     python bench/peak_oracle.py [--seed 4242] [--cases 0,2,13] [--delays 0,2,4,6,8]
 
 For unseen contacts of ``bench/unseen_contacts.py`` (same seed, same case numbers), each
-case runs as shipped, and then with the drive torques cut to zero at contact start plus
-d ms, the oracle reaction no detector can beat. The ratio peak / bound is printed for each.
-A ratio near 1 at d = 0 says the bound is the free robot's, partner damping included; the
-growth with d is what the controller's push before the reaction adds.
+case runs as shipped, and then switched to zero-g with friction compensation at contact
+start plus d ms: a free robot from that sample on, an oracle no detector can beat. The
+ratio peak / bound is printed for each. The ratio at d = 0 is the free robot's (partner
+damping and the m_eff model); its growth with d is what the impedance adds while the task
+runs on: its damping term resists the deceleration that the partner imposes.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import sys
 from pathlib import Path
-
-import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
@@ -26,17 +26,28 @@ from prr_experiments.experiments import effective_mass
 from prr_experiments.loop import InProcessLoop
 from prr_model.kinematics import Kinematics
 from prr_model.params import load_params
+from prr_msgs_py.commands import Mode
 from prr_reaction.classifier import ContactClassifier
 
 
 def peak_ratio(scenario, params, classifier, cut_ms: int | None) -> tuple[float, int | None]:
     """Peak contact force / v sqrt(k m_eff), and the detection delay (ms).
 
-    ``cut_ms``: drive torques zero from contact start + this many samples (None: as shipped).
+    ``cut_ms``: zero-g with friction compensation from contact start + this many samples
+    (None: as shipped).
     """
     loop = InProcessLoop(scenario, params, classifier=classifier)
     k0 = bound = detected = None
-    peak = 0.0
+    peak, k = 0.0, 0
+    command = loop.controller.command
+    loop.controller.zero_g_friction = True
+
+    def free(q, qd, x, xd, xdd, impedance):
+        if cut_ms is not None and k0 is not None and k >= k0 + cut_ms:
+            impedance = dataclasses.replace(impedance, mode=Mode.ZERO_G)
+        return command(q, qd, x, xd, xdd, impedance)
+
+    loop.controller.command = free
     for k in range(round(scenario.duration / loop.plant.dt)):
         gt = loop.plant.ground_truth()
         if gt.sensor.magnitude > 0 and k0 is None and loop.plant.contacts:
@@ -45,11 +56,7 @@ def peak_ratio(scenario, params, classifier, cut_ms: int | None) -> tuple[float,
         peak = max(peak, gt.sensor.magnitude)
         if detected is None and k0 is not None and loop.planner.events:
             detected = k - k0
-        if cut_ms is not None and k0 is not None and k >= k0 + cut_ms:
-            loop.plant.step(np.zeros(3))
-            loop.k += 1
-        else:
-            loop.step()
+        loop.step()
     return peak / bound, detected
 
 
@@ -73,7 +80,7 @@ def main(argv=None) -> int:
         cut = "  ".join(f"{d} ms: {peak_ratio(sc, params, clf, d)[0]:.3f}" for d in delays)
         print(
             f"{name} ({speed} m/s): shipped {shipped:.3f} (first planner event +{detected} ms); "
-            f"torques cut at contact + {cut}"
+            f"zero-g at contact + {cut}"
         )
     return 0
 
