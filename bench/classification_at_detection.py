@@ -42,8 +42,8 @@ def main(argv=None) -> int:
     X, got_at = d["X"], {}
     for case in np.unique(d["case"][test]):
         clf.reset()
-        for i in np.nonzero(d["case"] == case)[0]:  # in sample order
-            got_at[i] = clf.classify(0, X[i, 0:3], X[i, 6:9], X[i, 9:12], X[i, 3:6])
+        for k, i in enumerate(np.nonzero(d["case"] == case)[0]):  # in sample order
+            got_at[i] = clf.classify(k, X[i, 0:3], X[i, 6:9], X[i, 9:12], X[i, 3:6])
     out, lines = {}, []
     for s in np.unique(d["since_detection"]):
         if s < -1:

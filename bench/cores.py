@@ -95,7 +95,7 @@ def main() -> None:
     }
     clf = ContactClassifier.load(fast_kin := Kinematics(params))
     res["classifier_classify"] = timed(
-        lambda o: clf.classify(0, o.F_ext, o.x, o.xd, o.F_fast), [(o,) for o in ests]
+        lambda k, o: clf.classify(k, o.F_ext, o.x, o.xd, o.F_fast), list(enumerate(ests))
     )
     o = ests[-1]
     raw = np.concatenate([o.F_ext, o.F_fast, o.x, o.xd])

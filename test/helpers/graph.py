@@ -39,7 +39,8 @@ class SeparateGraph:
         listen: dict | None = None,
     ):
         """``listen``: ``{topic: callback}`` subscribed (typed, the topic's QoS) before the
-        nodes start."""
+        nodes start; topics that nodes other than the plant publish (the plant starts once
+        each has matched a publisher)."""
         self.listen = dict(listen or {})
         self.log_dir = Path(log_dir)
         over = {"mujoco_plant": {"duration": 0.0, "min_subscribers": 2}}
@@ -71,10 +72,12 @@ class SeparateGraph:
             self._counted(lambda m: setattr(self, "joint_state", m)),
             topics.TOPIC_QOS[topics.JOINT_STATES],
         )
-        for topic, callback in self.listen.items():
+        listened = [
             self.node.create_subscription(
                 topics.TOPIC_TYPES[topic], topic, self._counted(callback), topics.TOPIC_QOS[topic]
             )
+            for topic, callback in self.listen.items()
+        ]
         try:
             for s in self.specs:
                 if s is not self.plant:
@@ -84,6 +87,14 @@ class SeparateGraph:
                 120.0,
                 self.spin,
                 "the nodes to come up",
+            )
+            # a listened topic's first samples reach the listener only once it has matched
+            # the publisher; the plant, started last, sends sample 0
+            ros.wait_for(
+                lambda: all(sub.get_publisher_count() > 0 for sub in listened),
+                60.0,
+                self.spin,
+                "the listened topics' publishers",
             )
             self.procs[self.plant.label] = self._start(self.plant)
         except BaseException:

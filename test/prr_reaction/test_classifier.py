@@ -83,18 +83,23 @@ def test_numpy_forward_equals_torch():
 
 
 def test_node_publishes_the_class_of_the_sample_it_used(params):
+    """The node keeps its inputs by stamp (step: its sample time in ns), as a classifier
+    on sample numbers does: six samples, then a gap of two."""
+    ks = (1, 2, 3, 4, 5, 6, 9)
     with InProcessNode(ClassifierNode) as n:
         F, Ff, xd = (15.0, 0.0, 0.0), (6.0, -4.0, 0.2), (0.1, 0.0, 0.0)
-        Ff_before = (1.0, 2.0, 0.0)
         ref_clf = ContactClassifier.load(Kinematics(params))
-        for k in (3, 4):
+        by_calls = ContactClassifier.load(Kinematics(params))  # consecutive numbers
+        for j, k in enumerate(ks):
             t = k * 1_000_000
-            f_fast = Ff_before if k == 3 else Ff
+            f_fast = Ff if k == ks[-1] else (1.0 + k, 2.0 - k, 0.05 * k)
             n.node.on_estimate(convert.estimate_to_msg(t, np.zeros(3), xd, F, f_fast, np.zeros(3)))
-            ref = ref_clf.classify(k, F, np.zeros(3), xd, f_fast)  # the node's history too
+            ref = ref_clf.classify(k, F, np.zeros(3), xd, f_fast)
+            other = by_calls.classify(j, F, np.zeros(3), xd, f_fast)
+        assert ref.p_clamping != other.p_clamping  # sample 9's lagged input is 5, not 3
         out = [convert.classification_from_msg(m) for m in n.sent[topics.CLASSIFICATION]]
-        assert [o[0] for o in out] == [3_000_000, 4_000_000]
-        assert out[1][1:4] == (ref.clamping, ref.p_clamping, ref.chain)
+        assert [o[0] for o in out] == [k * 1_000_000 for k in ks]
+        assert out[-1][1:4] == (ref.clamping, ref.p_clamping, ref.chain)
         # the distances d_i the classifier computed: the line of action y = 0 through the
         # platform centre, so |C_i,y|, |A_i,y| and |B_i,y| at the home pose
         cfg = Kinematics(params).inverse(np.zeros(3))

@@ -11,9 +11,10 @@ twist xd (:data:`RAW_NAMES`); each network's ``feature_set`` says which inputs i
 A lagged set (:data:`LAGS`) also takes the raw input of the sample ``lag`` estimates
 earlier: :class:`ContactClassifier` keeps the raw inputs it classified, by sample stamp, and
 takes the newest at least ``lag`` samples older (a sample missed in real time shifts
-nothing). At the planner's sample, ``classify_delay`` - 1
-samples after detection, a lag of that many samples sees the detection sample, where a
-clamping's detection residual is loudest.
+nothing). At the planner's sample, ``classify_delay`` - 1 samples after detection, a lag of
+that many samples sees the detection sample, where a clamping's detection residual is
+loudest. The lag is trained for the shipped ``classify_delay``; another delay needs
+another training.
 """
 
 from __future__ import annotations
@@ -130,7 +131,9 @@ class MLP:
         return e / np.sum(e, axis=-1, keepdims=True)
 
 
-def raw_inputs(raw, feature_set: str, task: str, kin_args: tuple, lagged=None) -> np.ndarray:
+def raw_inputs(
+    raw, feature_set: str, task: str, kin_args: tuple, lagged: np.ndarray | None = None
+) -> np.ndarray:
     """The network input of one raw row (12,) (:data:`RAW_NAMES`) and, for a lagged set,
     the raw row :func:`lag_of` samples earlier (default: the same row); kin_args are
     :class:`FastFeatures` arguments (``FastFeatures(kin)._args``)."""
@@ -194,10 +197,11 @@ def inputs_from_matrix(X: np.ndarray, feature_set: str, task: str) -> np.ndarray
 
 
 class ContactClassifier:
-    """Both networks plus the features; :meth:`classify` once per sample."""
+    """Both networks plus the features; :meth:`classify` once per sample.
 
-    """``step``: one sample in the unit of :meth:`classify`'s ``k`` (1 for sample numbers,
-    the sample time in ns for stamps)."""
+    ``step``: one sample in the unit of :meth:`classify`'s ``k`` (1 for sample numbers, the
+    sample time in ns for stamps in ns).
+    """
 
     def __init__(self, clamp: MLP, chain: MLP, kinematics: Kinematics, step: int = 1):
         if step < 1:
@@ -272,8 +276,8 @@ class ContactClassifier:
         return Classification(k, p_clamp >= 0.5, p_clamp, chain, tuple(p_chain.tolist()))
 
     def _lagged(self, before: int, raw: np.ndarray) -> np.ndarray:
-        """The newest kept raw input of a sample at or before ``before`` (the oldest kept
-        if none is; ``raw`` itself if nothing is kept)."""
+        """The newest kept raw input (12,) of a sample at or before ``before`` (in the unit
+        of k; the oldest kept if none is; ``raw`` itself if nothing is kept)."""
         for kk, old in reversed(self._history):
             if kk <= before:
                 return old

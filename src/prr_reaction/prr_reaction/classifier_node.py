@@ -16,6 +16,7 @@ from rclpy.node import Node
 from prr_model.kinematics import Kinematics
 from prr_model.params import load_params
 from prr_msgs_py import convert, topics, wire
+from prr_msgs_py.stamps import NS_PER_S
 from prr_reaction.classifier import MODEL_DIR, ContactClassifier
 from prr_reaction.features import FastFeatures
 from prr_runtime.gate import Admit
@@ -44,7 +45,7 @@ class ClassifierNode(Node):
         try:
             params = load_params()
             self.classifier = ContactClassifier.load(
-                Kinematics(params), models or MODEL_DIR, step=round(params.sample_time * 1e9)
+                Kinematics(params), models or MODEL_DIR, step=round(params.sample_time * NS_PER_S)
             )
         except (OSError, KeyError, ValueError, zipfile.BadZipFile) as exc:
             raise ParameterError(f"parameter 'model_dir': cannot load the networks: {exc}") from exc
@@ -98,8 +99,8 @@ class ClassifierNode(Node):
         if verdict is not Admit.NEW:
             return
         try:
-            c = self.classifier.classify(stamp, F, x, est.xd, est.F_fast)
             row = self._distances.row(F, x)  # F^_ext, d, d_A, d_B as the classifier has them
+            c = self.classifier.classify(stamp, F, x, est.xd, est.F_fast)  # kept if it classifies
             raw = wire.classification_to_raw(
                 stamp, c.clamping, c.p_clamping, c.chain, c.p_chain, row[3:6], row[6:9], row[9:12]
             )
