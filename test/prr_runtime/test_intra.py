@@ -141,6 +141,34 @@ def test_deliveries_run_after_what_the_executor_already_queued(two_processes):
     assert order == ["publisher", "queued before", "local"]
 
 
+def test_a_delivery_is_a_task_and_leaves_the_executors_entities_alone(two_processes):
+    """``executor.wake()`` makes the EventsExecutor re-read every entity of every node: the
+    bus only queues its drain task, which runs at once all the same."""
+    bus, node, inside, _outside, ex_in, spin = two_processes
+    a, b = node("a", inside), node("b", inside)
+    pub = publisher(a, topics.EST_PLATFORM_TWIST)
+    got = []
+    subscription(b, topics.EST_PLATFORM_TWIST, got.append, raw=True)
+    bus.link()
+
+    class Counting:  # the executor as the bus sees it, counting wakes
+        wakes = 0
+
+        def create_task(self, fn):
+            return ex_in.create_task(fn)
+
+        def wake(self):
+            Counting.wakes += 1
+            ex_in.wake()
+
+    bus.attach(Counting())
+    for k in range(5):
+        ex_in.create_task(lambda k=k: pub.publish(wire.twist_to_raw(k, [0.0, 0.0, 0.0])))
+    ros.wait_for(lambda: len(got) == 5, 5.0, spin, "5 deliveries")
+    assert Counting.wakes == 0
+    assert bus.delivered == 5
+
+
 def test_a_message_object_changed_after_publishing_is_delivered_as_published(two_processes):
     bus, node, inside, _outside, ex_in, spin = two_processes
     a, b = node("a", inside), node("b", inside)

@@ -258,16 +258,15 @@ class Bus:
         """Drain the queue in tasks of ``executor`` (the one spinning the nodes).
 
         A task, not a guard condition: rclpy 7.1's EventsExecutor refuses guard
-        conditions; a task runs after the events already queued (14 us per wake). The
-        executor is woken too: a task made inside a callback would wait for its next event
-        (or the spin's timeout) otherwise.
+        conditions; a task runs after the events already queued. ``create_task`` queues
+        the task and wakes a waiting executor itself (the EventsExecutor's event queue, the
+        stock executor's guard condition), from a callback or another thread alike.
+        ``executor.wake()`` is not called: it means "entities changed", and the
+        EventsExecutor answers it by re-reading every entity of every node.
         """
-        wake = getattr(executor, "wake", None)
 
         def wake_up() -> None:
             executor.create_task(self.drain)
-            if wake is not None:  # a task made in a callback waits for the next event else
-                wake()
 
         self._wake = wake_up
         if self._queue:
