@@ -271,3 +271,62 @@ def test_setpoint_modes_and_the_message_constants_agree():
         )
         assert deserialize_message(data, ImpedanceSetpoint).mode == mode
         assert convert.setpoint_from_msg(wire.SETPOINT.message(data))[4][0] == mode
+
+
+def _estimate_msg():
+    return convert.estimate_to_msg(
+        int(rng.integers(0, 2**40)), *[rng.normal(size=3) for _ in range(5)]
+    )
+
+
+def test_read_estimate_equals_rclpy_then_convert():
+    fast = wire.ESTIMATE.fast
+    for _ in range(200):
+        msg = _estimate_msg()
+        data = serialize_message(msg)
+        assert _same(wire.read_estimate(data), convert.estimate_from_msg(msg))
+        assert _same(wire.read_estimate(msg), convert.estimate_from_msg(msg))
+    assert wire.ESTIMATE.fast == fast + 200
+
+
+def test_read_estimate_twice_decodes_once_and_gives_arrays_of_its_own():
+    data = wire.estimate_to_raw(9, *[rng.normal(size=3) for _ in range(5)])
+    fast = wire.ESTIMATE.fast
+    a = wire.read_estimate(data)
+    b = wire.read_estimate(data)
+    assert wire.ESTIMATE.fast == fast + 1
+    assert _same(a, b)
+    a.x[0] = 1e9  # a reader that changes its arrays changes no one else's
+    assert _same(wire.read_estimate(data).x, b.x)
+    c = wire.read_estimate(bytes(bytearray(data)))  # equal bytes, another delivery
+    assert wire.ESTIMATE.fast == fast + 2
+    assert _same(c, b)
+
+
+@pytest.mark.parametrize(
+    "field, value",
+    [
+        ("pose.position.z", 0.1),  # not planar
+        ("pose.orientation.x", 0.2),  # rotation axis not z
+        ("twist.angular.y", 0.3),  # not planar
+        ("wrench.force.z", float("inf")),  # ignored, but must be finite
+        ("detection_joint_torque", float("nan")),
+    ],
+)
+def test_read_estimate_refuses_with_the_errors_of_convert(field, value):
+    msg = _estimate_msg()
+    if field == "detection_joint_torque":
+        msg.detection_joint_torque[1] = value
+    else:
+        *path, last = field.split(".")
+        obj = msg
+        for p in path:
+            obj = getattr(obj, p)
+        setattr(obj, last, value)
+    data = serialize_message(msg)
+    assert wire.ESTIMATE.view(data) is not None  # the layout's bytes: the fast path's input
+    with pytest.raises(convert.MessageError) as slow:
+        convert.estimate_from_msg(msg)
+    with pytest.raises(convert.MessageError) as fast:
+        wire.read_estimate(data)
+    assert str(fast.value) == str(slow.value)

@@ -347,9 +347,24 @@ def _read_planar_pose(
     translation: Point | Vector3, rotation: Quaternion, t_field: str, r_field: str
 ) -> Vec:
     px, py, pz = _xyz(translation, t_field)
+    qx, qy, qz, qw = _xyzw(rotation, r_field)
+    return _planar_pose(px, py, pz, qx, qy, qz, qw, t_field, r_field)
+
+
+def _planar_pose(
+    px: float,
+    py: float,
+    pz: float,
+    qx: float,
+    qy: float,
+    qz: float,
+    qw: float,
+    t_field: str,
+    r_field: str,
+) -> Vec:
+    """``(x, y, yaw)`` of a pose's 7 finite numbers; MessageError unless planar."""
     if abs(pz) > PLANAR_TOL:
         raise MessageError(f"{t_field}.z", f"{pz} is not 0: the pose is not planar")
-    qx, qy, qz, qw = _xyzw(rotation, r_field)
     norm = math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
     if abs(norm - 1.0) > UNIT_QUATERNION_TOL:
         raise MessageError(r_field, f"not a unit quaternion (norm {norm})")
@@ -367,6 +382,13 @@ def _write_planar_twist(twist: Twist, vx: float, vy: float, wz: float) -> None:
 def _read_planar_twist(twist: Twist, field: str) -> Vec:
     vx, vy, vz = _xyz(twist.linear, f"{field}.linear")
     wx, wy, wz = _xyz(twist.angular, f"{field}.angular")
+    return _planar_twist(vx, vy, vz, wx, wy, wz, field)
+
+
+def _planar_twist(
+    vx: float, vy: float, vz: float, wx: float, wy: float, wz: float, field: str
+) -> Vec:
+    """``(v_x, v_y, w_z)`` of a twist's 6 finite numbers; MessageError unless planar."""
     if abs(vz) > PLANAR_TOL or abs(wx) > PLANAR_TOL or abs(wy) > PLANAR_TOL:
         name, value = next(
             (n, v)
@@ -548,6 +570,17 @@ def estimate_from_msg(msg: Estimate) -> EstimateData:
     F_fast = _read_planar_wrench(msg.detection_wrench, "detection_wrench")
     tau = _fixed3(msg.detection_joint_torque, "detection_joint_torque", ACTIVE_JOINT_NAMES)
     return EstimateData(stamp_ns, x, xd, F, F_fast, tau)
+
+
+def estimate_from_values(stamp_ns: int, v: Sequence[float]) -> EstimateData:
+    """The :class:`EstimateData` of an ``Estimate``'s 28 float64 in message order (as
+    :func:`estimate_values` gives them), all finite, and its stamp [ns]: the checks and
+    results of :func:`estimate_from_msg` for a message with these numbers."""
+    x = _planar_pose(*v[0:7], "pose.position", "pose.orientation")
+    xd = _planar_twist(*v[7:13], "twist")
+    F = np.array((v[13], v[14], v[18]))
+    F_fast = np.array((v[19], v[20], v[24]))
+    return EstimateData(stamp_ns, x, xd, F, F_fast, np.array(v[25:28]))
 
 
 def wrench6_to_msg(

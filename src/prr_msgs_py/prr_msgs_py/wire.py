@@ -24,6 +24,7 @@ changes speed, never a result. ``test/prr_msgs_py/test_wire.py`` holds encode to
 
 from __future__ import annotations
 
+import math
 import struct
 from array import array
 from types import SimpleNamespace
@@ -34,7 +35,7 @@ from rclpy.serialization import deserialize_message, serialize_message
 
 from prr_msgs_py import convert, topics
 from prr_msgs_py.names import CONTROLLER_MODES, FRAME_PLATFORM_ALIGNED, FRAME_WORLD
-from prr_msgs_py.stamps import split_ns
+from prr_msgs_py.stamps import NS_PER_S, split_ns
 
 _STAMP = struct.Struct("<iI")
 _SENTINEL_SEC, _SENTINEL_NSEC = 0x5A17C0DE, 0x3B9AC9FF - 0x1234
@@ -273,12 +274,9 @@ class Layout:
         The view is reused by the next call; read it before decoding again (one thread per
         layout: each node decodes in its executor's thread). ``encode`` is thread-safe.
         """
-        if not self.size <= len(data) <= self.size + 8:  # + what serialize_message reserves
+        vals = self._values(data)
+        if vals is None:
             return None
-        for a, b, fixed in self._fixed:
-            if data[a:b] != fixed:
-                return None
-        vals = np.frombuffer(data, dtype="<f8", count=(self.size - 4) // 8, offset=4)[self._index]
         scalars = vals.tolist()
         i = 0
         for obj, attr, n in self._leaves:
@@ -290,6 +288,25 @@ class Layout:
                 i += n
         self._stamp.sec, self._stamp.nanosec = _STAMP.unpack_from(data, self.stamp_offset)
         return self.view_root
+
+    def _values(self, data: bytes) -> np.ndarray | None:
+        """The slot values of ``data`` in slot order, or None if its layout is not this one."""
+        if not self.size <= len(data) <= self.size + 8:  # + what serialize_message reserves
+            return None
+        for a, b, fixed in self._fixed:
+            if data[a:b] != fixed:
+                return None
+        return np.frombuffer(data, dtype="<f8", count=(self.size - 4) // 8, offset=4)[self._index]
+
+    def slots(self, data: bytes) -> tuple[int, int, list[float]] | None:
+        """``(sec, nanosec, slot values as floats)`` of bytes of this layout (counted in
+        ``fast``), or None: what :meth:`view` holds, without filling the view."""
+        vals = self._values(data)
+        if vals is None:
+            return None
+        self.fast += 1
+        sec, nanosec = _STAMP.unpack_from(data, self.stamp_offset)
+        return sec, nanosec, vals.tolist()
 
 
 class Variants:
@@ -466,5 +483,35 @@ ESTIMATES = {
 }
 """The observer's outputs by kind: (topic, bytes -> (stamp_ns, value)) with their frames."""
 
-read_estimate = reader(ESTIMATE, convert.estimate_from_msg)
-"""Bytes (or a message) of ``prr_msgs/Estimate`` -> ``convert.EstimateData``."""
+_read_estimate_msg = reader(ESTIMATE, convert.estimate_from_msg)
+_last_estimate: list = [None, None]  # the bytes last read and their EstimateData
+
+
+def read_estimate(data) -> convert.EstimateData:
+    """Bytes (or a message) of ``prr_msgs/Estimate`` -> ``convert.EstimateData``.
+
+    Bytes of the layout with finite numbers go from their slots to
+    ``convert.estimate_from_values`` (its checks and numbers, without a view); anything
+    else through ``convert.estimate_from_msg`` and its errors. The same bytes object read
+    again (the classifier's and the planner's copy of one intra-process delivery) is not
+    decoded again; every call gets arrays of its own.
+    """
+    if type(data) is bytes:
+        last, est = _last_estimate
+        if data is not last:
+            est = None
+            slots = ESTIMATE.slots(data)
+            if slots is not None and slots[1] < NS_PER_S and all(map(math.isfinite, slots[2])):
+                sec, nanosec, values = slots
+                est = convert.estimate_from_values(sec * NS_PER_S + nanosec, values)
+                _last_estimate[:] = data, est
+        if est is not None:
+            return convert.EstimateData(
+                est.stamp_ns,
+                est.x.copy(),
+                est.xd.copy(),
+                est.F.copy(),
+                est.F_fast.copy(),
+                est.tau_fast.copy(),
+            )
+    return _read_estimate_msg(data)

@@ -28,6 +28,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
 
+from prr_runtime.gate import Admit
 from prr_runtime.liveness import Liveliness
 from prr_runtime.parent import follow_parent
 from prr_runtime.sources import SourceGuard
@@ -353,6 +354,9 @@ def input_watch(node: Node, what: str, consequence: str = "") -> InputWatch:
     return InputWatch(node.get_logger(), what, timeout, consequence)
 
 
+_FUTURE, _STALE = Admit.FUTURE, Admit.STALE
+
+
 class NodeGate:
     """A :class:`~prr_runtime.gate.SampleGate` read against the node's own clock.
 
@@ -382,11 +386,9 @@ class NodeGate:
 
     def admit(self, stamp: int, what: str, count_stale: bool = True):
         """The gate's verdict on ``stamp`` [ns]; future (and ``count_stale``) ones counted."""
-        from prr_runtime.gate import Admit
-
         now = self.now_ns()
         verdict = self.gate.check(stamp, now)
-        if verdict is Admit.FUTURE or (verdict is Admit.STALE and count_stale):
+        if verdict is _FUTURE or (verdict is _STALE and count_stale):
             self.faults(
                 f"{verdict.value} {what} ignored",
                 self.gate.describe(verdict, stamp, self.gate.last, now),
