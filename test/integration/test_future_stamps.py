@@ -44,11 +44,14 @@ def test_future_stamped_joint_states_do_not_wedge_the_loop(tmp_path):
             fake = copy.deepcopy(g.joint_state)
             stamps.ns_to_stamp(ahead, fake.header.stamp)
             pub.publish(fake)
-        ros.wait_for(
-            lambda: "future joint state ignored" in g.log("impedance_controller"),
+        ros.wait_for(  # both, before the publisher goes: its unread samples go with it
+            lambda: all(
+                "future joint state ignored" in g.log(n)
+                for n in ("impedance_controller", "momentum_observer")
+            ),
             30.0,
             g.spin,
-            "the controller to see the future samples",
+            "the controller and the observer to see the future samples",
         )
         g.node.destroy_publisher(pub)
         ros.wait_for(
