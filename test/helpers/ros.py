@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -78,12 +79,15 @@ def drain(spin, count, quiet: float = 1.0, timeout: float = 60.0) -> None:
 
 
 def stop(proc, timeout: float = 10.0) -> int:
-    """SIGINT the process and wait for it; kill if it hangs."""
+    """SIGINT the process and wait for it; if it hangs, have it print its threads' stacks
+    (SIGUSR1, see ``node_tools.take_signals``) into its output, then kill it."""
     if proc.poll() is None:
-        proc.send_signal(2)
+        proc.send_signal(signal.SIGINT)
         try:
             proc.wait(timeout)
         except subprocess.TimeoutExpired:
+            proc.send_signal(signal.SIGUSR1)
+            time.sleep(1.0)
             proc.kill()
             proc.wait()
     return proc.returncode

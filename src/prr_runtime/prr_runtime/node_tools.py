@@ -4,6 +4,7 @@ tally, and a Jazzy-style main() that shuts down cleanly."""
 from __future__ import annotations
 
 import dataclasses
+import faulthandler
 import gc
 import math
 import os
@@ -531,10 +532,11 @@ def take_signals() -> None:
     ordinary Ctrl-C logged a FATAL "Exception in ... callback". Here a signal is only
     noted; :func:`ok` turns false, the loops return, and the nodes are destroyed before
     the context is shut down. A second signal changes nothing; SIGKILL still stops a node
-    that hangs.
+    that hangs, and SIGUSR1 first prints every thread's Python stack to stderr.
     """
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, _on_stop_signal)
+    faulthandler.register(signal.SIGUSR1, all_threads=True)  # a hung node says where
     follow_parent()
     threading.Thread(target=_complete_spins, name="prr_stop", daemon=True).start()
 

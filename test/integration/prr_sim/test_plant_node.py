@@ -135,12 +135,16 @@ def run_plant(ros_node, commander_setup, params, exit_timeout=60.0):
             lambda: ex.spin_once(timeout_sec=0.01),
             "the plant to match",
         )
-        ros.wait_for(
-            lambda: proc.poll() is not None,
-            exit_timeout,
-            lambda: ex.spin_once(timeout_sec=0.01),
-            "plant exit",
-        )
+        try:
+            ros.wait_for(
+                lambda: proc.poll() is not None,
+                exit_timeout,
+                lambda: ex.spin_once(timeout_sec=0.01),
+                "plant exit",
+            )
+        except TimeoutError as exc:  # with what the plant printed, its stacks included
+            ros.stop(proc, 5.0)
+            raise TimeoutError(f"{exc}; the plant's output:\n{ros.output(proc)[-6000:]}") from exc
         ros.drain(  # collect what is still in flight
             lambda: ex.spin_once(timeout_sec=0.01),
             lambda: len(cmd.states) + len(cmd.clock) + len(cmd.diag) + len(cmd.poses),
