@@ -54,6 +54,7 @@ def run(msgs: list[bytes], scenario: str) -> dict:
     from prr_reaction.planner_node import PlannerNode
     from prr_reaction.task import planner_parameters
     from prr_runtime import intra
+    from prr_runtime.node_tools import shut_down
     from prr_sim.scenario import load_scenario
 
     intra.ignore_local_endpoints()
@@ -84,13 +85,7 @@ def run(msgs: list[bytes], scenario: str) -> dict:
             "planner_events": len(nodes[2].planner.events),
         }
     finally:
-        for node in reversed(nodes):
-            close = getattr(node, "close", None)
-            if close is not None:
-                close()
-            node.destroy_node()
-        intra.disable(rclpy.get_default_context())
-        rclpy.try_shutdown()
+        shut_down(nodes, rclpy.get_default_context())
 
 
 def main() -> None:

@@ -592,18 +592,26 @@ def run_nodes(
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        for node in reversed(nodes):
-            close = getattr(node, "close", None)
-            if close is not None:
-                close()
-            node.destroy_node()
-        intra.disable(context)
-        rclpy.try_shutdown()
-        # free the nodes (and the extension objects they hold, e.g. ruckig trajectories)
-        # now: left to interpreter exit, nanobind reports them as leaked
-        nodes.clear()
-        gc.collect()
+        shut_down(nodes, context)
     return code
+
+
+def shut_down(nodes: list[Node], context) -> None:
+    """Close and destroy ``nodes`` (last built first), end the process's intra-process bus
+    and shut ``context`` down; ``nodes`` is emptied."""
+    from prr_runtime import intra
+
+    for node in reversed(nodes):
+        close = getattr(node, "close", None)
+        if close is not None:
+            close()
+        node.destroy_node()
+    intra.disable(context)
+    rclpy.try_shutdown(context=context)
+    # free the nodes (and the extension objects they hold, e.g. ruckig trajectories) now:
+    # left to interpreter exit, nanobind reports them as leaked
+    nodes.clear()
+    gc.collect()
 
 
 def publisher(node: Node, topic: str, asserted: bool = False):
