@@ -108,3 +108,19 @@ def test_a_wrong_type_names_the_parameter_and_the_cause(context):
             declare(node, "limit", 1, "a double for an integer is not rounded", 0, 10)
     finally:
         node.destroy_node()
+
+
+def test_shut_down_of_the_default_context_lets_rclpy_init_again():
+    """The estimation-chain bench builds its nodes on the default context once per repeat."""
+    import rclpy
+    from rclpy.node import Node
+
+    from prr_runtime.node_tools import shut_down
+
+    for turn in range(2):
+        rclpy.init(args=["--ros-args", "-p", "use_sim_time:=false"])
+        nodes = [Node(f"turn_{turn}")]
+        assert rclpy.ok()
+        shut_down(nodes, rclpy.get_default_context())
+        assert nodes == []
+        assert not rclpy.ok()

@@ -607,7 +607,10 @@ def shut_down(nodes: list[Node], context) -> None:
             close()
         node.destroy_node()
     intra.disable(context)
-    rclpy.try_shutdown(context=context)
+    if context is rclpy.get_default_context():
+        rclpy.try_shutdown()  # also replaces the default context, so rclpy.init works again
+    else:
+        rclpy.try_shutdown(context=context)
     # free the nodes (and the extension objects they hold, e.g. ruckig trajectories) now:
     # left to interpreter exit, nanobind reports them as leaked
     nodes.clear()
