@@ -66,7 +66,7 @@ def setpoint(k: int):
 def estimate(k: int):
     """The observer's estimate of sample k (prr_msgs/Estimate): home, at rest, no contact."""
     z = (0.0, 0.0, 0.0)
-    return convert.estimate_to_msg(k * MS, z, z, z, z, z)
+    return convert.estimate_to_msg(k * MS, z, z, z, z, z, np.zeros(6))
 
 
 def classification(k: int):

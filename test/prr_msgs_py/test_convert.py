@@ -704,7 +704,8 @@ def test_estimate_round_trips_with_the_standard_topics_values(field_checks):
     from prr_msgs_py.convert import estimate_from_msg, estimate_to_msg
 
     x, xd, Ff, tau = (0.1, -0.05, 0.3), (0.2, -0.1, 0.5), (1.0, 2.0, -0.1), (0.4, -0.2, 0.1)
-    msg = estimate_to_msg(STAMP, x, xd, F, Ff, tau)
+    qd = (0.5, -0.25, 0.125, 1.0, -2.0, 0.0)
+    msg = estimate_to_msg(STAMP, x, xd, F, Ff, tau, qd)
     assert msg.header.frame_id == FRAME_WORLD
     # every part equals the standard message of the same values
     assert msg.pose == pose_to_msg(STAMP, x).pose
@@ -712,10 +713,11 @@ def test_estimate_round_trips_with_the_standard_topics_values(field_checks):
     assert msg.wrench == wrench_to_msg(STAMP, F).wrench
     assert msg.detection_wrench == wrench_to_msg(STAMP, Ff).wrench
     assert list(msg.detection_joint_torque) == list(tau)
+    assert list(msg.joint_velocity) == list(qd)
     for m in (msg, wire(msg)):
         est = estimate_from_msg(m)
         assert est.stamp_ns == STAMP
-        for got, want in zip(est[1:], (x, xd, F, Ff, tau), strict=True):
+        for got, want in zip(est[1:], (x, xd, F, Ff, tau, qd), strict=True):
             np.testing.assert_allclose(got, want, rtol=0, atol=1e-15)
 
 
@@ -729,11 +731,14 @@ def test_estimate_rejections_name_the_field():
         ("twist.angular", lambda m: setattr(m.twist.angular, "x", 0.2)),
         ("detection_wrench.force", lambda m: setattr(m.detection_wrench.force, "y", math.nan)),
         ("detection_joint_torque", lambda m: m.detection_joint_torque.__setitem__(2, math.inf)),
+        ("joint_velocity", lambda m: m.joint_velocity.__setitem__(4, math.nan)),
     ]
     for field, mutate in cases:
-        msg = estimate_to_msg(STAMP, z, z, z, z, z)
+        msg = estimate_to_msg(STAMP, z, z, z, z, z, z * 2)
         mutate(msg)
         with raises_field(field):
             estimate_from_msg(msg)
     with raises_field("tau_fast"):
-        estimate_to_msg(STAMP, z, z, z, z, (0.0, math.nan, 0.0))
+        estimate_to_msg(STAMP, z, z, z, z, (0.0, math.nan, 0.0), z * 2)
+    with raises_field("qd"):
+        estimate_to_msg(STAMP, z, z, z, z, z, z)

@@ -72,7 +72,7 @@ def _cases():
             wire.estimate_to_raw,
             convert.estimate_to_msg,
             convert.estimate_from_msg,
-            lambda: [rng.normal(size=3) for _ in range(5)],
+            lambda: [rng.normal(size=3) for _ in range(5)] + [rng.normal(size=6)],
         ),
         "classification": (
             wire.CLASSIFICATION,
@@ -275,7 +275,7 @@ def test_setpoint_modes_and_the_message_constants_agree():
 
 def _estimate_msg():
     return convert.estimate_to_msg(
-        int(rng.integers(0, 2**40)), *[rng.normal(size=3) for _ in range(5)]
+        int(rng.integers(0, 2**40)), *[rng.normal(size=3) for _ in range(5)], rng.normal(size=6)
     )
 
 
@@ -290,7 +290,7 @@ def test_read_estimate_equals_rclpy_then_convert():
 
 
 def test_read_estimate_twice_decodes_once_and_gives_arrays_of_its_own():
-    data = wire.estimate_to_raw(9, *[rng.normal(size=3) for _ in range(5)])
+    data = wire.estimate_to_raw(9, *[rng.normal(size=3) for _ in range(5)], rng.normal(size=6))
     fast = wire.ESTIMATE.fast
     a = wire.read_estimate(data)
     b = wire.read_estimate(data)

@@ -93,7 +93,9 @@ def test_node_publishes_the_class_of_the_sample_it_used(params):
         for j, k in enumerate(ks):
             t = k * 1_000_000
             f_fast = Ff if k == ks[-1] else (1.0 + k, 2.0 - k, 0.05 * k)
-            n.node.on_estimate(convert.estimate_to_msg(t, np.zeros(3), xd, F, f_fast, np.zeros(3)))
+            n.node.on_estimate(
+                convert.estimate_to_msg(t, np.zeros(3), xd, F, f_fast, np.zeros(3), np.zeros(6))
+            )
             ref = ref_clf.classify(k, F, np.zeros(3), xd, f_fast)
             other = by_calls.classify(j, F, np.zeros(3), xd, f_fast)
         assert ref.p_clamping != other.p_clamping  # sample 9's lagged input is 5, not 3

@@ -1,4 +1,4 @@
-"""The contact detector's two modes, its thresholds and the acceleration envelope."""
+"""The contact detector's two modes, its thresholds and their two envelopes."""
 
 import numpy as np
 import pytest
@@ -19,7 +19,9 @@ def test_per_axis_is_the_papers_eps_r_test():
 
 
 def test_residual_mode_tests_every_channel_against_its_threshold():
-    cfg = DetectionConfig(wrench=(5.0, 4.0, 0.5), joint=(1.0, 2.0, 3.0), accel_gain=0.0)
+    cfg = DetectionConfig(
+        wrench=(5.0, 4.0, 0.5), joint=(1.0, 2.0, 3.0), accel_gain=0.0, friction_gain=0.0
+    )
     d = ContactDetector(cfg)
     assert not d(Z, [4.99, 3.99, 0.49], [0.99, 1.99, 2.99]).contact
     for i, v in enumerate((5.0, 4.0, 0.5)):
@@ -39,7 +41,7 @@ def test_residual_mode_tests_every_channel_against_its_threshold():
 
 def test_thresholds_grow_with_speed_and_the_acceleration_envelope():
     cfg = DetectionConfig(wrench=(5.0, 5.0, 0.5), joint=(1.0, 1.0, 1.0), speed_gain=2.0,
-                          accel_gain=0.1, accel_memory=0.03)  # fmt: skip
+                          accel_gain=0.1, accel_memory=0.03, friction_gain=0.0)  # fmt: skip
     d = ContactDetector(cfg)
     d.reset_time(1e-3)
     np.testing.assert_allclose(d.thresholds([0.3, 0.4, 0.0], Z), cfg.base() * 2.0)
@@ -62,9 +64,47 @@ def test_thresholds_grow_with_speed_and_the_acceleration_envelope():
         ({"wrench": (1.0, 0.0, 1.0)}, "wrench"),
         ({"joint": (1.0, 1.0)}, "joint"),
         ({"accel_gain": -0.1}, "accel_gain"),
+        ({"friction_gain": -1.0}, "friction_gain"),
+        ({"friction_width": 0.0}, "friction_width"),
+        ({"friction_memory": float("nan")}, "friction_memory"),
         ({"release_ratio": 1.0}, "release_ratio"),
     ],
 )
 def test_bad_detection_parameters_are_refused(kw, msg):
     with pytest.raises(ValueError, match=msg):
         DetectionConfig(**kw)
+
+
+def test_thresholds_grow_near_a_joint_at_rest():
+    """An active joint near rest raises its own channel and the wrench's; an elbow near
+    rest the wrench's only; the growth decays with friction_memory."""
+    cfg = DetectionConfig(wrench=(5.0, 5.0, 0.5), joint=(1.0, 2.0, 3.0), accel_gain=0.0,
+                          friction_gain=2.0, friction_width=0.05, friction_memory=0.03)  # fmt: skip
+    d = ContactDetector(cfg)
+    d.reset_time(1e-3)
+    moving = np.full(6, 0.5)
+    np.testing.assert_allclose(d.thresholds(Z, Z, moving), cfg.base())
+    slow_a2 = moving.copy()
+    slow_a2[1] = -0.025  # half the width: growth 2 * 0.5
+    np.testing.assert_allclose(d.thresholds(Z, Z, slow_a2), cfg.base() * [2, 2, 2, 1, 2, 1])
+    elbow_still = moving.copy()
+    elbow_still[4] = 0.0
+    np.testing.assert_allclose(d.thresholds(Z, Z, elbow_still), cfg.base() * [3, 3, 3, 1, 1, 1])
+    np.testing.assert_allclose(d.thresholds(Z, Z, None), cfg.base() * 3)  # unknown: at rest
+    # the same joint residual is a contact while A1 moves, not while it rests
+    assert d(Z, Z, [1.5, 0.0, 0.0], qd=moving).contact
+    a1_still = moving.copy()
+    a1_still[0] = 0.0
+    assert not d(Z, Z, [1.5, 0.0, 0.0], qd=a1_still).contact
+    assert np.all(d.friction == 0.0)  # a test does not move the state
+    d.advance(Z, elbow_still)
+    for _ in range(30):
+        d.advance(Z, moving)
+    np.testing.assert_allclose(d.friction, [np.exp(-1.0)] * 3 + [0.0] * 3, rtol=1e-9)
+    grown = 1 + 2 * np.exp(-1.0) * np.exp(-1 / 30)
+    want = cfg.base() * np.array([grown] * 3 + [1.0] * 3)
+    np.testing.assert_allclose(d.thresholds(Z, Z, moving), want)
+    with pytest.raises(ValueError, match="joint rates"):
+        d.thresholds(Z, Z, np.zeros(3))
+    with pytest.raises(ValueError, match="joint rates"):
+        d.advance(Z, [0.0, 0.0, np.nan, 0.0, 0.0, 0.0])

@@ -132,7 +132,7 @@ def test_the_class_of_the_decision_sample_alone_decides_the_opening(clamping):
     wrong = Classification(0, not clamping, 0.9, 1, (0.005, 0.99, 0.005))
     right = Classification(0, clamping, 0.9, 1, (0.005, 0.99, 0.005))
     assert not p.needs_classification(F, None, Ff, np.zeros(3), 80)
-    for k in range(80, 120):
+    for k in range(80, 80 + 4 * delay):  # before the contact's escalation time
         needed = p.needs_classification(F, None, Ff, np.zeros(3), k)
         assert needed == (k == 80 + delay), k
         p.step(k, F, x0, None, right if k == 80 + delay else wrong, Ff, np.zeros(3))

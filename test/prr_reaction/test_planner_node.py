@@ -17,7 +17,7 @@ MS = 1_000_000
 def feed(node, k, x=(0.0, 0.0, 0.0), F=(0.0, 0.0, 0.0)):
     """The estimate of sample k: pose x, F^_ext = F^_fast = F, at rest."""
     z = (0.0, 0.0, 0.0)
-    node.on_estimate(convert.estimate_to_msg(k * MS, x, z, F, F, z))
+    node.on_estimate(convert.estimate_to_msg(k * MS, x, z, F, F, z, np.zeros(6)))
 
 
 def test_plans_the_next_sample_and_starts_with_the_current_one():
@@ -49,7 +49,7 @@ def test_stale_estimates_ignored_duplicates_answered():
 def test_nan_estimate_never_moves_the_robot():
     with InProcessNode(PlannerNode) as n:
         z = (0.0, 0.0, 0.0)
-        msg = convert.estimate_to_msg(0, z, z, z, z, z)
+        msg = convert.estimate_to_msg(0, z, z, z, z, z, np.zeros(6))
         msg.wrench.force.x = float("nan")
         n.node.on_estimate(msg)
         assert n.sent[topics.DESIRED_TRAJECTORY] == []

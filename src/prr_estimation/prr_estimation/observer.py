@@ -48,7 +48,10 @@ class ObserverOutput:
     """One sample's estimate: pose (m, m, rad), twist, external wrench, model terms.
 
     ``F_fast`` is the detection residual (N, N, N m, frame ``platform_aligned``),
-    ``tau_ext`` and ``tau_fast`` the two residuals at the active joints (N m).
+    ``tau_ext`` and ``tau_fast`` the two residuals at the active joints (N m), ``qd`` the
+    joint rates of the model's twist (rad/s, active then elbows): J xd, so the elbows'
+    rates come from the active encoders through the kinematics, not from differences of
+    the coarser elbow encoders.
     """
 
     x: np.ndarray
@@ -58,6 +61,7 @@ class ObserverOutput:
     F_fast: np.ndarray
     tau_ext: np.ndarray
     tau_fast: np.ndarray
+    qd: np.ndarray
 
 
 class MomentumObserver:
@@ -149,6 +153,7 @@ class MomentumObserver:
             F_fast=self._F_det.copy(),
             tau_ext=tau_ext[0],
             tau_fast=tau_ext[1],
+            qd=(t.J @ t.xd).T.reshape(6),
         )
 
 

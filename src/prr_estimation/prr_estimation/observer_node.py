@@ -124,7 +124,7 @@ class ObserverNode(Node):
             return
         self.gate.accept(stamp)
         values = (out.x, out.xd, out.F_ext, out.F_fast, out.tau_fast)
-        self._out = (stamp, wire.estimate_to_raw(stamp, *values), values)
+        self._out = (stamp, wire.estimate_to_raw(stamp, *values, out.qd), values)
         self._publish()
 
     def _publish(self) -> None:

@@ -1,12 +1,14 @@
 """Detection thresholds from free motion, and the false-detection count that checks them.
 
-    python -m prr_experiments.calibrate [--calibration 24] [--validation 24] [--out DIR]
+    python -m prr_experiments.calibrate [--calibration 24] [--validation 24]
+        [--validation-seed 1000] [--margin 1.9] [--out DIR]
 
 Free-motion runs with realism on (quantization, torque noise, friction and inertia
 error, cogging) through the in-process loop: random multi-waypoint tasks across the
 workspace at 0.05-0.42 m/s (every third run at 0.42 m/s), accelerations of 1-4 m/s^2
 and jerks of 50-400 m/s^3, wider than any shipped task. The calibration runs give the
-largest detection residual per channel, the floor; the thresholds of
+largest detection residual per channel, each sample divided by the growth factor of
+its thresholds (acceleration, joints near rest), the floor; the base thresholds of
 :class:`~prr_reaction.detection.DetectionConfig` are ``margin`` times that floor. The
 validation runs, with other seeds and so other paths, run the planner with those
 thresholds and count its detections, which in free motion are all false.
@@ -76,14 +78,25 @@ def free_motion_scenario(
 
 
 def _floor(seed: int) -> np.ndarray:
-    """Largest |F_fast|, |tau_fast| (6,) of one run, after the observer's first 50 ms."""
+    """Largest |F_fast|, |tau_fast| (6,) of one run, each sample divided by its threshold
+    growth (the shipped gains on unit base thresholds), after the observer's first 50 ms."""
+    from prr_reaction.detection import ContactDetector
+
     loop = InProcessLoop(free_motion_scenario(seed, strategy="none"))
+    unit = ContactDetector(
+        dataclasses.replace(ReactionConfig().detection, wrench=(1.0,) * 3, joint=(1.0,) * 3)
+    )
+    unit.reset_time(loop.plant.dt)
     n = round(loop.scenario.duration / loop.plant.dt)
     peak = np.zeros(6)
     for k in range(n):
+        xdd = loop.setpoint.xdd
         _, obs, _ = loop.step()
+        growth = unit.thresholds(obs.xd, xdd, obs.qd)
+        unit.advance(xdd, obs.qd)
         if k >= 50:
-            peak = np.maximum(peak, np.abs(np.concatenate([obs.F_fast, obs.tau_fast])))
+            r = np.abs(np.concatenate([obs.F_fast, obs.tau_fast]))
+            peak = np.maximum(peak, r / growth)
     return peak
 
 
@@ -114,16 +127,17 @@ def reaction_moves(seed: int, moves: int = 12) -> tuple[float, float]:
     shipped = ReactionConfig().detection
     flat = ContactDetector(dataclasses.replace(shipped, accel_gain=0.0))
     grown = ContactDetector(shipped)
-    grown.reset_time(loop.plant.dt)
+    for d in (flat, grown):
+        d.reset_time(loop.plant.dt)
     worst = [0.0, 0.0]
     for k in range(round(3.0 / loop.plant.dt)):
         xdd = loop.setpoint.xdd
         _, obs, _ = loop.step()
         for i, d in enumerate((flat, grown)):
             if k >= 50:
-                r = d(obs.F_ext, obs.F_fast, obs.tau_fast, obs.xd, xdd).ratio
+                r = d(obs.F_ext, obs.F_fast, obs.tau_fast, obs.xd, xdd, obs.qd).ratio
                 worst[i] = max(worst[i], r)
-        grown.advance(xdd)
+            d.advance(xdd, obs.qd)
     return worst[0], worst[1]
 
 
@@ -140,7 +154,7 @@ def _detections(args) -> tuple[int, float]:
     return sum(e.kind == "detection" for e in loop.planner.events), worst
 
 
-def calibrate(seeds, margin: float = 1.5, processes: int = 2) -> tuple[np.ndarray, DetectionConfig]:
+def calibrate(seeds, margin: float = 1.9, processes: int = 2) -> tuple[np.ndarray, DetectionConfig]:
     """Floors (6,) of the runs of ``seeds`` and the thresholds ``margin`` times them."""
     from tqdm import tqdm
 
@@ -170,8 +184,9 @@ def main(argv=None) -> int:
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     ap.add_argument("--calibration", type=int, default=24, help="calibration runs (seeds 0..)")
-    ap.add_argument("--validation", type=int, default=24, help="validation runs (seeds 1000..)")
-    ap.add_argument("--margin", type=float, default=1.5)
+    ap.add_argument("--validation", type=int, default=24, help="validation runs")
+    ap.add_argument("--validation-seed", type=int, default=1000, help="first validation seed")
+    ap.add_argument("--margin", type=float, default=1.9)
     ap.add_argument("--out", type=Path, default=Path("results/calibration"))
     a = ap.parse_args(argv)
     floor, suggested = calibrate(range(a.calibration), a.margin)
@@ -189,7 +204,8 @@ def main(argv=None) -> int:
         f"reaction-like moves, 8 runs: largest ratio {moves_flat:.2f} without the "
         f"acceleration term, {moves_grown:.2f} with it"
     )
-    res = validate(range(1000, 1000 + a.validation), shipped)
+    seeds = range(a.validation_seed, a.validation_seed + a.validation)
+    res = validate(seeds, shipped)
     false = sum(n for n, _ in res)
     worst = max(r for _, r in res)
     print(
@@ -208,7 +224,9 @@ def main(argv=None) -> int:
                 "false_detections": false,
                 "largest_ratio": worst,
                 "reaction_moves_ratio": {"without_accel_term": moves_flat, "with": moves_grown},
-                "largest_ratio_per_run": {1000 + i: round(r, 3) for i, (_, r) in enumerate(res)},
+                "largest_ratio_per_run": {
+                    s: round(r, 3) for s, (_, r) in zip(seeds, res, strict=True)
+                },
             },
             indent=2,
         )

@@ -87,15 +87,18 @@ class InProcessLoop:
         """One sample; returns (measurement, observer output, control output)."""
         meas = self.plant.measure()
         obs = self.observer.update(meas.q, meas.qd, meas.tau)
-        k, est = self.k, (obs.F_ext, obs.x, obs.xd, obs.F_fast, obs.tau_fast)
+        qd = obs.qd
+        k, est = self.k, (obs.F_ext, obs.x, obs.xd, obs.F_fast, obs.tau_fast, qd)
         self.cls_gate.up = self.classifier is not None  # no classifier: nothing to wait for
 
         def needs() -> bool:
-            return self.planner.needs_classification(obs.F_ext, obs.xd, obs.F_fast, obs.tau_fast, k)
+            return self.planner.needs_classification(
+                obs.F_ext, obs.xd, obs.F_fast, obs.tau_fast, k, qd
+            )
 
         # the class of k - 1 is in hand here, so the gate plans sample k now, as in the graph
         ((_, _, cls),) = self.cls_gate.sample(k, est, needs, started=k > 0, now=0.0)
-        nxt = self.planner.step(k, obs.F_ext, obs.x, obs.xd, cls, obs.F_fast, obs.tau_fast)
+        nxt = self.planner.step(k, obs.F_ext, obs.x, obs.xd, cls, obs.F_fast, obs.tau_fast, qd)
         if self.classifier is not None:
             self.classification = self.classifier.classify(k, obs.F_ext, obs.x, obs.xd, obs.F_fast)
             self.cls_gate.classification(self.classification)

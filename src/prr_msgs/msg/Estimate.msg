@@ -20,3 +20,6 @@ geometry_msgs/Wrench wrench
 geometry_msgs/Wrench detection_wrench
 # The detection residual at the active joints A1, A2, A3, tau^_fast [N m].
 float64[3] detection_joint_torque
+# The joint rates of the estimated twist [rad/s], in the joint state's order (active joints
+# A1..A3, then the elbows): the detection thresholds grow near a joint at rest.
+float64[6] joint_velocity

@@ -504,7 +504,8 @@ class EstimateData(NamedTuple):
 
     ``stamp_ns`` [ns]; ``x = (x [m], y [m], yaw [rad])``; ``xd = (v_x, v_y [m/s], w_z
     [rad/s])``; ``F``, ``F_fast = (f_x, f_y [N], m_z [N m])``; ``tau_fast`` [N m] at the
-    active joints A1..A3.
+    active joints A1..A3; ``qd`` (6,) the joint rates of the estimated twist [rad/s] in
+    ``JOINT_NAMES`` order.
     """
 
     stamp_ns: int
@@ -513,12 +514,18 @@ class EstimateData(NamedTuple):
     F: Vec
     F_fast: Vec
     tau_fast: Vec
+    qd: Vec
 
 
 def estimate_values(
-    x: ArrayLike, xd: ArrayLike, F: ArrayLike, F_fast: ArrayLike, tau_fast: ArrayLike
+    x: ArrayLike,
+    xd: ArrayLike,
+    F: ArrayLike,
+    F_fast: ArrayLike,
+    tau_fast: ArrayLike,
+    qd: ArrayLike,
 ) -> tuple[float, ...]:
-    """The 28 float64 of an ``Estimate`` in message order (validated; units at
+    """The 34 float64 of an ``Estimate`` in message order (validated; units at
     :class:`EstimateData`)."""
     return (
         *planar_pose_values(*_vector(x, 3, "x")),
@@ -526,6 +533,7 @@ def estimate_values(
         *planar_wrench_values(*_vector(F, 3, "F")),
         *planar_wrench_values(*_vector(F_fast, 3, "F_fast")),
         *_vector(tau_fast, 3, "tau_fast", ACTIVE_JOINT_NAMES),
+        *_vector(qd, 6, "qd", JOINT_NAMES),
     )
 
 
@@ -536,11 +544,12 @@ def estimate_to_msg(
     F: ArrayLike,
     F_fast: ArrayLike,
     tau_fast: ArrayLike,
+    qd: ArrayLike,
     msg: Estimate | None = None,
 ) -> Estimate:
     """Return a ``prr_msgs/Estimate`` of one sample (units and frames at
     :class:`EstimateData`; header frame world)."""
-    v = estimate_values(x, xd, F, F_fast, tau_fast)
+    v = estimate_values(x, xd, F, F_fast, tau_fast, qd)
     if msg is None:
         msg = Estimate()
     _write_header(msg.header, stamp_ns, FRAME_WORLD)
@@ -552,6 +561,7 @@ def estimate_to_msg(
         f, t = wrench.force, wrench.torque
         f.x, f.y, f.z, t.x, t.y, t.z = v[i : i + 6]
     msg.detection_joint_torque = array("d", v[25:28])
+    msg.joint_velocity = array("d", v[28:34])
     return msg
 
 
@@ -569,18 +579,19 @@ def estimate_from_msg(msg: Estimate) -> EstimateData:
     F = _read_planar_wrench(msg.wrench, "wrench")
     F_fast = _read_planar_wrench(msg.detection_wrench, "detection_wrench")
     tau = _fixed3(msg.detection_joint_torque, "detection_joint_torque", ACTIVE_JOINT_NAMES)
-    return EstimateData(stamp_ns, x, xd, F, F_fast, tau)
+    qd = _fixed(msg.joint_velocity, 6, "joint_velocity", JOINT_NAMES)
+    return EstimateData(stamp_ns, x, xd, F, F_fast, tau, qd)
 
 
 def estimate_from_values(stamp_ns: int, v: Sequence[float]) -> EstimateData:
-    """The :class:`EstimateData` of an ``Estimate``'s 28 float64 in message order (as
+    """The :class:`EstimateData` of an ``Estimate``'s 34 float64 in message order (as
     :func:`estimate_values` gives them), all finite, and its stamp [ns]: the checks and
     results of :func:`estimate_from_msg` for a message with these numbers."""
     x = _planar_pose(*v[0:7], "pose.position", "pose.orientation")
     xd = _planar_twist(*v[7:13], "twist")
     F = np.array((v[13], v[14], v[18]))
     F_fast = np.array((v[19], v[20], v[24]))
-    return EstimateData(stamp_ns, x, xd, F, F_fast, np.array(v[25:28]))
+    return EstimateData(stamp_ns, x, xd, F, F_fast, np.array(v[25:28]), np.array(v[28:34]))
 
 
 def wrench6_to_msg(
@@ -680,12 +691,17 @@ def setpoint_to_msg(
 
 def _fixed3(value, field: str, labels: Sequence[str] | None = None) -> Vec:
     """A float64[3] field of a message (or a wire view) as a new finite (3,) array."""
+    return _fixed(value, 3, field, labels)
+
+
+def _fixed(value, size: int, field: str, labels: Sequence[str] | None = None) -> Vec:
+    """A float64[size] field of a message (or a wire view) as a new finite array."""
     try:
         arr = np.array(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:
         raise MessageError(field, f"not convertible to float64 ({exc})") from None
-    if arr.shape != (3,):
-        raise MessageError(field, f"expected 3 values, got shape {arr.shape}")
+    if arr.shape != (size,):
+        raise MessageError(field, f"expected {size} values, got shape {arr.shape}")
     if not np.isfinite(arr).all():
         raise _non_finite(arr.tolist(), field, labels)
     return arr

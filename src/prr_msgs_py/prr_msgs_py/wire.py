@@ -365,7 +365,7 @@ POSE = Layout(convert.pose_to_msg(0, _Z3))
 TWIST = Layout(convert.twist_to_msg(0, _Z3))
 WRENCH = Layout(convert.wrench_to_msg(0, _Z3))
 WRENCH6 = Layout(convert.wrench6_to_msg(0, _Z6))
-ESTIMATE = Layout(convert.estimate_to_msg(0, _Z3, _Z3, _Z3, _Z3, _Z3))
+ESTIMATE = Layout(convert.estimate_to_msg(0, _Z3, _Z3, _Z3, _Z3, _Z3, (0.0,) * 6))
 SETPOINT = Variants(
     {
         mode: Layout(convert.setpoint_to_msg(0, _Z3, _Z3, _Z3, (mode, _Z3, _Z3)))
@@ -423,10 +423,16 @@ def wrench6_to_raw(stamp_ns: int, w: ArrayLike) -> bytes:
 
 
 def estimate_to_raw(
-    stamp_ns: int, x: ArrayLike, xd: ArrayLike, F: ArrayLike, F_fast: ArrayLike, tau_fast: ArrayLike
+    stamp_ns: int,
+    x: ArrayLike,
+    xd: ArrayLike,
+    F: ArrayLike,
+    F_fast: ArrayLike,
+    tau_fast: ArrayLike,
+    qd: ArrayLike,
 ) -> bytes:
     """``convert.estimate_to_msg`` serialized (units and frames at ``convert.EstimateData``)."""
-    return ESTIMATE.encode(stamp_ns, convert.estimate_values(x, xd, F, F_fast, tau_fast))
+    return ESTIMATE.encode(stamp_ns, convert.estimate_values(x, xd, F, F_fast, tau_fast, qd))
 
 
 def setpoint_to_raw(stamp_ns: int, x: ArrayLike, xd: ArrayLike, xdd: ArrayLike, impedance) -> bytes:
@@ -513,5 +519,6 @@ def read_estimate(data) -> convert.EstimateData:
                 est.F.copy(),
                 est.F_fast.copy(),
                 est.tau_fast.copy(),
+                est.qd.copy(),
             )
     return _read_estimate_msg(data)

@@ -29,11 +29,14 @@ reactive_planner:
     max_lead: 0.005                    # m the task set-point may lead the measured pose
     classify_delay: 0.005              # s after detection: the sample whose class decides the opening
     detection_mode: residual           # residual (ours) | per_axis (the paper's eps_r on F^_ext)
-    detection_wrench: [5.1, 3.56, 0.46]      # thresholds of the detection residual (N, N, N m)
-    detection_joint: [1.16, 1.34, 1.48]      # ... at the active joints (N m)
+    detection_wrench: [3.03, 2.88, 0.25]     # thresholds of the detection residual (N, N, N m)
+    detection_joint: [0.92, 0.97, 1.15]      # ... at the active joints (N m)
     detection_speed_gain: 0.0          # threshold growth per m/s of platform speed
     detection_accel_gain: 0.2          # threshold growth per m/s^2 of desired acceleration
     detection_accel_memory: 0.03       # s the acceleration envelope decays with
+    detection_friction_gain: 1.0       # threshold growth at a joint at rest
+    detection_friction_width: 0.02     # rad/s joint speed above which that growth is 0
+    detection_friction_memory: 0.03    # s the at-rest envelope decays with
     detection_release_ratio: 0.5       # quiet below this fraction of the thresholds
     sync: lockstep                     # lockstep: wait for a live classifier; latest: real time
     classifier_timeout: 0.2            # wall s (lockstep: with the classifier gone) to wait for a class

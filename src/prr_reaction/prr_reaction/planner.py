@@ -300,11 +300,11 @@ class ReactivePlanner:
     def configure(self, reaction: ReactionConfig) -> None:
         """Take new reaction parameters while running (the thresholds, the ladder's steps
         and times, K~); the acceleration envelope of the detector carries over."""
-        envelope = self.detector.envelope
+        envelope, friction = self.detector.envelope, self.detector.friction
         self.reaction = reaction
         self.detector = ContactDetector(reaction.detection, reaction.eps_r, reaction.release)
         self.detector.reset_time(self.dt)
-        self.detector.envelope = envelope
+        self.detector.envelope, self.detector.friction = envelope, friction
         self.reduced = Impedance(
             Mode.REDUCED, tuple(reaction.reaction_stiffness), self.reduced.damping_ratio
         )
@@ -347,17 +347,19 @@ class ReactivePlanner:
         return True
 
     # ------------------------------------------------------------------ Alg. 1
-    def detect(self, F_ext, xd=None, F_fast=None, tau_fast=None) -> Detection:
+    def detect(self, F_ext, xd=None, F_fast=None, tau_fast=None, qd=None) -> Detection:
         """The eps_r test of one sample, with the desired acceleration of that sample."""
         xdd_d = self.last.xdd if self.last is not None else np.zeros(3)
-        return self.detector(F_ext, F_fast, tau_fast, xd, xdd_d)
+        return self.detector(F_ext, F_fast, tau_fast, xd, xdd_d, qd)
 
-    def needs_classification(self, F_ext, xd=None, F_fast=None, tau_fast=None, k=None) -> bool:
+    def needs_classification(
+        self, F_ext, xd=None, F_fast=None, tau_fast=None, k=None, qd=None
+    ) -> bool:
         """True when :meth:`step` of sample k with this estimate uses the class."""
         if self.reaction.strategy not in ("structure_opening", "retraction_opening"):
             return False
         if self._delay_samples() == 0 or k is None:
-            return self.detect(F_ext, xd, F_fast, tau_fast).contact
+            return self.detect(F_ext, xd, F_fast, tau_fast, qd).contact
         return self._deciding(k)
 
     def _deciding(self, k: int) -> bool:
@@ -390,19 +392,21 @@ class ReactivePlanner:
         classification: Classification | None = None,
         F_fast=None,
         tau_fast=None,
+        qd=None,
     ) -> Setpoint:
         """Plan the set-point of sample k + 1 from the estimate of sample k.
 
         F_ext (3,) is the 20 1/s estimate (N, N, N m), x (3,) and xd (3,) the estimated
-        pose and twist, F_fast and tau_fast the detection residuals (N, N, N m; N m).
+        pose and twist, F_fast and tau_fast the detection residuals (N, N, N m; N m), qd
+        (6,) the joint rates of that twist (rad/s, active then elbows; None: at rest).
         """
         F = np.asarray(F_ext, dtype=float)
         x = np.asarray(x, dtype=float)
         xd = np.zeros(3) if xd is None else np.asarray(xd, dtype=float)
         if not (np.all(np.isfinite(F)) and np.all(np.isfinite(x)) and np.all(np.isfinite(xd))):
             raise ValueError("planner input is not finite")
-        det = self.detect(F, xd, F_fast, tau_fast)
-        self.detector.advance(self.last.xdd if self.last is not None else np.zeros(3))
+        det = self.detect(F, xd, F_fast, tau_fast, qd)
+        self.detector.advance(self.last.xdd if self.last is not None else np.zeros(3), qd)
         self.last_detection = det
         nxt = k + self.DELAY_SAMPLES
         cfg = self.reaction

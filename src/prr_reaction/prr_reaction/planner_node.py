@@ -109,6 +109,9 @@ LIVE = {  # node parameter: (ReactionConfig field, conversion)
     "detection_speed_gain": ("detection.speed_gain", float),
     "detection_accel_gain": ("detection.accel_gain", float),
     "detection_accel_memory": ("detection.accel_memory", float),
+    "detection_friction_gain": ("detection.friction_gain", float),
+    "detection_friction_width": ("detection.friction_width", float),
+    "detection_friction_memory": ("detection.friction_memory", float),
     "detection_release_ratio": ("detection.release_ratio", float),
 }
 
@@ -332,6 +335,33 @@ class PlannerNode(Node):
                 1.0,
                 apply=self._live("detection_accel_memory"),
             ),
+            "friction_gain": declare(
+                self,
+                "detection_friction_gain",
+                DD.friction_gain,
+                "threshold growth at a joint at rest",
+                0.0,
+                100.0,
+                apply=self._live("detection_friction_gain"),
+            ),
+            "friction_width": declare(
+                self,
+                "detection_friction_width",
+                DD.friction_width,
+                "rad/s joint speed above which the growth at rest is 0",
+                1e-4,
+                10.0,
+                apply=self._live("detection_friction_width"),
+            ),
+            "friction_memory": declare(
+                self,
+                "detection_friction_memory",
+                DD.friction_memory,
+                "s the at-rest envelope of the thresholds decays with",
+                0.0,
+                1.0,
+                apply=self._live("detection_friction_memory"),
+            ),
             "release_ratio": declare(
                 self,
                 "detection_release_ratio",
@@ -477,7 +507,7 @@ class PlannerNode(Node):
         if self.gate.admit(est.stamp_ns, "estimate", count_stale=False) is Admit.FUTURE:
             return
         self.watch.seen(est.stamp_ns)
-        self.on_sample(est.stamp_ns, (est.F, est.x, est.xd, est.F_fast, est.tau_fast))
+        self.on_sample(est.stamp_ns, (est.F, est.x, est.xd, est.F_fast, est.tau_fast, est.qd))
 
     def on_classification(self, msg) -> None:
         """Store a classification; plan a sample that was waiting for it."""
@@ -549,7 +579,7 @@ class PlannerNode(Node):
 
     # ------------------------------------------------------------------ planning
     def on_sample(self, stamp: int, est: tuple) -> None:
-        """A complete estimate of one sample: F^_ext, x, xd, F^_fast, tau^_fast."""
+        """A complete estimate of one sample: F^_ext, x, xd, F^_fast, tau^_fast, qd."""
         if stamp == self.last:  # a re-sent sample (start-up handshake): answer again
             for sp in self.sent:
                 self.publish(sp)
@@ -560,7 +590,7 @@ class PlannerNode(Node):
             return
 
         def needs() -> bool:
-            return self.planner.needs_classification(est[0], est[2], est[3], est[4], k)
+            return self.planner.needs_classification(est[0], est[2], est[3], est[4], k, est[5])
 
         self.plan_all(self.cls.sample(k, est, needs, self.started, time.monotonic()))
 
@@ -575,8 +605,8 @@ class PlannerNode(Node):
         self.sent = [] if self.started else [self.planner.initial(k)]
         self.started = True
         try:
-            F, x, xd, F_fast, tau_fast = est
-            self.sent.append(self.planner.step(k, F, x, xd, cls, F_fast, tau_fast))
+            F, x, xd, F_fast, tau_fast, qd = est
+            self.sent.append(self.planner.step(k, F, x, xd, cls, F_fast, tau_fast, qd))
         except ValueError as exc:
             self.faults("planner cannot plan", str(exc))
             self.sent = []

@@ -74,7 +74,7 @@ def test_zero_g_commands_gravity_and_friction_only(params):
 
 
 class ZeroG(ReactivePlanner):
-    def step(self, k, F_ext, x, xd=None, classification=None, F_fast=None, tau_fast=None):
+    def step(self, k, F_ext, x, xd=None, classification=None, F_fast=None, tau_fast=None, qd=None):
         return Setpoint(k + 1, np.asarray(x), np.zeros(3), np.zeros(3), Impedance(Mode.ZERO_G))
 
 
