@@ -87,7 +87,8 @@ def main() -> None:
             zip(meas, sps, strict=True),
         ),
         "planner": timed(
-            lambda k, o: planner.step(k, o.F_ext, o.x), [(k, o) for k, o in enumerate(ests)]
+            lambda k, o: planner.step(k, o.F_ext, o.x, o.xd, None, o.F_fast, o.tau_fast, o.qd),
+            [(k, o) for k, o in enumerate(ests)],
         ),
         "plant_step": timed(
             lambda: (loop.plant.step(np.zeros(3)), loop.plant.measure()), [()] * a.samples

@@ -1,7 +1,8 @@
 # The momentum observer's estimate of one joint-state sample (prr_estimation
 # momentum_observer), in one message for the nodes that need all of it: the clamping
-# classifier and the reactive planner. The same values go out on the standard
-# PoseStamped, TwistStamped and WrenchStamped estimate topics for tools.
+# classifier and the reactive planner. The same values but joint_velocity go out on the
+# standard PoseStamped, TwistStamped, WrenchStamped and JointState estimate topics for
+# tools.
 
 # header.stamp: the joint-state sample the estimate belongs to.
 # header.frame_id: world, the frame of pose and twist.

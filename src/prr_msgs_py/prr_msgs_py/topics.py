@@ -31,7 +31,8 @@ Stamps are simulated time; all quantities are SI (m, rad, s, N, N m).
 - ``EST_ESTIMATE`` (prr_msgs/Estimate, world / platform_aligned): all of the above of one
   sample in one message, for the nodes that need all of it (classifier, planner): one
   message and one callback per sample instead of five. Not among the recorder's default
-  topics (``RECORDED``): a bag holds the standard topics above, which carry the same values.
+  topics (``RECORDED``): a bag holds the standard topics above, which carry the same values
+  but for its ``joint_velocity`` (the joint rates of the estimated twist).
 - ``DESIRED_TRAJECTORY`` (prr_msgs/ImpedanceSetpoint, world): the desired platform pose,
   twist and acceleration at the header stamp with the controller mode, stiffness and damping
   ratio (see ``convert.setpoint_to_msg``).

@@ -25,7 +25,7 @@ Two modes:
   a passive joint's reaches the platform wrench. Contact while some |r_j| >= eps_j;
   quiet while every |r_j| < release_ratio eps_j.
 
-The base thresholds are 1.5 times the largest free-motion residual of task runs with
+The base thresholds are 1.9 times the largest free-motion residual of task runs with
 realism on, each sample divided by its own growth factor, and accel_gain keeps
 reaction-like moves (50 mm at 10 m/s^2 and 2000 m/s^3, 5 deg turns) below 0.8 of the
 thresholds; ``python -m prr_experiments.calibrate`` measures both and counts false

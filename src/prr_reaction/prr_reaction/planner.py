@@ -299,7 +299,8 @@ class ReactivePlanner:
 
     def configure(self, reaction: ReactionConfig) -> None:
         """Take new reaction parameters while running (the thresholds, the ladder's steps
-        and times, K~); the acceleration envelope of the detector carries over."""
+        and times, K~); the detector's two envelopes (acceleration, joints near rest)
+        carry over."""
         envelope, friction = self.detector.envelope, self.detector.friction
         self.reaction = reaction
         self.detector = ContactDetector(reaction.detection, reaction.eps_r, reaction.release)
