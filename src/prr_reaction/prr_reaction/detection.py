@@ -18,8 +18,8 @@ Two modes:
   the residual of an inertia error lags the acceleration that caused it, so the
   threshold stays up a little after a fast stop. f_j is an envelope, decaying with
   ``friction_memory`` (s), of max(0, 1 - |qd_i| / friction_width) for the joint rates qd
-  of the estimated twist (rad/s; the observer's J xd): for the channel of active joint i, that joint's; for the three
-  wrench channels, the largest over all six joints. Near rest a joint's friction is
+  of the estimated twist (rad/s; the observer's J xd): for the channel of active joint i,
+  that joint's; for the three wrench channels, the largest over all six joints. Near rest a joint's friction is
   anything up to its static value while the model's is near zero, so the residual is
   least known there; an active joint's friction error appears in its own channel only,
   a passive joint's reaches the platform wrench. Contact while some |r_j| >= eps_j;
@@ -35,6 +35,7 @@ detections on other runs.
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 
@@ -127,19 +128,26 @@ class ContactDetector:
         return max(a, self.envelope * self._decay)
 
     def _friction(self, qd) -> np.ndarray:
+        # six numbers, twice per sample: Python floats cost a fraction of numpy's calls
         if qd is None:
-            near = np.ones(6)
+            near = [1.0] * 6
         else:
             q = np.asarray(qd, dtype=float)
-            if q.shape != (6,) or not np.all(np.isfinite(q)):
+            values = q.tolist()
+            if q.shape != (6,) or not all(map(math.isfinite, values)):
                 raise ValueError(f"detection joint rates must be 6 finite numbers, got {q!r}")
-            near = np.clip(1.0 - np.abs(q) / self.config.friction_width, 0.0, None)
-        now = np.concatenate([np.full(3, near.max()), near[:3]])
-        return np.maximum(now, self.friction * self._friction_decay)
+            w = self.config.friction_width
+            near = [max(0.0, 1.0 - abs(v) / w) for v in values]
+        top = max(near)
+        decay = self._friction_decay
+        now = (top, top, top, *near[:3])
+        return np.array(
+            [max(n, p * decay) for n, p in zip(now, self.friction.tolist(), strict=True)]
+        )
 
     def advance(self, xdd_d, qd=None) -> None:
-        """Move the envelopes on by one sample of desired acceleration (3,) and measured
-        joint rates (6,)."""
+        """Move the envelopes on by one sample of desired acceleration (3,) and joint rates
+        (6,)."""
         self.envelope = self._envelope(xdd_d)
         self.friction = self._friction(qd)
 
