@@ -116,3 +116,24 @@ def test_a_set_of_dependent_thresholds_is_taken_whole_or_not_at_all(served):
     assert node.planner.reaction.eps_g == (80.0, 80.0, 8.0)  # nothing half-applied
     assert node.planner.reaction.eps_r == (45.0, 45.0, 4.5)
     assert list(node.get_parameter("eps_g").value) == [80.0, 80.0, 8.0]
+
+
+def test_reaction_limits_and_line_of_action_apply_live(served):
+    node, call = served(PlannerNode)
+    assert node.planner.reaction.limits.jerk == 10000.0
+    assert _set(call, "reaction_jerk", 4000.0).successful
+    assert _set(call, "line_of_action", "estimate").successful
+    cfg = node.planner.reaction
+    assert (cfg.limits.jerk, cfg.limits.acceleration, cfg.line_of_action) == (
+        4000.0,
+        20.0,
+        "estimate",
+    )
+    r = _set(call, "reaction_acceleration", 0.0)
+    assert not r.successful and "out of range" in r.reason, r.reason
+    r = _set(call, "line_of_action", "gut")
+    assert not r.successful and node.planner.reaction.line_of_action == "estimate"
+    r = _set(call, "refine_delay", 0.5)
+    assert not r.successful and node.planner.reaction.refine_delay == 0.005
+    (d,) = call("describe_parameters", ["reaction_jerk"]).descriptors
+    assert not d.read_only and "m/s^3" in d.description

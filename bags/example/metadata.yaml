@@ -19,9 +19,9 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 1201
+  - message_count: 121
     topic_metadata:
-      name: /prr/ground_truth/platform_pose
+      name: /clock
       offered_qos_profiles:
       - avoid_ros_namespace_conventions: false
         deadline:
@@ -35,13 +35,13 @@ rosbag2_bagfile_information:
           sec: 9223372036
         liveliness: automatic
         liveliness_lease_duration:
-          nsec: 0
-          sec: 1
+          nsec: 854775807
+          sec: 9223372036
         reliability: reliable
       serialization_format: cdr
-      type: geometry_msgs/msg/PoseStamped
+      type: rosgraph_msgs/msg/Clock
       type_description_hash: 
-        RIHS01_10f3786d7d40fd2b54367835614bff85d4ad3b5dab62bf8bca0cc232d73b4cd8
+        RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
   - message_count: 1201
     topic_metadata:
       name: /prr/joint_states
@@ -67,7 +67,7 @@ rosbag2_bagfile_information:
         RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
   - message_count: 1201
     topic_metadata:
-      name: /prr/ground_truth/contact_wrench
+      name: /prr/ground_truth/platform_pose
       offered_qos_profiles:
       - avoid_ros_namespace_conventions: false
         deadline:
@@ -85,9 +85,9 @@ rosbag2_bagfile_information:
           sec: 1
         reliability: reliable
       serialization_format: cdr
-      type: geometry_msgs/msg/WrenchStamped
+      type: geometry_msgs/msg/PoseStamped
       type_description_hash: 
-        RIHS01_8dc3deaf06b2ab281f9f9a742a8961c328ca7cec16e3fd6586d3a5c83fa78f77
+        RIHS01_10f3786d7d40fd2b54367835614bff85d4ad3b5dab62bf8bca0cc232d73b4cd8
   - message_count: 1201
     topic_metadata:
       name: /prr/ground_truth/platform_twist
@@ -111,9 +111,9 @@ rosbag2_bagfile_information:
       type: geometry_msgs/msg/TwistStamped
       type_description_hash: 
         RIHS01_5f0fcd4f81d5d06ad9b4c4c63e3ea51b82d6ae4d0558f1d475229b1121db6f64
-  - message_count: 121
+  - message_count: 1201
     topic_metadata:
-      name: /clock
+      name: /prr/ground_truth/contact_wrench
       offered_qos_profiles:
       - avoid_ros_namespace_conventions: false
         deadline:
@@ -127,13 +127,13 @@ rosbag2_bagfile_information:
           sec: 9223372036
         liveliness: automatic
         liveliness_lease_duration:
-          nsec: 854775807
-          sec: 9223372036
+          nsec: 0
+          sec: 1
         reliability: reliable
       serialization_format: cdr
-      type: rosgraph_msgs/msg/Clock
+      type: geometry_msgs/msg/WrenchStamped
       type_description_hash: 
-        RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
+        RIHS01_8dc3deaf06b2ab281f9f9a742a8961c328ca7cec16e3fd6586d3a5c83fa78f77
   - message_count: 1201
     topic_metadata:
       name: /prr/estimation/platform_pose

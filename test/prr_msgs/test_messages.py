@@ -35,5 +35,5 @@ def test_every_event_kind_the_planner_emits_has_a_constant():
             kind = node.args[1]
             assert isinstance(kind, ast.Constant), ast.unparse(node)
             emitted.add(kind.value)
-    assert len(emitted) == 10
+    assert len(emitted) == 11
     assert emitted == set(convert.EVENT_KINDS)

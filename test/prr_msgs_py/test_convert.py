@@ -656,7 +656,7 @@ def test_planner_event_round_trip_every_kind():
     from prr_msgs.msg import PlannerEvent
     from prr_msgs_py.convert import EVENT_KINDS, event_from_msg, event_to_msg
 
-    assert len(set(EVENT_KINDS.values())) == len(EVENT_KINDS) == 10
+    assert len(set(EVENT_KINDS.values())) == len(EVENT_KINDS) == 11
     for kind, value in EVENT_KINDS.items():
         assert getattr(PlannerEvent, kind.upper()) == value
         got = event_from_msg(event_to_msg(12_000_000, kind, "text"))

@@ -188,3 +188,88 @@ def test_zero_dwell_still_needs_a_quiet_sample():
     assert p.phase == Phase.ZERO_G
     p.step(12, np.zeros(3), x, None, None, *QUIET)
     assert p.phase == Phase.WAIT_RESUME
+
+
+# ---------------------------------------------------------------- the line of action
+def _detect_at_80(p, F, F_fast):
+    x = np.zeros(3)
+    for k in range(80):
+        p.step(k, np.zeros(3), x, None, None, *QUIET)
+    p.step(80, F, x, None, None, F_fast, np.zeros(3))
+
+
+@pytest.mark.parametrize("source", ["residual", "estimate"])
+def test_the_retraction_follows_the_chosen_line_of_action(source):
+    """Eq. 15 along F^_fast (ours) or along F^_ext (the paper's), when the two disagree."""
+    p = _planner("retraction", line_of_action=source, refine_delay=0.0)
+    F, Ff = np.array([-6.0, 6.0, 0.0]), np.array([0.0, -12.0, 0.0])
+    _detect_at_80(p, F, Ff)
+    line = Ff if source == "residual" else F
+    n = line[:2] / np.linalg.norm(line[:2])
+    np.testing.assert_allclose(p._segment.x1[:2], p.reaction.d_react * n, atol=1e-12)
+    for k in range(81, 200):
+        p.step(k, F, np.zeros(3), None, None, Ff, np.zeros(3))
+    assert "line_refined" not in [e.kind for e in p.events]
+
+
+def test_the_first_retraction_is_refined_once_along_the_later_line_of_action():
+    """refine_delay after detection: re-planned from the running set-point (no jump in
+    pose, twist or acceleration) to x_det + d_react n_f of that sample; once per contact."""
+    p = _planner("retraction")
+    n_ref = round(p.reaction.refine_delay / p.dt)
+    assert n_ref == 5
+    _detect_at_80(p, np.array([-2.0, 0.0, 0.0]), np.array([-8.0, -6.0, 0.0]))
+    first = p._segment.x1.copy()
+    np.testing.assert_allclose(first[:2], 0.05 * np.array([-0.8, -0.6]), atol=1e-12)
+    later = np.array([0.0, -20.0, 0.0])
+    for k in range(81, 80 + n_ref):
+        p.step(k, np.zeros(3), np.zeros(3), None, None, later, np.zeros(3))
+        assert p._segment.x1[:2].tolist() == first[:2].tolist()
+    before = p.last
+    p.step(80 + n_ref, np.zeros(3), np.zeros(3), None, None, later, np.zeros(3))
+    (ev,) = [e for e in p.events if e.kind == "line_refined"]
+    assert ev.sample == 80 + n_ref
+    np.testing.assert_allclose(p._segment.x1[:2], [0.0, -0.05], atol=1e-12)
+    np.testing.assert_allclose(p._segment.x0, before.x, atol=1e-12)
+    nxt = p._segment.at(0.0)
+    np.testing.assert_allclose(nxt[1], before.xd, atol=1e-9)
+    np.testing.assert_allclose(nxt[2], before.xdd, atol=1e-6)
+    for k in range(81 + n_ref, 200):
+        p.step(k, np.zeros(3), p.last.x, None, None, np.array([15.0, 0.0, 0.0]), np.zeros(3))
+    assert [e.kind for e in p.events].count("line_refined") == 1
+
+
+def test_structure_opening_alone_is_not_refined_and_keeps_the_onset():
+    """SO alone has no retraction to refine: its translation target stays the onset."""
+    from prr_reaction.classification import Classification
+
+    p = _planner("structure_opening", classify_delay=0.0)
+    x0 = np.array([0.061, 0.043, np.radians(-23.7)])
+    for k in range(80):
+        p.step(k, np.zeros(3), x0, None, None, *QUIET)
+    cls = Classification(79, True, 0.99, 1, (0.005, 0.99, 0.005))
+    p.step(80, np.array([-5.0, 1.0, 0.0]), x0, None, cls, np.array([-10.0, 0.0, 0.0]), np.zeros(3))
+    target = p._segment.x1.copy()
+    for k in range(81, 90):
+        p.step(k, np.zeros(3), x0, None, cls, np.array([0.0, -20.0, 0.0]), np.zeros(3))
+    assert "line_refined" not in [e.kind for e in p.events]
+    np.testing.assert_allclose(p._segment.x1, target, atol=1e-12)
+
+
+def test_reaction_limits_and_line_of_action_from_a_scenario():
+    cfg = reaction_from_dict(
+        {"reaction_acceleration": 12.5, "reaction_jerk": 3000, "line_of_action": "estimate"}
+    )
+    from prr_reaction.planner import REACTION_LIMITS
+
+    assert (cfg.limits.acceleration, cfg.limits.jerk) == (12.5, 3000.0)
+    assert cfg.limits.speed == REACTION_LIMITS.speed and cfg.line_of_action == "estimate"
+    assert ReactionConfig().limits == REACTION_LIMITS
+    for raw, msg in (
+        ({"line_of_action": "gut"}, "line_of_action"),
+        ({"refine_delay": 0.2}, "refine_delay"),
+        ({"reaction_jerk": -1.0}, "jerk"),
+        ({"reaction_snap": 1.0}, "reaction_jerk"),
+    ):
+        with pytest.raises(ValueError, match=msg):
+            reaction_from_dict(raw)

@@ -103,7 +103,7 @@ def _floor(seed: int) -> np.ndarray:
 def reaction_moves(seed: int, moves: int = 12) -> tuple[float, float]:
     """Largest detector ratio of reaction-like free moves, without and with the
     acceleration term: 50 mm steps in random directions, with 0 or +-5 deg turns, at the
-    reaction limits (10 m/s^2, 2000 m/s^3), realism on."""
+    reaction limits (``REACTION_LIMITS``: 20 m/s^2, 10000 m/s^3), realism on."""
     from prr_reaction.detection import ContactDetector
     from prr_reaction.planner import REACTION_LIMITS, ReactivePlanner
 

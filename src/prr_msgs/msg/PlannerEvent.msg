@@ -25,6 +25,8 @@ uint8 RESUMED=7
 uint8 DEGRADED=8
 # Quiet, but held inside the contact onset: the hold moves to the onset (target set).
 uint8 HOLD_MOVED=9
+# The first retraction re-planned along the line of action of a later sample (target set).
+uint8 LINE_REFINED=10
 uint8 kind
 
 # For people (what ros2 topic echo shows).

@@ -837,6 +837,7 @@ EVENT_KINDS: dict[str, int] = {
         "resumed",
         "degraded",
         "hold_moved",
+        "line_refined",
     )
 }
 """The planner's event kinds (``prr_reaction.planner.Event.kind``) -> ``PlannerEvent.kind``."""

@@ -28,6 +28,11 @@ reactive_planner:
     onset_lookback: 0.05               # s before detection: the onset pose (SO's translation target)
     max_lead: 0.005                    # m the task set-point may lead the measured pose
     classify_delay: 0.005              # s after detection: the sample whose class decides the opening
+    line_of_action: residual           # retraction direction: residual (F^_fast) | estimate (F^_ext, the paper's)
+    refine_delay: 0.005                # s after detection: the first retraction follows the line of action again (0: never)
+    reaction_speed: 0.5                # m/s, reaction trajectories' limits
+    reaction_acceleration: 20.0        # m/s^2
+    reaction_jerk: 10000.0             # m/s^3
     detection_mode: residual           # residual (ours) | per_axis (the paper's eps_r on F^_ext)
     detection_wrench: [3.03, 2.88, 0.25]     # thresholds of the detection residual (N, N, N m)
     detection_joint: [0.92, 0.97, 1.15]      # ... at the active joints (N m)

@@ -27,8 +27,8 @@ Two modes:
 
 The base thresholds are 1.9 times the largest free-motion residual of task runs with
 realism on, each sample divided by its own growth factor, and accel_gain keeps
-reaction-like moves (50 mm at 10 m/s^2 and 2000 m/s^3, 5 deg turns) below 0.8 of the
-thresholds; ``python -m prr_experiments.calibrate`` measures both and counts false
+reaction-like moves (50 mm at the reaction limits, 20 m/s^2 and 10000 m/s^3, 5 deg
+turns) below 0.8 of the thresholds; ``python -m prr_experiments.calibrate`` measures both and counts false
 detections on other runs.
 """
 

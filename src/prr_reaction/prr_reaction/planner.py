@@ -17,8 +17,14 @@ detection residuals):
   ``structure_opening`` (SO, x~_r = x_r - sgn(dq_p,i/dx_r) |gamma|, eq. 20, for a
   classified clamping at chain i), ``retraction_opening`` (RM+SO), ``zero_g`` (ZG),
   ``none``, and ``retraction_measured``: RM planned from the measured pose and twist (the
-  paper's named future work). Reaction trajectories are jerk-limited (ruckig) and run
-  with the reaction stiffness K~.
+  paper's named future work). Reaction trajectories are jerk-limited (ruckig, within
+  :data:`REACTION_LIMITS` or the ``reaction_*`` limits) and run with the reaction
+  stiffness K~.
+- the line of action n_f: the translation of the detection residual F^_fast
+  (``line_of_action`` = residual, ours) or of the 20 1/s F^_ext (estimate, the paper's).
+  At detection either is small; ``refine_delay`` s later (5 ms), when the residual has
+  grown, a running first retraction is planned again from the current set-point to
+  x_t + d_react n_f with that sample's n_f (event ``line_refined``).
 - a contact that is still there ``escalation_time`` s after the last reaction step, in
   any phase, gets the next step of the ladder: a retraction from the measured pose along
   the current line of action, then more opening (a retraction where opening cannot act),
@@ -88,11 +94,17 @@ class Phase(enum.Enum):
 
 
 DEFAULT_DETECTION = DetectionConfig()
+LINES_OF_ACTION = ("residual", "estimate")
+LIMIT_KEYS = {  # scenario / node keys of the reaction's translational limits
+    "reaction_speed": "speed",
+    "reaction_acceleration": "acceleration",
+    "reaction_jerk": "jerk",
+}
 
 REACTION_LIMITS = Limits(
     speed=0.5,
-    acceleration=10.0,
-    jerk=2000.0,
+    acceleration=20.0,
+    jerk=10000.0,
     angular_speed=math.radians(90.0),
     angular_acceleration=math.radians(3000.0),
     angular_jerk=math.radians(300000.0),
@@ -119,10 +131,16 @@ class ReactionConfig:
     onset_lookback: float = 0.05
     max_lead: float = 0.005
     classify_delay: float = 0.005
+    line_of_action: str = "residual"
+    refine_delay: float = 0.005
 
     def __post_init__(self):
         if self.strategy not in STRATEGIES:
             raise ValueError(f"reaction strategy {self.strategy!r} unknown; one of {STRATEGIES}")
+        if self.line_of_action not in LINES_OF_ACTION:
+            raise ValueError(
+                f"line_of_action {self.line_of_action!r} unknown; one of {LINES_OF_ACTION}"
+            )
         r, g, rel = (np.asarray(v, dtype=float) for v in (self.eps_r, self.eps_g, self.release))
         for name, v in (("eps_r", r), ("eps_g", g), ("release", rel)):
             if v.shape != (3,) or not np.all(np.isfinite(v)) or np.any(v <= 0):
@@ -149,6 +167,7 @@ class ReactionConfig:
             ("onset_lookback", 0.0, 0.5),
             ("max_lead", 1e-4, 1.0),
             ("classify_delay", 0.0, 0.05),
+            ("refine_delay", 0.0, 0.05),
         ):
             v = getattr(self, name)
             if not lo <= v <= hi:
@@ -167,7 +186,9 @@ def _axes(bad: np.ndarray, a: np.ndarray, op: str, b: np.ndarray) -> str:
 
 
 def reaction_from_dict(raw: dict | None) -> ReactionConfig:
-    """A :class:`ReactionConfig` from a scenario's ``reaction`` mapping (degrees as _deg)."""
+    """A :class:`ReactionConfig` from a scenario's ``reaction`` mapping (degrees as _deg;
+    ``reaction_speed``, ``reaction_acceleration`` and ``reaction_jerk`` (m/s, m/s^2, m/s^3)
+    replace those of :data:`REACTION_LIMITS`)."""
     raw = dict(raw or {})
     kw = {}
     names = {f.name for f in dataclasses.fields(ReactionConfig)} - {
@@ -176,6 +197,9 @@ def reaction_from_dict(raw: dict | None) -> ReactionConfig:
         "min_opening",
         "detection",
     }
+    limits = {LIMIT_KEYS[k]: float(raw.pop(k)) for k in list(raw) if k in LIMIT_KEYS}
+    if limits:
+        kw["limits"] = dataclasses.replace(REACTION_LIMITS, **limits)
     if "gamma_deg" in raw:
         kw["gamma"] = math.radians(float(raw.pop("gamma_deg")))
     if "min_opening_deg" in raw:
@@ -185,12 +209,10 @@ def reaction_from_dict(raw: dict | None) -> ReactionConfig:
     if "eps_g_factor" in raw:
         f = float(raw.pop("eps_g_factor"))
         kw["eps_g"] = tuple(f * v for v in raw.get("eps_r", ReactionConfig.eps_r))
+    known = names | {"gamma_deg", "eps_g_factor", "min_opening_deg", "detection", *LIMIT_KEYS}
     for k, v in raw.items():
         if k not in names:
-            raise ValueError(
-                f"reaction: unknown key '{k}' (known: "
-                f"{sorted(names | {'gamma_deg', 'eps_g_factor', 'min_opening_deg', 'detection'})})"
-            )
+            raise ValueError(f"reaction: unknown key '{k}' (known: {sorted(known)})")
         kw[k] = tuple(float(a) for a in v) if isinstance(v, list | tuple) else v
     if "max_escalations" in kw:
         kw["max_escalations"] = int(kw["max_escalations"])
@@ -227,11 +249,11 @@ class Event:
 
     sample: int
     kind: str  # detection, reaction_start, opening_added, opening_ineffective, escalation,
-    # zero_g, released, resumed, degraded, hold_moved
+    # zero_g, released, resumed, degraded, hold_moved, line_refined
     detail: str = ""
     target: tuple[float, float, float] | None = None
     """The planned target pose (m, m, rad) in world: reaction_start, opening_added,
-    escalation, hold_moved."""
+    escalation, hold_moved, line_refined."""
     wrench: tuple[float, float, float] | None = None
     """detection: F^_ext (N, N, N m) in platform_aligned."""
     ratio: float = 0.0
@@ -296,6 +318,7 @@ class ReactivePlanner:
         self._steps = 0  # escalation steps taken in this contact
         self._zero_g_tried = False
         self._ineffective_chain: int | None = None
+        self._retract_from: np.ndarray | None = None  # x_t of eq. 15 of the running retraction
 
     def configure(self, reaction: ReactionConfig) -> None:
         """Take new reaction parameters while running (the thresholds, the ladder's steps
@@ -407,6 +430,7 @@ class ReactivePlanner:
         if not (np.all(np.isfinite(F)) and np.all(np.isfinite(x)) and np.all(np.isfinite(xd))):
             raise ValueError("planner input is not finite")
         det = self.detect(F, xd, F_fast, tau_fast, qd)
+        line = self.line_of_action(F, F_fast)
         self.detector.advance(self.last.xdd if self.last is not None else np.zeros(3), qd)
         self.last_detection = det
         nxt = k + self.DELAY_SAMPLES
@@ -429,11 +453,14 @@ class ReactivePlanner:
             if cfg.strategy == "zero_g":
                 self._enter_zero_g(k, F, x, "zero-g strategy")
             else:
-                self._start_reaction(k, F, x, xd, classification)
-        elif self._deciding(k):
-            self._decide_opening(k, x, classification)
+                self._start_reaction(k, F, x, xd, classification, line)
+        elif self._refining(k) or self._deciding(k):
+            if self._refining(k):
+                self._refine(k, line)
+            if self._deciding(k):
+                self._decide_opening(k, x, classification)
         elif det.contact:
-            self._escalate(k, F, x, xd, classification)
+            self._escalate(k, F, x, xd, classification, line)
         elif (
             self.phase in (Phase.HOLDING, Phase.ZERO_G)
             and self._quiet >= self._dwell_samples()
@@ -474,6 +501,7 @@ class ReactivePlanner:
         self._zero_g_tried = False
         self._ineffective_chain = None
         self._resume_requested = False
+        self._retract_from = None
 
     def _enter_zero_g(self, k: int, F: np.ndarray, x: np.ndarray, why: str) -> None:
         self.phase = Phase.ZERO_G
@@ -510,7 +538,45 @@ class ReactivePlanner:
             return None
         return x[2] - math.copysign(cfg.gamma, grad)
 
-    def _start_reaction(self, k, F, x, xd, cls: Classification | None) -> None:
+    def line_of_action(self, F_ext, F_fast=None) -> np.ndarray:
+        """The wrench (3,) whose translation gives the retraction's direction: F^_fast with
+        ``line_of_action`` = residual (when given), F^_ext (the paper's eq. 15) otherwise."""
+        if self.reaction.line_of_action == "residual" and F_fast is not None:
+            return np.asarray(F_fast, dtype=float)
+        return np.asarray(F_ext, dtype=float)
+
+    def _refining(self, k: int) -> bool:
+        """Sample k is ``refine_delay`` after the detection of a contact whose first
+        reaction, a retraction, still runs."""
+        n = round(self.reaction.refine_delay / self.dt)
+        return (
+            n > 0
+            and self.phase == Phase.REACTING
+            and self._retract_from is not None
+            and self._steps == 0
+            and k == self._contact_k + n
+        )
+
+    def _refine(self, k: int, line: np.ndarray) -> None:
+        """Plan the running retraction again, from the current set-point, to eq. 15's
+        target along the line of action of this sample (larger than at detection, so its
+        direction is better known)."""
+        if np.hypot(line[0], line[1]) <= features.MIN_FORCE:
+            return
+        target = self._segment.x1.copy()
+        target[:2] = self._retract_from + self.reaction.d_react * direction(line)
+        sp = self.last
+        self._plan(k, sp.x, target, sp.xd, sp.xdd)
+        self.events.append(
+            Event(
+                k,
+                "line_refined",
+                f"retraction along the line of action now, to {_fmt(self._segment.x1)}",
+                target=_tuple(self._segment.x1),
+            )
+        )
+
+    def _start_reaction(self, k, F, x, xd, cls: Classification | None, line=None) -> None:
         cfg = self.reaction
         strategy = cfg.strategy
         opening = strategy in ("structure_opening", "retraction_opening")
@@ -534,8 +600,9 @@ class ReactivePlanner:
         start = self.last if self.last is not None else self._task_setpoint(k)
         target = start.x.copy()
         target[:2] = self._onset[:2]
+        self._retract_from = x[:2].copy() if retract else None
         if retract:
-            target[:2] = x[:2] + cfg.d_react * direction(F)
+            target[:2] = x[:2] + cfg.d_react * direction(F if line is None else line)
         if rotation is not None:
             target[2] = rotation
         if strategy == "retraction_measured":
@@ -581,7 +648,7 @@ class ReactivePlanner:
         self._seg_k0 = k + 1
         self.phase = Phase.REACTING
 
-    def _escalate(self, k, F, x, xd, cls: Classification | None) -> None:
+    def _escalate(self, k, F, x, xd, cls: Classification | None, line=None) -> None:
         """A contact after a reaction step: add the opening Alg. 1 now can, or the next
         step of the ladder once the last step has had its time."""
         cfg = self.reaction
@@ -623,7 +690,8 @@ class ReactivePlanner:
                 self._enter_zero_g(k, F, x, f"escalation {self._steps}: contact persists")
                 return
             rung = 0
-        n = direction(F) if np.hypot(F[0], F[1]) > features.MIN_FORCE else np.zeros(2)
+        L = F if line is None else line
+        n = direction(L) if np.hypot(L[0], L[1]) > features.MIN_FORCE else np.zeros(2)
         target = x.copy()
         target[:2] = x[:2] + cfg.d_react * n
         what = "retraction"

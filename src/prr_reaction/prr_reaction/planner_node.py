@@ -43,6 +43,8 @@ from prr_reaction.classification import Classification
 from prr_reaction.classifier_gate import ClassifierGate
 from prr_reaction.detection import DETECTION_MODES
 from prr_reaction.planner import (
+    LIMIT_KEYS,
+    LINES_OF_ACTION,
     STRATEGIES,
     ReactionConfig,
     ReactivePlanner,
@@ -83,6 +85,8 @@ from prr_runtime.node_tools import (
 )
 
 D = ReactionConfig()
+LIMIT_UNITS = {"speed": "m/s", "acceleration": "m/s^2", "jerk": "m/s^3"}
+LIMIT_RANGE = {"speed": 5.0, "acceleration": 1e3, "jerk": 1e6}
 
 
 def _floats(v) -> tuple[float, ...]:
@@ -103,6 +107,11 @@ LIVE = {  # node parameter: (ReactionConfig field, conversion)
     "onset_lookback": ("onset_lookback", float),
     "max_lead": ("max_lead", float),
     "classify_delay": ("classify_delay", float),
+    "line_of_action": ("line_of_action", str),
+    "refine_delay": ("refine_delay", float),
+    "reaction_speed": ("limits.speed", float),
+    "reaction_acceleration": ("limits.acceleration", float),
+    "reaction_jerk": ("limits.jerk", float),
     "detection_mode": ("detection.mode", str),
     "detection_wrench": ("detection.wrench", _floats),
     "detection_joint": ("detection.joint", _floats),
@@ -279,7 +288,35 @@ class PlannerNode(Node):
                 0.05,
                 apply=self._live("classify_delay"),
             ),
+            "line_of_action": declare(
+                self,
+                "line_of_action",
+                D.line_of_action,
+                "retraction direction: residual (F^_fast, ours) | estimate (F^_ext, the paper's)",
+                choices=LINES_OF_ACTION,
+                apply=self._live("line_of_action"),
+            ),
+            "refine_delay": declare(
+                self,
+                "refine_delay",
+                D.refine_delay,
+                "s after detection when the first retraction follows the line of action again"
+                " (0: never)",
+                0.0,
+                0.05,
+                apply=self._live("refine_delay"),
+            ),
         }
+        for name, field in LIMIT_KEYS.items():
+            base[name] = declare(
+                self,
+                name,
+                getattr(D.limits, field),
+                f"reaction trajectory {field} limit ({LIMIT_UNITS[field]})",
+                1e-3,
+                LIMIT_RANGE[field],
+                apply=self._live(name),
+            )
         DD = D.detection
         detection = {
             "mode": declare(
@@ -553,14 +590,21 @@ class PlannerNode(Node):
         reaction step)."""
         staged, self._staged = self._staged, {}
         cfg = self.planner.reaction
-        top, det = {}, {}
+        top, det, lim = {}, {}, {}
         for name, value in staged.items():
             field, conv = LIVE[name]
             if field.startswith("detection."):
                 det[field[len("detection.") :]] = conv(value)
+            elif field.startswith("limits."):
+                lim[field[len("limits.") :]] = conv(value)
             else:
                 top[field] = conv(value)
-        new = dataclasses.replace(cfg, detection=dataclasses.replace(cfg.detection, **det), **top)
+        new = dataclasses.replace(
+            cfg,
+            detection=dataclasses.replace(cfg.detection, **det),
+            limits=dataclasses.replace(cfg.limits, **lim),
+            **top,
+        )
         self.planner.configure(new)
         self.get_logger().info(f"applied {', '.join(f'{k} = {v}' for k, v in staged.items())}")
 

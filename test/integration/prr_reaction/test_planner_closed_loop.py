@@ -54,17 +54,29 @@ def test_platform_collision_retraction_at_025_m_per_s():
     assert loop.planner.phase in (Phase.HOLDING, Phase.WAIT_RESUME)
 
 
-def test_retraction_direction_is_along_the_estimated_force():
-    """At detection, 3 ms after contact start, F^_ext is 1.7 N and 29 deg off the contact
-    normal; the retraction follows it (eq. 15) and still points away from the obstacle."""
-    loop = InProcessLoop(collision("retraction"))
+@pytest.mark.parametrize("source", ["residual", "estimate"])
+def test_retraction_direction_is_along_the_line_of_action(source):
+    """Eq. 15 along F^_fast (ours) or F^_ext (the paper's) at detection, 3 ms after contact
+    start; refine_delay later the retraction follows the grown residual's direction."""
+    loop = InProcessLoop(collision("retraction", line_of_action=source))
     while not events(loop, "detection"):
         _, obs, _ = loop.step()
-    F, x_det = obs.F_ext, obs.x
-    n = F[:2] / np.linalg.norm(F[:2])
+    line, x_det = (obs.F_fast if source == "residual" else obs.F_ext), obs.x
+    n = line[:2] / np.linalg.norm(line[:2])
     target = loop.planner._segment.x1
     np.testing.assert_allclose(target[:2], x_det[:2] + 0.05 * n, atol=1e-12)  # eq. 15
-    assert n[1] < -0.85  # the obstacle is ahead in +y: retract in -y
+    while not events(loop, "line_refined"):
+        _, obs, _ = loop.step()
+    (ev,) = events(loop, "line_refined")
+    (det,) = events(loop, "detection")
+    assert ev.sample - det.sample == round(0.005 / loop.planner.dt)
+    line = obs.F_fast if source == "residual" else obs.F_ext
+    m = line[:2] / np.linalg.norm(line[:2])
+    np.testing.assert_allclose(ev.target[:2], x_det[:2] + 0.05 * m, atol=1e-12)
+    print(f"{source}: n at detection {n}, refined {m}")
+    assert m[1] < -0.99  # the obstacle is ahead in +y: retract in -y
+    if source == "residual":
+        assert n[1] < -0.95
 
 
 @pytest.mark.parametrize("strategy", ["zero_g", "retraction", "retraction_measured"])
