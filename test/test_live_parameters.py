@@ -11,6 +11,7 @@ from rclpy.parameter_client import AsyncParameterClient
 from prr_control.controller_node import ControllerNode
 from prr_estimation.observer_node import ObserverNode
 from prr_msgs_py.commands import Impedance, Mode
+from prr_reaction.planner import REACTION_LIMITS as D_LIMITS
 from prr_reaction.planner_node import PlannerNode
 
 
@@ -137,3 +138,10 @@ def test_reaction_limits_and_line_of_action_apply_live(served):
     assert not r.successful and node.planner.reaction.refine_delay == 0.005
     (d,) = call("describe_parameters", ["reaction_jerk"]).descriptors
     assert not d.read_only and "m/s^3" in d.description
+    from prr_reaction.trajectory import Segment
+
+    x1 = np.array([0.05, 0.0, 0.0])
+    node.planner._plan(0, np.zeros(3), x1, np.zeros(3), np.zeros(3))
+    slow = Segment(np.zeros(3), x1, cfg.limits).duration
+    assert node.planner._segment.duration == slow
+    assert slow > Segment(np.zeros(3), x1, D_LIMITS).duration  # the change reached it

@@ -212,9 +212,9 @@ def test_the_retraction_follows_the_chosen_line_of_action(source):
     assert "line_refined" not in [e.kind for e in p.events]
 
 
-def test_the_first_retraction_is_refined_once_along_the_later_line_of_action():
-    """refine_delay after detection: re-planned from the running set-point (no jump in
-    pose, twist or acceleration) to x_det + d_react n_f of that sample; once per contact."""
+def test_the_first_retraction_is_refined_along_the_later_line_of_action():
+    """refine_delay after detection: re-planned from the running set-point, which moves on
+    without a stall, to x_det + d_react n_f of that sample."""
     p = _planner("retraction")
     n_ref = round(p.reaction.refine_delay / p.dt)
     assert n_ref == 5
@@ -226,17 +226,89 @@ def test_the_first_retraction_is_refined_once_along_the_later_line_of_action():
         p.step(k, np.zeros(3), np.zeros(3), None, None, later, np.zeros(3))
         assert p._segment.x1[:2].tolist() == first[:2].tolist()
     before = p.last
-    p.step(80 + n_ref, np.zeros(3), np.zeros(3), None, None, later, np.zeros(3))
+    nxt = p.step(80 + n_ref, np.zeros(3), np.zeros(3), None, None, later, np.zeros(3))
     (ev,) = [e for e in p.events if e.kind == "line_refined"]
     assert ev.sample == 80 + n_ref
     np.testing.assert_allclose(p._segment.x1[:2], [0.0, -0.05], atol=1e-12)
-    np.testing.assert_allclose(p._segment.x0, before.x, atol=1e-12)
-    nxt = p._segment.at(0.0)
-    np.testing.assert_allclose(nxt[1], before.xd, atol=1e-9)
-    np.testing.assert_allclose(nxt[2], before.xdd, atol=1e-6)
-    for k in range(81 + n_ref, 200):
-        p.step(k, np.zeros(3), p.last.x, None, None, np.array([15.0, 0.0, 0.0]), np.zeros(3))
-    assert [e.kind for e in p.events].count("line_refined") == 1
+    np.testing.assert_allclose(ev.target, p._segment.x1, atol=1e-12)
+    assert np.linalg.norm(before.xd[:2]) > 0.01  # the retraction is under way
+    step = nxt.x[:2] - before.x[:2]
+    np.testing.assert_allclose(step, before.xd[:2] * p.dt, atol=2e-5)  # moves on, no stall
+    assert np.linalg.norm(nxt.xd[:2] - before.xd[:2]) <= 20.0 * np.sqrt(2.0) * p.dt
+
+
+def test_each_reaction_set_point_moves_on_from_the_one_before():
+    """A reaction planned from the set-point of sample k gives sample k + 1 the state one
+    sample further along it, not sample k's pose again."""
+    p = _planner("retraction", refine_delay=0.0)
+    x = np.zeros(3)
+    sps = [p.step(k, np.zeros(3), x, None, None, *QUIET) for k in range(80)]
+    sps.append(p.step(80, np.zeros(3), x, None, None, np.array([-10.0, 0.0, 0.0]), np.zeros(3)))
+    sps += [
+        p.step(k, np.zeros(3), x, None, None, np.array([-10.0, 0.0, 0.0]), np.zeros(3))
+        for k in range(81, 90)
+    ]
+    xs = np.array([sp.x[0] for sp in sps])
+    vs = np.array([sp.xd[0] for sp in sps])
+    assert abs(vs[81]) > 0.01  # the task's speed, on which the reaction starts
+    # a stall would leave one step 5e-5 m short; a jerk-limited cubic is off the trapezoid by 1e-6
+    np.testing.assert_allclose(np.diff(xs[79:]), 0.5 * (vs[79:-1] + vs[80:]) * p.dt, atol=2e-6)
+
+
+def test_no_refinement_of_a_shrunk_or_reversed_residual():
+    """If the residual has shrunk since detection (the contact ended), or would turn the
+    retraction by 90 deg or more, the first direction stays."""
+    for later in (np.array([0.3, -0.3, 0.0]), np.array([4.0, 0.0, 0.0]), [12.0, -1.0, 0.0]):
+        p = _planner("retraction")
+        _detect_at_80(p, np.zeros(3), np.array([0.0, 8.0, 0.0]))
+        first = p._segment.x1.copy()
+        for k in range(81, 90):
+            p.step(k, np.zeros(3), np.zeros(3), None, None, np.asarray(later), np.zeros(3))
+        assert "line_refined" not in [e.kind for e in p.events]
+        np.testing.assert_allclose(p._segment.x1, first, atol=1e-12)
+
+
+def test_no_refinement_after_zero_g_or_a_hold_move():
+    """Only the first retraction, still running unchanged, is refined: not the move back to
+    the onset after a zero-g hold."""
+    p = _planner("retraction", dwell=0.0, refine_delay=0.004)
+    path = [np.array([1e-5 * k, 0.0, 0.0]) for k in range(100)]
+    for k in range(80):
+        p.step(k, np.zeros(3), path[k], None, None, *QUIET)
+    Ff = np.array([-10.0, 0.0, 0.0])
+    p.step(80, np.zeros(3), path[80], None, None, Ff, np.zeros(3))
+    p.step(81, np.array([-50.0, 0.0, 0.0]), path[81], None, None, Ff, np.zeros(3))
+    assert p.phase == Phase.ZERO_G
+    for k in (82, 83):  # quiet: the zero-g hold lies inside the onset and moves back
+        p.step(k, np.zeros(3), path[81], None, None, *QUIET)
+    p.step(84, np.zeros(3), path[81], None, None, np.array([0.0, -20.0, 0.0]), np.zeros(3))
+    kinds = [(e.sample, e.kind) for e in p.events]
+    assert (81, "zero_g") in kinds and (83, "hold_moved") in kinds, kinds
+    assert "line_refined" not in [kind for _, kind in kinds]
+
+
+def test_refinement_and_the_opening_on_one_sample():
+    """With both delays at 5 ms, the decision sample refines the translation and adds the
+    opening of the classified chain to it."""
+    from prr_reaction.planner import Classification
+
+    p = _planner("retraction_opening")
+    x0 = np.array([0.061, 0.043, np.radians(-23.7)])  # dq_p2/dx_r = 0.12: opening acts
+    for k in range(80):
+        p.step(k, np.zeros(3), x0, None, None, *QUIET)
+    p.step(80, np.zeros(3), x0, None, None, np.array([-8.0, -6.0, 0.0]), np.zeros(3))
+    cls = Classification(84, True, 0.9, 1, (0.005, 0.99, 0.005))
+    later = np.array([0.0, -20.0, 0.0])
+    for k in range(81, 86):
+        p.step(k, np.zeros(3), x0, None, cls if k == 85 else None, later, np.zeros(3))
+    kinds = [(e.sample, e.kind) for e in p.events]
+    assert (85, "line_refined") in kinds and (85, "opening_added") in kinds, kinds
+    np.testing.assert_allclose(p._segment.x1[:2], x0[:2] + [0.0, -0.05], atol=1e-12)
+    assert p._segment.x1[2] == pytest.approx(
+        x0[2] - np.sign(p.elbow_gradient(x0)[1]) * p.reaction.gamma
+    )
+    (added,) = [e for e in p.events if e.kind == "opening_added"]
+    assert added.chain == 1 and added.target == tuple(p._segment.x1)
 
 
 def test_structure_opening_alone_is_not_refined_and_keeps_the_onset():
@@ -269,6 +341,8 @@ def test_reaction_limits_and_line_of_action_from_a_scenario():
         ({"line_of_action": "gut"}, "line_of_action"),
         ({"refine_delay": 0.2}, "refine_delay"),
         ({"reaction_jerk": -1.0}, "jerk"),
+        ({"reaction_jerk": 2e6}, "reaction_jerk must be in"),
+        ({"reaction_speed": "fast"}, "reaction_speed must be a number"),
         ({"reaction_snap": 1.0}, "reaction_jerk"),
     ):
         with pytest.raises(ValueError, match=msg):

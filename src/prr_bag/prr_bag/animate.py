@@ -151,6 +151,8 @@ def frame_scene(kin: Kinematics, run: Run, t: float, partner) -> list[markers.Sh
         phase = kind
         if kind == "reaction_start":
             target, t_reaction = event_target, te
+        elif kind in markers.RETARGETS and event_target is not None:
+            target = event_target
         elif kind in markers.IDLE_PHASES:
             target, t_reaction = None, None
     # during a reaction, the classification the planner had when it started it

@@ -119,7 +119,8 @@ def reaction_moves(seed: int, moves: int = 12) -> tuple[float, float]:
         if kin.in_workspace(nxt):
             wps.append(nxt)
             cur = nxt
-    task = Task(np.array(wps), 0.42, math.radians(90.0), 10.0, 2000.0)
+    lim = REACTION_LIMITS
+    task = Task(np.array(wps), 0.42, math.radians(90.0), lim.acceleration, lim.jerk)
     realism = dataclasses.replace(Realism(), seed=int(seed))
     loop = InProcessLoop(Scenario("moves", x0, task, None, realism, {"strategy": "none"}, 3.0))
     loop.planner = ReactivePlanner(x0, wps, REACTION_LIMITS, loop.plant.dt, kinematics=kin)

@@ -1,8 +1,9 @@
 """``make demo``: the whole graph on the MuJoCo plant: collide, react, let go.
 
 Starts plant, observer, classifier, planner, controller (config/graph.yaml), the FTS
-evaluator and the bag recorder (as shipped: one container process); the platform moves toward a person's lower arm at
-0.25 m/s, collides, retracts along the estimated line of action and holds. Then it prints
+evaluator and the bag recorder (as shipped: the graph's two container processes, the
+recorder composed into one); the platform moves toward a person's lower arm at 0.25 m/s,
+collides, retracts along the estimated line of action and holds. Then it prints
 the contact metrics beside the paper's, and leaves the bag, a PNG plot and a GIF
 animation of it under bags/ (``bags/demo/``, ``bags/demo.png``, ``bags/demo.gif``).
 Exit code 0 only if the contact was detected and terminated.
@@ -66,7 +67,7 @@ def run_demo(
         },  # observer, controller, recorder
         "fts_evaluator": {"output_json": str(metrics_json)},
     }
-    if compose:  # one process; the recorder in it gets every message from the first sample
+    if compose:  # the containers; the recorder composed in gets every message from the first sample
         specs = load_graph(scenario, overrides, record=out)
         procs = {s.label: start(s, quiet) for s in specs}
         procs["mujoco_plant"] = procs.pop(process_of(specs, "mujoco_plant").label)

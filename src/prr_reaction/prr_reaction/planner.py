@@ -22,9 +22,10 @@ detection residuals):
   stiffness K~.
 - the line of action n_f: the translation of the detection residual F^_fast
   (``line_of_action`` = residual, ours) or of the 20 1/s F^_ext (estimate, the paper's).
-  At detection either is small; ``refine_delay`` s later (5 ms), when the residual has
-  grown, a running first retraction is planned again from the current set-point to
-  x_t + d_react n_f with that sample's n_f (event ``line_refined``).
+  At detection either is small; ``refine_delay`` s later (5 ms), a first retraction that
+  still runs unchanged is planned again from the current set-point to x_t + d_react n_f
+  with that sample's n_f, if the line's translation has grown since detection and turns
+  by less than 90 deg (event ``line_refined``).
 - a contact that is still there ``escalation_time`` s after the last reaction step, in
   any phase, gets the next step of the ladder: a retraction from the measured pose along
   the current line of action, then more opening (a retraction where opening cannot act),
@@ -38,8 +39,9 @@ contact's onset, taken ``onset_lookback`` s before detection, where the contact 
 still zero: a hold at the pose of detection would squeeze again.
 
 A hold is released once the detector has been quiet for ``dwell`` s and the hold pose
-lies outside where the contact began: not deeper than the onset pose along the contact
-force, F^_t . (x_hold,t - x_onset,t) >= 0, to first order of the partner's penetration.
+lies outside where the contact began: not deeper than the onset pose along the line of
+action n of the latest reaction step, n_t . (x_hold,t - x_onset,t) >= 0, to first order
+of the partner's penetration.
 A quiet hold that fails this test moves back to the onset translation first. Then the
 planner waits for :meth:`ReactivePlanner.resume` (and a quiet detector) and continues
 the task from where it is; a contact while it waits is a new contact. Before a detection, the task set-point may lead the measured pose by at most
@@ -100,6 +102,8 @@ LIMIT_KEYS = {  # scenario / node keys of the reaction's translational limits
     "reaction_acceleration": "acceleration",
     "reaction_jerk": "jerk",
 }
+LIMIT_RANGES = {"speed": (1e-3, 5.0), "acceleration": (1e-3, 1e3), "jerk": (1e-3, 1e6)}
+"""The accepted range of each translational reaction limit (m/s, m/s^2, m/s^3)."""
 
 REACTION_LIMITS = Limits(
     speed=0.5,
@@ -172,6 +176,10 @@ class ReactionConfig:
             v = getattr(self, name)
             if not lo <= v <= hi:
                 raise ValueError(f"{name} must be in [{lo:g}, {hi:g}], got {v}")
+        for name, (lo, hi) in LIMIT_RANGES.items():
+            v = getattr(self.limits, name)
+            if not lo <= v <= hi:
+                raise ValueError(f"reaction_{name} must be in [{lo:g}, {hi:g}], got {v}")
         if not 0 <= self.max_escalations <= 100:
             raise ValueError(f"max_escalations must be in [0, 100], got {self.max_escalations}")
         Impedance(Mode.REDUCED, tuple(self.reaction_stiffness)).validated()
@@ -197,7 +205,13 @@ def reaction_from_dict(raw: dict | None) -> ReactionConfig:
         "min_opening",
         "detection",
     }
-    limits = {LIMIT_KEYS[k]: float(raw.pop(k)) for k in list(raw) if k in LIMIT_KEYS}
+    limits = {}
+    for k in [k for k in raw if k in LIMIT_KEYS]:
+        v = raw.pop(k)
+        try:
+            limits[LIMIT_KEYS[k]] = float(v)
+        except (TypeError, ValueError):
+            raise ValueError(f"reaction: {k} must be a number, got {v!r}") from None
     if limits:
         kw["limits"] = dataclasses.replace(REACTION_LIMITS, **limits)
     if "gamma_deg" in raw:
@@ -318,7 +332,9 @@ class ReactivePlanner:
         self._steps = 0  # escalation steps taken in this contact
         self._zero_g_tried = False
         self._ineffective_chain: int | None = None
-        self._retract_from: np.ndarray | None = None  # x_t of eq. 15 of the running retraction
+        # the first retraction of the contact: its segment, x_t and n_f of eq. 15, and the
+        # size of the line's translation then (N)
+        self._retraction: tuple[Segment, np.ndarray, np.ndarray, float] | None = None
 
     def configure(self, reaction: ReactionConfig) -> None:
         """Take new reaction parameters while running (the thresholds, the ladder's steps
@@ -501,7 +517,7 @@ class ReactivePlanner:
         self._zero_g_tried = False
         self._ineffective_chain = None
         self._resume_requested = False
-        self._retract_from = None
+        self._retraction = None
 
     def _enter_zero_g(self, k: int, F: np.ndarray, x: np.ndarray, why: str) -> None:
         self.phase = Phase.ZERO_G
@@ -547,26 +563,29 @@ class ReactivePlanner:
 
     def _refining(self, k: int) -> bool:
         """Sample k is ``refine_delay`` after the detection of a contact whose first
-        reaction, a retraction, still runs."""
+        reaction, a retraction, still runs unchanged."""
         n = round(self.reaction.refine_delay / self.dt)
         return (
             n > 0
             and self.phase == Phase.REACTING
-            and self._retract_from is not None
-            and self._steps == 0
+            and self._retraction is not None
+            and self._segment is self._retraction[0]
             and k == self._contact_k + n
         )
 
     def _refine(self, k: int, line: np.ndarray) -> None:
         """Plan the running retraction again, from the current set-point, to eq. 15's
-        target along the line of action of this sample (larger than at detection, so its
-        direction is better known)."""
-        if np.hypot(line[0], line[1]) <= features.MIN_FORCE:
+        target along the line of action of this sample, if the line's translation has
+        grown since detection (its direction is then better known; a contact that has
+        ended leaves a shrinking residual) and turns the retraction by less than 90 deg."""
+        _, x_t, n0, at_detection = self._retraction
+        if np.hypot(line[0], line[1]) < at_detection or float(direction(line) @ n0) <= 0.0:
             return
         target = self._segment.x1.copy()
-        target[:2] = self._retract_from + self.reaction.d_react * direction(line)
+        target[:2] = x_t + self.reaction.d_react * direction(line)
         sp = self.last
         self._plan(k, sp.x, target, sp.xd, sp.xdd)
+        self._wrench = line.copy()
         self.events.append(
             Event(
                 k,
@@ -600,9 +619,9 @@ class ReactivePlanner:
         start = self.last if self.last is not None else self._task_setpoint(k)
         target = start.x.copy()
         target[:2] = self._onset[:2]
-        self._retract_from = x[:2].copy() if retract else None
+        line = F if line is None else line
         if retract:
-            target[:2] = x[:2] + cfg.d_react * direction(F if line is None else line)
+            target[:2] = x[:2] + cfg.d_react * direction(line)
         if rotation is not None:
             target[2] = rotation
         if strategy == "retraction_measured":
@@ -610,8 +629,11 @@ class ReactivePlanner:
         else:
             x0, xd0, xdd0 = start.x, start.xd, start.xdd
         self._plan(k, x0, target, xd0, xdd0)
+        if retract:
+            n0 = direction(line)
+            self._retraction = (self._segment, x[:2].copy(), n0, float(np.hypot(*line[:2])))
         self._opened = chain
-        self._mark_step(k, F)
+        self._mark_step(k, line)
         what = ("retraction" if retract else "") + (
             f"+opening of chain {chain + 1}" if chain is not None else ""
         )
@@ -645,7 +667,7 @@ class ReactivePlanner:
             back[:2] = self._onset[:2]
             target = self._inside(x0, back)
         self._segment = Segment(x0, target, self.reaction.limits, xd0, xdd0)
-        self._seg_k0 = k + 1
+        self._seg_k0 = k  # x0 is the state of sample k: the set-point of k + 1 is dt on
         self.phase = Phase.REACTING
 
     def _escalate(self, k, F, x, xd, cls: Classification | None, line=None) -> None:
@@ -708,7 +730,7 @@ class ReactivePlanner:
                 what = f"retraction+opening of chain {chain + 1}"
                 opened = chain
         self._plan(k, x, target, np.zeros(3), np.zeros(3))
-        self._mark_step(k, F)
+        self._mark_step(k, L)
         self.events.append(
             Event(
                 k,
@@ -738,7 +760,11 @@ class ReactivePlanner:
         self._opened = cls.chain
         self.events.append(
             Event(
-                k, "opening_added", f"opening of chain {cls.chain + 1} to {_fmt(self._segment.x1)}"
+                k,
+                "opening_added",
+                f"opening of chain {cls.chain + 1} to {_fmt(self._segment.x1)}",
+                target=_tuple(self._segment.x1),
+                chain=cls.chain,
             )
         )
 
@@ -752,7 +778,8 @@ class ReactivePlanner:
 
     def _outside(self, x_hold: np.ndarray) -> bool:
         """The hold is not deeper in the contact than its onset: to first order, it has not
-        moved against the contact force F^_t, F^_t . (x_hold,t - x_onset,t) >= 0."""
+        moved against the line of action n of the latest reaction step (or refinement),
+        n_t . (x_hold,t - x_onset,t) >= 0."""
         if self._onset is None or self._wrench is None:
             return True
         return float(self._wrench[:2] @ (x_hold[:2] - self._onset[:2])) >= -1e-9

@@ -44,6 +44,7 @@ from prr_reaction.classifier_gate import ClassifierGate
 from prr_reaction.detection import DETECTION_MODES
 from prr_reaction.planner import (
     LIMIT_KEYS,
+    LIMIT_RANGES,
     LINES_OF_ACTION,
     STRATEGIES,
     ReactionConfig,
@@ -86,7 +87,6 @@ from prr_runtime.node_tools import (
 
 D = ReactionConfig()
 LIMIT_UNITS = {"speed": "m/s", "acceleration": "m/s^2", "jerk": "m/s^3"}
-LIMIT_RANGE = {"speed": 5.0, "acceleration": 1e3, "jerk": 1e6}
 
 
 def _floats(v) -> tuple[float, ...]:
@@ -313,8 +313,7 @@ class PlannerNode(Node):
                 name,
                 getattr(D.limits, field),
                 f"reaction trajectory {field} limit ({LIMIT_UNITS[field]})",
-                1e-3,
-                LIMIT_RANGE[field],
+                *LIMIT_RANGES[field],
                 apply=self._live(name),
             )
         DD = D.detection

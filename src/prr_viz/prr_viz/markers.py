@@ -37,6 +37,9 @@ FRAME = FRAME_WORLD
 IDLE_PHASES = ("", "released", "resumed")
 """Planner phases (its latest event kind, ``""`` before any) in which no reaction runs."""
 
+RETARGETS = ("opening_added", "escalation", "hold_moved", "line_refined")
+"""Planner events that give the running reaction a new target (when they carry one)."""
+
 MODE_NAMES = {MODE_NORMAL: "normal", MODE_REDUCED: "reduced stiffness", MODE_ZERO_G: "zero-g"}
 
 Color = tuple[float, float, float, float]

@@ -187,6 +187,8 @@ class VisualizerNode(Node):
         if kind == "reaction_start":
             self.target = ev.target
             self.reaction_cls = self._classification_before(stamp)
+        elif kind in markers.RETARGETS and ev.target is not None:
+            self.target = ev.target
         elif kind in markers.IDLE_PHASES:
             self.target, self.reaction_cls = None, None
 

@@ -57,7 +57,7 @@ def test_platform_collision_retraction_at_025_m_per_s():
 @pytest.mark.parametrize("source", ["residual", "estimate"])
 def test_retraction_direction_is_along_the_line_of_action(source):
     """Eq. 15 along F^_fast (ours) or F^_ext (the paper's) at detection, 3 ms after contact
-    start; refine_delay later the retraction follows the grown residual's direction."""
+    start; refine_delay later the retraction follows the same source's grown direction."""
     loop = InProcessLoop(collision("retraction", line_of_action=source))
     while not events(loop, "detection"):
         _, obs, _ = loop.step()
@@ -75,8 +75,7 @@ def test_retraction_direction_is_along_the_line_of_action(source):
     np.testing.assert_allclose(ev.target[:2], x_det[:2] + 0.05 * m, atol=1e-12)
     print(f"{source}: n at detection {n}, refined {m}")
     assert m[1] < -0.99  # the obstacle is ahead in +y: retract in -y
-    if source == "residual":
-        assert n[1] < -0.95
+    assert n[1] < (-0.95 if source == "residual" else -0.85)
 
 
 @pytest.mark.parametrize("strategy", ["zero_g", "retraction", "retraction_measured"])

@@ -132,7 +132,8 @@ def test_contact_is_drawn_with_partner_force_and_reaction(run):
     ]
     assert forces, "no force arrow during the contact"
     texts = [m.text for _, arr in arrays for m in arr.markers if m.ns == "prr/status"]
-    assert any("planner: reaction_start" in t or "planner: detection" in t for t in texts)
+    reacting = ("planner: detection", "planner: reaction_start", "planner: line_refined")
+    assert any(r in t for t in texts for r in reacting)
     assert any("planner: task" in t for t in texts)
 
 
