@@ -1,6 +1,7 @@
 """Contacts that no campaign holds: random bodies, chains, poses, speeds and partners.
 
     python bench/unseen_contacts.py [--cases 28] [--seed 2026] [--out results/unseen]
+        [--reaction '{"detection": {"mode": "per_axis"}}']
 
 Each case takes a random start pose of the experiment workspace (not one of the
 classifier's configurations), a random body (the platform, link 1 or link 2 of any chain)
@@ -9,6 +10,7 @@ or a clamping of any chain, and a random direction of motion, with the contact g
 0.05-0.42 m/s (as the campaigns do, :func:`prr_experiments.experiments.derive`), with a
 partner of 75 N/mm (every other case) or 10-100 N/mm, and strategy retraction (collisions)
 or structure opening (clampings). Each row is checked against the campaign's targets.
+``--reaction`` merges a mapping of scenario ``reaction:`` keys into every case.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from __future__ import annotations
 import argparse
 import csv
 import dataclasses
+import json
 from pathlib import Path
 
 import numpy as np
@@ -30,7 +33,7 @@ from prr_experiments.experiments import (
     execute,
     peak_limit,
 )
-from prr_model.kinematics import Kinematics
+from prr_model.kinematics import Kinematics, WorkspaceError
 from prr_model.params import load_params
 from prr_reaction.classifier import ContactClassifier
 from prr_sim.contact import ClampObject
@@ -71,8 +74,6 @@ def run_one(item) -> dict:
     name, sc, speed, strategy = item
     params = load_params()
     clf = ContactClassifier.load(Kinematics(params))
-    r = execute(Run("unseen", name, f"speed={speed}", sc), params, clf, None)
-    c = r.contact
     clamp = isinstance(sc.partner, ClampObject)
     row = {
         "case": name,
@@ -80,8 +81,13 @@ def run_one(item) -> dict:
         "k_N_mm": round(sc.partner.stiffness / 1e3, 1),
         "strategy": strategy,
         "pose": [round(float(v), 3) for v in sc.start_pose],
-        "bound_N": round(r.bound, 1),
     }
+    try:
+        r = execute(Run("unseen", name, f"speed={speed}", sc), params, clf, None)
+    except WorkspaceError as exc:  # the loop's plant left the working mode: a failed case
+        return {**row, "error": f"WorkspaceError: {exc}", "all_ok": False}
+    row["bound_N"] = round(r.bound, 1)
+    c = r.contact
     if c is None:
         return {**row, "error": "no contact"}
     ok = {
@@ -115,8 +121,12 @@ def main(argv=None) -> int:
     ap.add_argument("--cases", type=int, default=28)
     ap.add_argument("--seed", type=int, default=2026)
     ap.add_argument("--out", type=Path, default=Path("results/unseen"))
+    ap.add_argument("--reaction", type=json.loads, default={}, help="JSON of reaction: keys")
     a = ap.parse_args(argv)
-    items = cases(a.cases, a.seed)
+    items = [
+        (name, dataclasses.replace(sc, reaction={**sc.reaction, **a.reaction}), v, strategy)
+        for name, sc, v, strategy in cases(a.cases, a.seed)
+    ]
     rows = [run_one(i) for i in tqdm(items, desc="unseen contacts")]
     a.out.mkdir(parents=True, exist_ok=True)
     keys = list(dict.fromkeys(k for r in rows for k in r))
@@ -131,7 +141,9 @@ def main(argv=None) -> int:
     for r in rows:
         print("| " + " | ".join(str(r.get(c, r.get("error", ""))) for c in cols) + " |")
     good = sum(bool(r.get("all_ok")) for r in rows)
-    print(f"\n{good} of {len(rows)} cases meet every target")
+    released = sum(bool(r.get("released_ok")) for r in rows)
+    errors = sum("error" in r for r in rows)
+    print(f"\n{good} of {len(rows)} cases meet every target; {released} released; {errors} errors")
     return 0
 
 

@@ -212,6 +212,30 @@ def test_the_retraction_follows_the_chosen_line_of_action(source):
     assert "line_refined" not in [e.kind for e in p.events]
 
 
+@pytest.mark.parametrize("mode", ["residual", "per_axis"])
+def test_auto_takes_the_line_of_action_from_the_detecting_signal(mode):
+    """line_of_action auto (the default): F^_fast with residual detection, F^_ext with the
+    paper's per-axis thresholds, at detection and at every escalation after it."""
+    p = _planner("retraction", refine_delay=0.0, detection={"mode": mode})
+    assert p.reaction.line_of_action == "auto"
+    F, Ff = np.array([-12.0, 12.0, 0.0]), np.array([0.0, -12.0, 0.0])
+    _detect_at_80(p, F, Ff)
+    line = Ff if mode == "residual" else F
+    n = line[:2] / np.linalg.norm(line[:2])
+    np.testing.assert_allclose(p._segment.x1[:2], p.reaction.d_react * n, atol=1e-12)
+    # the contact persists on the detecting signal, while the other one points elsewhere
+    F2, Ff2 = np.array([-11.0, 0.0, 0.0]), np.array([0.0, 11.0, 0.0])
+    x = np.array([0.01, -0.02, 0.0])
+    for k in range(81, 200):
+        p.step(k, F2, x, None, None, Ff2, np.zeros(3))
+        if any(e.kind == "escalation" for e in p.events):
+            break
+    (esc,) = [e for e in p.events if e.kind == "escalation"]
+    line = Ff2 if mode == "residual" else F2
+    m = line[:2] / np.linalg.norm(line[:2])
+    np.testing.assert_allclose(np.array(esc.target[:2]), x[:2] + p.reaction.d_react * m)
+
+
 def test_the_first_retraction_is_refined_along_the_later_line_of_action():
     """refine_delay after detection: re-planned from the running set-point, which moves on
     without a stall, to x_det + d_react n_f of that sample."""

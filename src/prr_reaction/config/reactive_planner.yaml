@@ -28,7 +28,7 @@ reactive_planner:
     onset_lookback: 0.05               # s before detection: the onset pose (SO's translation target)
     max_lead: 0.005                    # m the task set-point may lead the measured pose
     classify_delay: 0.005              # s after detection: the sample whose class decides the opening
-    line_of_action: residual           # retraction direction: residual (F^_fast) | estimate (F^_ext, the paper's)
+    line_of_action: auto               # retraction direction: auto (the detecting signal) | residual (F^_fast) | estimate (F^_ext, the paper's)
     refine_delay: 0.005                # s after detection: the first retraction follows the line of action again (0: never)
     reaction_speed: 0.5                # m/s, reaction trajectories' limits
     reaction_acceleration: 20.0        # m/s^2

@@ -21,7 +21,10 @@ detection residuals):
   :data:`REACTION_LIMITS` or the ``reaction_*`` limits) and run with the reaction
   stiffness K~.
 - the line of action n_f: the translation of the detection residual F^_fast
-  (``line_of_action`` = residual, ours) or of the 20 1/s F^_ext (estimate, the paper's).
+  (``line_of_action`` = residual, ours) or of the 20 1/s F^_ext (estimate, the paper's);
+  ``auto`` (the default) takes the signal that detects: F^_fast with residual detection,
+  F^_ext with per-axis detection, whose thresholds do not grow with the robot's own
+  acceleration and so would follow F^_fast's inertia error after a contact.
   At detection either is small; ``refine_delay`` s later (5 ms), a first retraction that
   still runs unchanged is planned again from the current set-point to x_t + d_react n_f
   with that sample's n_f, if the line's translation has grown since detection and turns
@@ -96,7 +99,7 @@ class Phase(enum.Enum):
 
 
 DEFAULT_DETECTION = DetectionConfig()
-LINES_OF_ACTION = ("residual", "estimate")
+LINES_OF_ACTION = ("auto", "residual", "estimate")
 LIMIT_KEYS = {  # scenario / node keys of the reaction's translational limits
     "reaction_speed": "speed",
     "reaction_acceleration": "acceleration",
@@ -135,7 +138,7 @@ class ReactionConfig:
     onset_lookback: float = 0.05
     max_lead: float = 0.005
     classify_delay: float = 0.005
-    line_of_action: str = "residual"
+    line_of_action: str = "auto"
     refine_delay: float = 0.005
 
     def __post_init__(self):
@@ -556,8 +559,13 @@ class ReactivePlanner:
 
     def line_of_action(self, F_ext, F_fast=None) -> np.ndarray:
         """The wrench (3,) whose translation gives the retraction's direction: F^_fast with
-        ``line_of_action`` = residual (when given), F^_ext (the paper's eq. 15) otherwise."""
-        if self.reaction.line_of_action == "residual" and F_fast is not None:
+        ``line_of_action`` = residual, or auto with residual detection (when given), F^_ext
+        (the paper's eq. 15) otherwise."""
+        cfg = self.reaction
+        use_fast = cfg.line_of_action == "residual" or (
+            cfg.line_of_action == "auto" and cfg.detection.mode == "residual"
+        )
+        if use_fast and F_fast is not None:
             return np.asarray(F_fast, dtype=float)
         return np.asarray(F_ext, dtype=float)
 

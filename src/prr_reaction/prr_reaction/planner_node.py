@@ -292,7 +292,9 @@ class PlannerNode(Node):
                 self,
                 "line_of_action",
                 D.line_of_action,
-                "retraction direction: residual (F^_fast, ours) | estimate (F^_ext, the paper's)",
+                "retraction direction: auto (the detecting signal: F^_fast with residual detection,"
+                " F^_ext with per_axis) | residual (F^_fast, ours) | estimate (F^_ext, the"
+                " paper's)",
                 choices=LINES_OF_ACTION,
                 apply=self._live("line_of_action"),
             ),
