@@ -273,6 +273,49 @@ def test_setpoint_modes_and_the_message_constants_agree():
         assert convert.setpoint_from_msg(wire.SETPOINT.message(data))[4][0] == mode
 
 
+def test_read_setpoint_equals_rclpy_then_convert_and_refuses_what_convert_refuses():
+    from prr_msgs_py.names import CONTROLLER_MODES
+
+    for _ in range(100):
+        mode = int(rng.choice(CONTROLLER_MODES))
+        args = (*(rng.normal(size=3) for _ in range(3)), (mode, rng.random(3) * 1e3, rng.random(3)))
+        stamp = int(rng.integers(0, 2**40))
+        msg = convert.setpoint_to_msg(stamp, *args)
+        fast = wire.read_setpoint(serialize_message(msg))
+        want = convert.setpoint_from_msg(msg, FRAME_WORLD)
+        assert fast[0] == want[0] and fast[4][0] == want[4][0] == mode
+        for a, b in zip([*fast[1:4], *fast[4][1:]], [*want[1:4], *want[4][1:]], strict=True):
+            assert a.dtype == b.dtype and np.array_equal(a, b)
+    data = wire.setpoint_to_raw(
+        9, np.ones(3), np.zeros(3), np.zeros(3), (0, np.ones(3), np.ones(3))
+    )
+    assert wire.read_setpoint(data)[0] == 9
+    assert wire.read_setpoint(wire.SETPOINT.message(data)) is None  # not bytes
+    msg = deserialize_message(data, wire.SETPOINT.msg_type)
+    msg.pose[0] = math.nan
+    assert wire.read_setpoint(serialize_message(msg)) is None  # convert says which field
+    msg.pose[0], msg.header.frame_id = 0.0, "map"
+    assert wire.read_setpoint(serialize_message(msg)) is None  # another frame
+    assert wire.read_setpoint(data[:-3]) is None
+
+
+def test_read_classification_equals_rclpy_then_convert():
+    for _ in range(200):
+        clamping = bool(rng.integers(0, 2))
+        p_chain = rng.random(3)
+        chain = int(rng.integers(0, 3)) if clamping else int(np.argmax(p_chain))
+        d = [rng.random(3) for _ in range(3)]
+        stamp = int(rng.integers(0, 2**40))
+        msg = convert.classification_to_msg(stamp, clamping, rng.random(), chain, p_chain, *d)
+        data = serialize_message(msg)
+        assert wire.read_classification(data) == convert.classification_from_msg(msg)
+    assert wire.read_classification(msg) is None  # a message object: convert reads it
+    msg.p_clamping = 1.5
+    assert wire.read_classification(serialize_message(msg)) is None  # convert says why
+    msg.p_clamping = math.nan
+    assert wire.read_classification(serialize_message(msg)) is None
+
+
 def _estimate_msg():
     return convert.estimate_to_msg(
         int(rng.integers(0, 2**40)), *[rng.normal(size=3) for _ in range(5)], rng.normal(size=6)

@@ -176,9 +176,13 @@ class ControllerNode(Node):
     # ------------------------------------------------------------------ inputs
     def on_setpoint(self, data: bytes) -> None:
         """Store a (serialized) set-point by its stamp (None if invalid: that sample goes safe)."""
+        fast = wire.read_setpoint(data)  # the set-point's bytes as the planner sends them
         try:
-            msg = wire.SETPOINT.message(data)
-            stamp = stamps.stamp_to_ns(msg.header.stamp)
+            if fast is None:
+                msg = wire.SETPOINT.message(data)
+                stamp = stamps.stamp_to_ns(msg.header.stamp)
+            else:
+                stamp = fast[0]
         except (ValueError, TypeError) as exc:
             self.faults("rejected set-point stamp", str(exc))
             return
@@ -190,7 +194,9 @@ class ControllerNode(Node):
         if not self.pairing.wants(stamp, self.last_js):
             return
         try:
-            _, x, xd, xdd, imp = convert.setpoint_from_msg(msg, frame_id=FRAME_WORLD)
+            _, x, xd, xdd, imp = (
+                fast if fast is not None else convert.setpoint_from_msg(msg, frame_id=FRAME_WORLD)
+            )
             entry = (x, xd, xdd, self.impedance(imp))
         except (convert.MessageError, CommandError) as exc:
             self.faults("rejected set-point", str(exc))
@@ -271,7 +277,7 @@ class ControllerNode(Node):
 
     def publish(self, stamp: int, tau) -> None:
         """Publish ``tau`` (or the safe state if None) stamped with the sample."""
-        if tau is None or not np.all(np.isfinite(tau)):
+        if tau is None or not np.isfinite(tau).all():
             tau = self.ctl.safe_command()
             self.safe_count += 1
         self.pairing.commanded = True

@@ -118,7 +118,7 @@ class ImpedanceController:
         t = self.measured_state(arrays[0], arrays[1])
         F, tau = self._wrench_tau(t, t.x, arrays[2], arrays[3], arrays[4], impedance)
         lim = self.torque_limit
-        sat = bool(np.any(np.abs(tau) > lim))
+        sat = bool((np.abs(tau) > lim).any())
         return ControlOutput(np.clip(tau, -lim, lim), F, t.x, t.xd, impedance.mode, sat, t)
 
     def warm_up(self) -> None:

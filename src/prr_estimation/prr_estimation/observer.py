@@ -128,31 +128,29 @@ class MomentumObserver:
         q, qd, tau = (np.asarray(v, dtype=float) for v in (q, qd, tau))
         if q.shape != (6,) or qd.shape != (6,) or tau.shape[0] < 3:
             raise ValueError("observer expects q (6,), qd (6,) and tau (>= 3,) in joint order")
-        if not (
-            np.all(np.isfinite(q)) and np.all(np.isfinite(qd)) and np.all(np.isfinite(tau[:3]))
-        ):
+        if not (np.isfinite(q).all() and np.isfinite(qd).all() and np.isfinite(tau[:3]).all()):
             raise ValueError("observer input is not finite")
         x0 = self.kin.forward(q[:3], q[3:6]) if self._x is None else self._x
         t = self.model.evaluate(q[:3], qd[:3], x0, qp_measured=q[3:6])
         if self._JT is None:
             self._JT = np.empty((3, 3))
+            self._tau = np.empty((2, 3))
         _advance(
             t.M, t.C, t.g, t.friction, t.J, t.xd, tau, self.samples == 0, self.dt, self.k_eff,
             self._JT, self._beta, self._integral, self._p0, self._F,
         )  # fmt: skip
         self._x = t.x
         self.samples += 1
-        self._F_det += self._alpha * (self._F[1] - self._F_det)
-        F = np.stack([self._F[0], self._F_det])
-        tau_ext = np.linalg.solve(self._JT, F.T).T  # J_qa,x^T tau = F
+        tau_ext = self._tau  # (2, 3): tau^_ext, tau^_fast
+        _detection_filter_and_torques(self._JT, self._F, self._F_det, self._alpha, tau_ext)
         return ObserverOutput(
             x=t.x,
             xd=t.xd,
             F_ext=self._F[0].copy(),
             terms=t,
             F_fast=self._F_det.copy(),
-            tau_ext=tau_ext[0],
-            tau_fast=tau_ext[1],
+            tau_ext=tau_ext[0].copy(),
+            tau_fast=tau_ext[1].copy(),
             qd=(t.J @ t.xd).T.reshape(6),
         )
 
@@ -175,3 +173,16 @@ def _advance(M, C, g, fr, J, xd, tau, first, dt, k_eff, JT, beta, integral, p0, 
             F[r] = k_eff[r] * (p - p0 - integral[r])
     JT[:] = JT_new
     beta[:] = beta_new
+
+
+@numba.njit(cache=True)
+def _detection_filter_and_torques(JT, F, F_det, alpha, out):
+    """F_det (3,) += alpha (F[1] - F_det), in place; out (2, 3) = the joint torques of F[0]
+    and F_det, J_qa,x^T tau = F."""
+    for j in range(3):
+        F_det[j] += alpha * (F[1, j] - F_det[j])
+    rhs = np.empty((3, 2))
+    for j in range(3):
+        rhs[j, 0] = F[0, j]
+        rhs[j, 1] = F_det[j]
+    out[:, :] = np.linalg.solve(JT, rhs).T

@@ -185,6 +185,20 @@ class Layout:
         self.size = end
         self.template = template[:end]
         self._index = np.array([(o - 4) // 8 for o in offsets], dtype=np.intp)
+        self._start = offsets[0] if offsets else 4
+        fmt, at = "<", self._start
+        for o in offsets:  # the slots in place, the bytes between them skipped
+            fmt += f"{o - at}xd" if o > at else "d"
+            at = o + 8
+        self._slots = struct.Struct(fmt)  # to read: the bytes between slots skipped
+        self._runs = []  # to write: (offset, struct, first slot, end slot) of each run
+        i = 0
+        while i < len(offsets):
+            j = i + 1
+            while j < len(offsets) and offsets[j] == offsets[j - 1] + 8:
+                j += 1
+            self._runs.append((offsets[i], struct.Struct(f"<{j - i}d"), i, j))
+            i = j
         variable = np.zeros(self.size, dtype=bool)
         for a, b in padding:  # alignment bytes are not initialised by the serializer
             variable[a:b] = True
@@ -243,7 +257,8 @@ class Layout:
     def encode(self, stamp_ns: int, values: ArrayLike) -> bytes:
         """The template with ``stamp_ns`` [ns] and the slot ``values`` (already validated)."""
         buf = bytearray(self.template)
-        np.frombuffer(buf, dtype="<f8", count=(self.size - 4) // 8, offset=4)[self._index] = values
+        for at, run, i, j in self._runs:
+            run.pack_into(buf, at, *values[i:j])
         _STAMP.pack_into(buf, self.stamp_offset, *split_ns(stamp_ns))
         return bytes(buf)
 
@@ -289,24 +304,29 @@ class Layout:
         self._stamp.sec, self._stamp.nanosec = _STAMP.unpack_from(data, self.stamp_offset)
         return self.view_root
 
-    def _values(self, data: bytes) -> np.ndarray | None:
-        """The slot values of ``data`` in slot order, or None if its layout is not this one."""
+    def _matches(self, data: bytes) -> bool:
+        """Are ``data`` bytes of this layout (its size and fixed bytes)?"""
         if not self.size <= len(data) <= self.size + 8:  # + what serialize_message reserves
-            return None
+            return False
         for a, b, fixed in self._fixed:
             if data[a:b] != fixed:
-                return None
+                return False
+        return True
+
+    def _values(self, data: bytes) -> np.ndarray | None:
+        """The slot values of ``data`` in slot order, or None if its layout is not this one."""
+        if not self._matches(data):
+            return None
         return np.frombuffer(data, dtype="<f8", count=(self.size - 4) // 8, offset=4)[self._index]
 
     def slots(self, data: bytes) -> tuple[int, int, list[float]] | None:
         """``(sec, nanosec, slot values as floats)`` of bytes of this layout (counted in
         ``fast``), or None: what :meth:`view` holds, without filling the view."""
-        vals = self._values(data)
-        if vals is None:
+        if not self._matches(data):
             return None
         self.fast += 1
         sec, nanosec = _STAMP.unpack_from(data, self.stamp_offset)
-        return sec, nanosec, vals.tolist()
+        return sec, nanosec, list(self._slots.unpack_from(data, self._start))
 
 
 class Variants:
@@ -488,6 +508,47 @@ ESTIMATES = {
     ),
 }
 """The observer's outputs by kind: (topic, bytes -> (stamp_ns, value)) with their frames."""
+
+
+def read_setpoint(data) -> tuple | None:
+    """Bytes of ``prr_msgs/ImpedanceSetpoint`` in ``FRAME_WORLD`` with finite numbers ->
+    ``(stamp_ns, x, xd, xdd, (mode, stiffness, damping_ratio))`` as
+    ``convert.setpoint_from_msg`` gives them, from the slots of the mode's layout; None for
+    anything else (read that with ``SETPOINT.message`` and ``convert.setpoint_from_msg``,
+    which say what is wrong)."""
+    if type(data) is not bytes:
+        return None
+    for mode, layout in SETPOINT.layouts.items():
+        slots = layout.slots(data)
+        if slots is None:
+            continue
+        sec, nanosec, v = slots
+        if nanosec >= NS_PER_S or not all(map(math.isfinite, v)):
+            return None
+        x, xd, xdd, k, zeta = (np.array(v[i : i + 3]) for i in range(0, 15, 3))
+        return sec * NS_PER_S + nanosec, x, xd, xdd, (mode, k, zeta)
+    return None
+
+
+def read_classification(data) -> tuple | None:
+    """Bytes of ``prr_msgs/Classification`` -> ``(stamp_ns, clamping, p_clamping, chain 0-2,
+    p_chain)`` as ``convert.classification_from_msg`` gives them, from the slots of the
+    class's layout; None for anything else (read that with ``CLASSIFICATION.message`` and
+    ``convert.classification_from_msg``, which say what is wrong)."""
+    if type(data) is not bytes:
+        return None
+    for (clamping, chain), layout in CLASSIFICATION.layouts.items():
+        slots = layout.slots(data)
+        if slots is None:
+            continue
+        sec, nanosec, v = slots
+        p = v[0:4]
+        if nanosec >= NS_PER_S or not all(math.isfinite(a) and 0.0 <= a <= 1.0 for a in p):
+            return None
+        index = chain if clamping else int(np.argmax(p[1:]))
+        return sec * NS_PER_S + nanosec, clamping, p[0], index, (p[1], p[2], p[3])
+    return None
+
 
 _read_estimate_msg = reader(ESTIMATE, convert.estimate_from_msg)
 _last_estimate: list = [None, None]  # the bytes last read and their EstimateData

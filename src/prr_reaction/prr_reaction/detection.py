@@ -116,9 +116,11 @@ class ContactDetector:
         self._friction_decay = 0.0
         self.envelope = 0.0  # m/s^2
         self.friction = np.zeros(6)  # envelope of the six channels' nearness to rest
+        self._grown = None  # (xdd_d, qd, envelope, friction) of the last thresholds()
 
     def reset_time(self, dt: float) -> None:
         """Set the sample time (s) of :meth:`advance`."""
+        self._grown = None
         m, f = self.config.accel_memory, self.config.friction_memory
         self._decay = float(np.exp(-dt / m)) if m > 0 else 0.0
         self._friction_decay = float(np.exp(-dt / f)) if f > 0 else 0.0
@@ -148,6 +150,10 @@ class ContactDetector:
     def advance(self, xdd_d, qd=None) -> None:
         """Move the envelopes on by one sample of desired acceleration (3,) and joint rates
         (6,)."""
+        g, self._grown = self._grown, None
+        if g is not None and g[0] is xdd_d and g[1] is qd:  # what thresholds() just computed
+            self.envelope, self.friction = g[2], g[3]
+            return
         self.envelope = self._envelope(xdd_d)
         self.friction = self._friction(qd)
 
@@ -156,8 +162,10 @@ class ContactDetector:
         joint rates."""
         c = self.config
         v = float(np.hypot(xd[0], xd[1]))
-        grow = 1.0 + c.speed_gain * v + c.accel_gain * self._envelope(xdd_d)
-        return self._base * (grow + c.friction_gain * self._friction(qd))
+        env, near = self._envelope(xdd_d), self._friction(qd)
+        self._grown = (xdd_d, qd, env, near)
+        grow = 1.0 + c.speed_gain * v + c.accel_gain * env
+        return self._base * (grow + c.friction_gain * near)
 
     def __call__(
         self, F_ext, F_fast=None, tau_fast=None, xd=None, xdd_d=None, qd=None
@@ -166,12 +174,12 @@ class ContactDetector:
         the measured twist (3,), the desired acceleration (3,) and the joint rates (6,)."""
         if self.config.mode == "per_axis":
             a = np.abs(np.asarray(F_ext, dtype=float))
-            ratio = float(np.max(a / self.eps_r))
-            return Detection(ratio >= 1.0, bool(np.all(a < self.release)), ratio)
+            ratio = float((a / self.eps_r).max())
+            return Detection(ratio >= 1.0, bool((a < self.release).all()), ratio)
         if F_fast is None or tau_fast is None:
             raise ValueError("residual detection needs the detection residuals F_fast, tau_fast")
         r = np.abs(np.concatenate([np.asarray(F_fast, float), np.asarray(tau_fast, float)]))
         z = np.zeros(3)
         eps = self.thresholds(z if xd is None else xd, z if xdd_d is None else xdd_d, qd)
-        ratio = float(np.max(r / eps))
+        ratio = float((r / eps).max())
         return Detection(ratio >= 1.0, ratio < self.config.release_ratio, ratio)

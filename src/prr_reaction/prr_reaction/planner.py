@@ -446,7 +446,7 @@ class ReactivePlanner:
         F = np.asarray(F_ext, dtype=float)
         x = np.asarray(x, dtype=float)
         xd = np.zeros(3) if xd is None else np.asarray(xd, dtype=float)
-        if not (np.all(np.isfinite(F)) and np.all(np.isfinite(x)) and np.all(np.isfinite(xd))):
+        if not (np.isfinite(F).all() and np.isfinite(x).all() and np.isfinite(xd).all()):
             raise ValueError("planner input is not finite")
         det = self.detect(F, xd, F_fast, tau_fast, qd)
         line = self.line_of_action(F, F_fast)
@@ -455,7 +455,7 @@ class ReactivePlanner:
         nxt = k + self.DELAY_SAMPLES
         cfg = self.reaction
         react = cfg.strategy != "none"
-        over_g = bool(np.any(np.abs(F) >= np.asarray(cfg.eps_g)))
+        over_g = bool((np.abs(F) >= np.asarray(cfg.eps_g)).any())
         if self.phase == Phase.TASK:
             self._history.append(x.copy())
             keep = round(cfg.onset_lookback / self.dt) + 1

@@ -549,8 +549,9 @@ class PlannerNode(Node):
 
     def on_classification(self, msg) -> None:
         """Store a classification; plan a sample that was waiting for it."""
+        fast = wire.read_classification(msg)  # the classifier's bytes: from their slots
         try:
-            stamp, clamping, p, chain, p_chain = convert.classification_from_msg(
+            stamp, clamping, p, chain, p_chain = fast or convert.classification_from_msg(
                 wire.CLASSIFICATION.message(msg)
             )
         except convert.MessageError as exc:

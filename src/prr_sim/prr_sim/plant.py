@@ -147,7 +147,7 @@ class Plant:
     def step(self, tau_cmd) -> None:
         """Apply active torques (N m) for one sample and advance. Clipped to the limit."""
         tau = np.asarray(tau_cmd, dtype=float)
-        if tau.shape != (3,) or not np.all(np.isfinite(tau)):
+        if tau.shape != (3,) or not np.isfinite(tau).all():
             raise ValueError(f"torque command must be 3 finite numbers, got {tau!r}")
         lim = self.params.torque_limit
         self.tau_applied = np.clip(tau, -lim, lim)
@@ -193,8 +193,9 @@ class Plant:
             tau[:3] += self.rng.normal(0.0, self.realism.torque_noise, 3)
         return Measurement(q=q, qd=qd, tau=tau)
 
-    def ground_truth(self) -> GroundTruth:
-        """True platform pose and twist, the contact sensor and the loop-closure error."""
+    def ground_truth(self, loop_error: bool = True) -> GroundTruth:
+        """True platform pose and twist, the contact sensor and the loop-closure error (m;
+        NaN with ``loop_error`` False, for a reader that has no use for it)."""
         d = self.data
         sensor = None
         if self.partner is not None:
@@ -203,7 +204,7 @@ class Plant:
             pose=d.qpos[self._x].copy(),
             twist=d.qvel[self._x].copy(),
             sensor=sensor,
-            loop_error=self.loop_error(),
+            loop_error=self.loop_error() if loop_error else math.nan,
         )
 
     def loop_error(self) -> float:

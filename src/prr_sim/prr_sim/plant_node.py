@@ -287,7 +287,7 @@ class PlantNode(Node):
         m = self._msgs
         if fill:  # the pose and twist only for a listener (a tool, the recorder)
             ns = self.stamp_ns
-            gt = self.plant.ground_truth()
+            gt = self.plant.ground_truth(loop_error=False)
             wanted = (
                 self.pub_pose.get_subscription_count() or self.pub_twist.get_subscription_count()
             )
