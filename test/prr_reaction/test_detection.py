@@ -108,3 +108,23 @@ def test_thresholds_grow_near_a_joint_at_rest():
         d.thresholds(Z, Z, np.zeros(3))
     with pytest.raises(ValueError, match="joint rates"):
         d.advance(Z, [0.0, 0.0, np.nan, 0.0, 0.0, 0.0])
+
+
+def test_advance_after_a_test_of_the_same_sample_moves_the_envelopes_as_alone():
+    """advance() reuses what the test of the same sample computed (the same arrays), and
+    computes afresh for other arguments: the envelopes are those of advance alone."""
+    rng = np.random.default_rng(3)
+    cfg = DetectionConfig(friction_gain=1.0, friction_width=0.05)
+    tested, alone = ContactDetector(cfg), ContactDetector(cfg)
+    for d in (tested, alone):
+        d.reset_time(1e-3)
+    for k in range(300):
+        xdd, qd = rng.normal(size=3) * 5, rng.normal(size=6) * 0.05
+        tested(np.zeros(3), rng.normal(size=3), rng.normal(size=3), np.zeros(3), xdd, qd)
+        if k % 3 == 0:  # other arguments than the test's: not reused
+            xdd, qd = xdd.copy() * 2, qd.copy() * 0.5
+        tested.advance(xdd, qd)
+        alone.advance(xdd, qd)
+        assert tested.envelope == alone.envelope
+        np.testing.assert_array_equal(tested.friction, alone.friction)
+    assert alone.envelope > 0 and 0 < alone.friction.max() <= 1

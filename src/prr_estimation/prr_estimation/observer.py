@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import math
 
 import numba
 import numpy as np
@@ -128,7 +129,7 @@ class MomentumObserver:
         q, qd, tau = (np.asarray(v, dtype=float) for v in (q, qd, tau))
         if q.shape != (6,) or qd.shape != (6,) or tau.shape[0] < 3:
             raise ValueError("observer expects q (6,), qd (6,) and tau (>= 3,) in joint order")
-        if not (np.isfinite(q).all() and np.isfinite(qd).all() and np.isfinite(tau[:3]).all()):
+        if not all(map(math.isfinite, [*q.tolist(), *qd.tolist(), *tau[:3].tolist()])):
             raise ValueError("observer input is not finite")
         x0 = self.kin.forward(q[:3], q[3:6]) if self._x is None else self._x
         t = self.model.evaluate(q[:3], qd[:3], x0, qp_measured=q[3:6])

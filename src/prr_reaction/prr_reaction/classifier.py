@@ -269,7 +269,7 @@ class ContactClassifier:
             *n1,
             *n2,
         )
-        if not math.isfinite(p_clamp) or not np.isfinite(p_chain).all():
+        if not all(map(math.isfinite, [p_clamp, *p_chain.tolist()])):
             raise ValueError("classifier input is not finite (or the pose is unreachable)")
         h.append((k, raw))
         chain = int(np.argmax(p_chain))
@@ -303,6 +303,6 @@ def _classify_raw(raw1, raw2, c1, c2, kin_args, m1, s1, W1, b1, m2, s2, W2, b2):
     two feature-set codes."""
     xc = _raw_inputs(raw1, c1, True, *kin_args)
     xh = _raw_inputs(raw2, c2, False, *kin_args)
-    if not (np.isfinite(xc).all() and np.isfinite(xh).all()):
+    if not all(map(math.isfinite, [*xc.tolist(), *xh.tolist()])):
         return math.nan, np.full(3, math.nan)
     return _mlp_probabilities(xc, m1, s1, W1, b1)[1], _mlp_probabilities(xh, m2, s2, W2, b2)

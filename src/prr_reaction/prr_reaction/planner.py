@@ -446,7 +446,9 @@ class ReactivePlanner:
         F = np.asarray(F_ext, dtype=float)
         x = np.asarray(x, dtype=float)
         xd = np.zeros(3) if xd is None else np.asarray(xd, dtype=float)
-        if not (np.isfinite(F).all() and np.isfinite(x).all() and np.isfinite(xd).all()):
+        if not all(
+            map(math.isfinite, [*F.ravel().tolist(), *x.ravel().tolist(), *xd.ravel().tolist()])
+        ):
             raise ValueError("planner input is not finite")
         det = self.detect(F, xd, F_fast, tau_fast, qd)
         line = self.line_of_action(F, F_fast)
