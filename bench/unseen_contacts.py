@@ -10,7 +10,9 @@ or a clamping of any chain, and a random direction of motion, with the contact g
 0.05-0.42 m/s (as the campaigns do, :func:`prr_experiments.experiments.derive`), with a
 partner of 75 N/mm (every other case) or 10-100 N/mm, and strategy retraction (collisions)
 or structure opening (clampings). Each row is checked against the campaign's targets.
-``--reaction`` merges a mapping of scenario ``reaction:`` keys into every case.
+``--reaction`` merges a mapping of scenario ``reaction:`` keys into every case (a key
+replaces the case's value whole, a ``detection`` mapping too). A case whose loop fails
+(the plant leaves the working mode, a core refuses its input) is a row with its error.
 """
 
 from __future__ import annotations
@@ -84,8 +86,8 @@ def run_one(item) -> dict:
     }
     try:
         r = execute(Run("unseen", name, f"speed={speed}", sc), params, clf, None)
-    except WorkspaceError as exc:  # the loop's plant left the working mode: a failed case
-        return {**row, "error": f"WorkspaceError: {exc}", "all_ok": False}
+    except (WorkspaceError, ValueError, np.linalg.LinAlgError) as exc:  # a failed case
+        return {**row, "error": f"{type(exc).__name__}: {exc}", "all_ok": False}
     row["bound_N"] = round(r.bound, 1)
     c = r.contact
     if c is None:
@@ -123,8 +125,15 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, default=Path("results/unseen"))
     ap.add_argument("--reaction", type=json.loads, default={}, help="JSON of reaction: keys")
     a = ap.parse_args(argv)
+    if not isinstance(a.reaction, dict):
+        ap.error("--reaction must be a JSON mapping of scenario reaction: keys")
     items = [
-        (name, dataclasses.replace(sc, reaction={**sc.reaction, **a.reaction}), v, strategy)
+        (
+            name,
+            dataclasses.replace(sc, reaction={**sc.reaction, **a.reaction}),
+            v,
+            a.reaction.get("strategy", strategy),
+        )
         for name, sc, v, strategy in cases(a.cases, a.seed)
     ]
     rows = [run_one(i) for i in tqdm(items, desc="unseen contacts")]

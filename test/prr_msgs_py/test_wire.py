@@ -297,6 +297,19 @@ def test_read_setpoint_equals_rclpy_then_convert_and_refuses_what_convert_refuse
     msg.pose[0], msg.header.frame_id = 0.0, "map"
     assert wire.read_setpoint(serialize_message(msg)) is None  # another frame
     assert wire.read_setpoint(data[:-3]) is None
+    fast, slow = wire.SETPOINT.fast, wire.SETPOINT.slow
+    msg.header.frame_id, msg.pose[0] = "world", math.nan
+    nan = serialize_message(msg)
+    assert wire.read_setpoint(nan) is None
+    wire.SETPOINT.message(nan)  # the controller's path for it: counted once
+    assert (wire.SETPOINT.fast, wire.SETPOINT.slow) == (fast + 1, slow)
+
+
+def test_encode_refuses_another_number_of_values():
+    with pytest.raises(ValueError, match="3 values, got 4"):
+        wire.TORQUE_COMMAND.encode(0, [1.0, 2.0, 3.0, 4.0])
+    with pytest.raises(ValueError, match="3 values, got 2"):
+        wire.TORQUE_COMMAND.encode(0, np.zeros(2))
 
 
 def test_read_classification_equals_rclpy_then_convert():

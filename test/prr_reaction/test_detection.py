@@ -128,3 +128,15 @@ def test_advance_after_a_test_of_the_same_sample_moves_the_envelopes_as_alone():
         assert tested.envelope == alone.envelope
         np.testing.assert_array_equal(tested.friction, alone.friction)
     assert alone.envelope > 0 and 0 < alone.friction.max() <= 1
+
+
+def test_advance_does_not_reuse_the_growth_of_an_array_refilled_since_the_test():
+    d, fresh = ContactDetector(DetectionConfig()), ContactDetector(DetectionConfig())
+    for x in (d, fresh):
+        x.reset_time(1e-3)
+    xdd, qd = np.zeros(3), np.full(6, 0.1)
+    d.thresholds(np.zeros(3), xdd, qd)
+    xdd[0] = 20.0  # the caller's buffer, refilled in place
+    d.advance(xdd, qd)
+    fresh.advance(xdd, qd)
+    assert d.envelope == fresh.envelope == 20.0

@@ -179,11 +179,15 @@ def _advance(M, C, g, fr, J, xd, tau, first, dt, k_eff, JT, beta, integral, p0, 
 @numba.njit(cache=True)
 def _detection_filter_and_torques(JT, F, F_det, alpha, out):
     """F_det (3,) += alpha (F[1] - F_det), in place; out (2, 3) = the joint torques of F[0]
-    and F_det, J_qa,x^T tau = F."""
+    and F_det, J_qa,x^T tau = F (NaN where an input is not finite; LinAlgError for a
+    singular J_qa,x^T)."""
     for j in range(3):
         F_det[j] += alpha * (F[1, j] - F_det[j])
     rhs = np.empty((3, 2))
     for j in range(3):
         rhs[j, 0] = F[0, j]
         rhs[j, 1] = F_det[j]
+    if not (np.all(np.isfinite(JT)) and np.all(np.isfinite(rhs))):
+        out[:, :] = np.nan  # as numpy's solve gives: the estimate's checks then refuse it
+        return
     out[:, :] = np.linalg.solve(JT, rhs).T

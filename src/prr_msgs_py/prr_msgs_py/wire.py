@@ -256,6 +256,10 @@ class Layout:
 
     def encode(self, stamp_ns: int, values: ArrayLike) -> bytes:
         """The template with ``stamp_ns`` [ns] and the slot ``values`` (already validated)."""
+        if len(values) != len(self._index):
+            raise ValueError(
+                f"{self.msg_type.__name__}: {len(self._index)} values, got {len(values)}"
+            )
         buf = bytearray(self.template)
         for at, run, i, j in self._runs:
             run.pack_into(buf, at, *values[i:j])
@@ -319,12 +323,13 @@ class Layout:
             return None
         return np.frombuffer(data, dtype="<f8", count=(self.size - 4) // 8, offset=4)[self._index]
 
-    def slots(self, data: bytes) -> tuple[int, int, list[float]] | None:
+    def slots(self, data: bytes, count: bool = True) -> tuple[int, int, list[float]] | None:
         """``(sec, nanosec, slot values as floats)`` of bytes of this layout (counted in
-        ``fast``), or None: what :meth:`view` holds, without filling the view."""
+        ``fast`` with ``count``), or None: what :meth:`view` holds, without filling the
+        view."""
         if not self._matches(data):
             return None
-        self.fast += 1
+        self.fast += count
         sec, nanosec = _STAMP.unpack_from(data, self.stamp_offset)
         return sec, nanosec, list(self._slots.unpack_from(data, self._start))
 
@@ -519,12 +524,13 @@ def read_setpoint(data) -> tuple | None:
     if type(data) is not bytes:
         return None
     for mode, layout in SETPOINT.layouts.items():
-        slots = layout.slots(data)
+        slots = layout.slots(data, count=False)
         if slots is None:
             continue
         sec, nanosec, v = slots
         if nanosec >= NS_PER_S or not all(map(math.isfinite, v)):
             return None
+        layout.fast += 1
         x, xd, xdd, k, zeta = (np.array(v[i : i + 3]) for i in range(0, 15, 3))
         return sec * NS_PER_S + nanosec, x, xd, xdd, (mode, k, zeta)
     return None
@@ -538,13 +544,14 @@ def read_classification(data) -> tuple | None:
     if type(data) is not bytes:
         return None
     for (clamping, chain), layout in CLASSIFICATION.layouts.items():
-        slots = layout.slots(data)
+        slots = layout.slots(data, count=False)
         if slots is None:
             continue
         sec, nanosec, v = slots
         p = v[0:4]
         if nanosec >= NS_PER_S or not all(math.isfinite(a) and 0.0 <= a <= 1.0 for a in p):
             return None
+        layout.fast += 1
         index = chain if clamping else int(np.argmax(p[1:]))
         return sec * NS_PER_S + nanosec, clamping, p[0], index, (p[1], p[2], p[3])
     return None
@@ -567,8 +574,9 @@ def read_estimate(data) -> convert.EstimateData:
         last, est = _last_estimate
         if data is not last:
             est = None
-            slots = ESTIMATE.slots(data)
+            slots = ESTIMATE.slots(data, count=False)
             if slots is not None and slots[1] < NS_PER_S and all(map(math.isfinite, slots[2])):
+                ESTIMATE.fast += 1
                 sec, nanosec, values = slots
                 est = convert.estimate_from_values(sec * NS_PER_S + nanosec, values)
                 _last_estimate[:] = data, est

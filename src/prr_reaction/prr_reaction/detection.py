@@ -151,7 +151,7 @@ class ContactDetector:
         """Move the envelopes on by one sample of desired acceleration (3,) and joint rates
         (6,)."""
         g, self._grown = self._grown, None
-        if g is not None and g[0] is xdd_d and g[1] is qd:  # what thresholds() just computed
+        if g is not None and g[0] == _key(xdd_d) and g[1] == _key(qd):  # as thresholds() saw
             self.envelope, self.friction = g[2], g[3]
             return
         self.envelope = self._envelope(xdd_d)
@@ -163,7 +163,7 @@ class ContactDetector:
         c = self.config
         v = float(np.hypot(xd[0], xd[1]))
         env, near = self._envelope(xdd_d), self._friction(qd)
-        self._grown = (xdd_d, qd, env, near)
+        self._grown = (_key(xdd_d), _key(qd), env, near)
         grow = 1.0 + c.speed_gain * v + c.accel_gain * env
         return self._base * (grow + c.friction_gain * near)
 
@@ -183,3 +183,8 @@ class ContactDetector:
         eps = self.thresholds(z if xd is None else xd, z if xdd_d is None else xdd_d, qd)
         ratio = float((r / eps).max())
         return Detection(ratio >= 1.0, ratio < self.config.release_ratio, ratio)
+
+
+def _key(v) -> list[float] | None:
+    """The numbers of an envelope input (None stays None): what a reuse must match."""
+    return None if v is None else np.asarray(v, dtype=float).ravel().tolist()
