@@ -244,3 +244,24 @@ def test_holds_stay_outside_and_release_comes_only_after_the_contact(base, strat
     assert released, [e.kind for e in loop.planner.events]
     for e in released:
         assert f[e.sample] == 0.0 and np.all(f[e.sample :] == 0.0)
+
+
+def test_per_axis_detection_retracts_along_its_own_estimate_and_frees_the_contact():
+    """The paper's per-axis thresholds with the default line of action (auto: F^_ext). With
+    F^_fast as the line, the escalations after this contact ended followed the retraction's
+    own model error, drove link 1 into the partner again and the robot out of its working
+    mode (WorkspaceError)."""
+    from pathlib import Path
+
+    s = load_scenario(Path(__file__).parent / "scenarios" / "per_axis_chain3_link1.yaml")
+    loop, log = run(s, s.duration)
+    f = log.f_contact
+    start = int(np.argmax(f > 0))
+    end = start + int(np.argmax(f[start:] == 0))
+    (det,) = events(loop, "detection")
+    print(
+        f"detection {det.sample - start} ms after start, end {end - start} ms, peak {f.max():.0f} N"
+    )
+    assert det.sample - start <= 20 and end - det.sample <= 80
+    assert np.all(f[end:] == 0.0)  # released: no second contact
+    assert loop.planner.phase in (Phase.HOLDING, Phase.WAIT_RESUME)
