@@ -68,7 +68,8 @@ def test_demo_through_the_bridge_slowed_down(reference, tmp_path):
 @pytest.mark.xfail(
     strict=True,
     reason="issue 16: the whole graph does not keep 1 kHz through the bridge on this 2-core "
-    "host (each of its processes needs about 1.2 ms of CPU per sample; docs/timing.md)",
+    "host (each of its two processes needs 0.6-0.7 ms of CPU per sample and shares the cores "
+    "with the host's other work; docs/timing.md, 2026-12-22)",
 )
 def test_demo_through_the_bridge_real_time(reference, tmp_path):
     why = host_keeps_real_time(run_loop(tmp_path / "load_rule", 1.5))
