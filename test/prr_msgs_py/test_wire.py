@@ -128,7 +128,7 @@ def test_non_finite_values_fail_with_the_same_error(name):
     data = bytearray(serialize_message(msg))
     # the first float64 slot: NaN through the fast path, as a real message would carry it
     first = layout._order[0] if isinstance(layout, wire.Variants) else layout
-    i = 4 + 8 * int(first._index[0])
+    i = first._start  # the byte offset of the first slot
     data[i : i + 8] = np.float64("nan").tobytes()
     bad = deserialize_message(bytes(data), layout.msg_type)
     with pytest.raises(convert.MessageError) as slow:

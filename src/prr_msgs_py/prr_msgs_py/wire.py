@@ -184,7 +184,7 @@ class Layout:
             raise ValueError(f"{self.msg_type.__name__}: the layout depends on the values")
         self.size = end
         self.template = template[:end]
-        self._index = np.array([(o - 4) // 8 for o in offsets], dtype=np.intp)
+        self.count = len(offsets)  # float64 slots
         self._start = offsets[0] if offsets else 4
         fmt, at = "<", self._start
         for o in offsets:  # the slots in place, the bytes between them skipped
@@ -256,10 +256,8 @@ class Layout:
 
     def encode(self, stamp_ns: int, values: ArrayLike) -> bytes:
         """The template with ``stamp_ns`` [ns] and the slot ``values`` (already validated)."""
-        if len(values) != len(self._index):
-            raise ValueError(
-                f"{self.msg_type.__name__}: {len(self._index)} values, got {len(values)}"
-            )
+        if len(values) != self.count:
+            raise ValueError(f"{self.msg_type.__name__}: {self.count} values, got {len(values)}")
         buf = bytearray(self.template)
         for at, run, i, j in self._runs:
             run.pack_into(buf, at, *values[i:j])
@@ -321,7 +319,7 @@ class Layout:
         """The slot values of ``data`` in slot order, or None if its layout is not this one."""
         if not self._matches(data):
             return None
-        return np.frombuffer(data, dtype="<f8", count=(self.size - 4) // 8, offset=4)[self._index]
+        return np.array(self._slots.unpack_from(data, self._start))
 
     def slots(self, data: bytes, count: bool = True) -> tuple[int, int, list[float]] | None:
         """``(sec, nanosec, slot values as floats)`` of bytes of this layout (counted in
@@ -360,6 +358,21 @@ class Variants:
     def size(self) -> int:
         """The serialized size, the same in every variant."""
         return self._order[0].size
+
+    def slots(self, data) -> tuple | None:
+        """``(key, layout, stamp_ns, slot values as floats)`` of bytes of one of the variants
+        with a valid stamp (nanosec < 1e9), or None; not counted (the caller counts what it
+        accepts in ``layout.fast``)."""
+        if type(data) is not bytes:
+            return None
+        for key, layout in self.layouts.items():
+            got = layout.slots(data, count=False)
+            if got is not None:
+                sec, nanosec, values = got
+                return (
+                    None if nanosec >= NS_PER_S else (key, layout, sec * NS_PER_S + nanosec, values)
+                )
+        return None
 
     def view(self, data: bytes) -> SimpleNamespace | None:
         """The view of the variant ``data`` has, or None (as :meth:`Layout.view`)."""
@@ -521,19 +534,13 @@ def read_setpoint(data) -> tuple | None:
     ``convert.setpoint_from_msg`` gives them, from the slots of the mode's layout; None for
     anything else (read that with ``SETPOINT.message`` and ``convert.setpoint_from_msg``,
     which say what is wrong)."""
-    if type(data) is not bytes:
+    got = SETPOINT.slots(data)
+    if got is None or not all(map(math.isfinite, got[3])):
         return None
-    for mode, layout in SETPOINT.layouts.items():
-        slots = layout.slots(data, count=False)
-        if slots is None:
-            continue
-        sec, nanosec, v = slots
-        if nanosec >= NS_PER_S or not all(map(math.isfinite, v)):
-            return None
-        layout.fast += 1
-        x, xd, xdd, k, zeta = (np.array(v[i : i + 3]) for i in range(0, 15, 3))
-        return sec * NS_PER_S + nanosec, x, xd, xdd, (mode, k, zeta)
-    return None
+    mode, layout, stamp_ns, v = got
+    layout.fast += 1
+    x, xd, xdd, k, zeta = (np.array(v[i : i + 3]) for i in range(0, 15, 3))
+    return stamp_ns, x, xd, xdd, (mode, k, zeta)
 
 
 def read_classification(data) -> tuple | None:
@@ -541,20 +548,16 @@ def read_classification(data) -> tuple | None:
     p_chain)`` as ``convert.classification_from_msg`` gives them, from the slots of the
     class's layout; None for anything else (read that with ``CLASSIFICATION.message`` and
     ``convert.classification_from_msg``, which say what is wrong)."""
-    if type(data) is not bytes:
+    got = CLASSIFICATION.slots(data)
+    if got is None:
         return None
-    for (clamping, chain), layout in CLASSIFICATION.layouts.items():
-        slots = layout.slots(data, count=False)
-        if slots is None:
-            continue
-        sec, nanosec, v = slots
-        p = v[0:4]
-        if nanosec >= NS_PER_S or not all(math.isfinite(a) and 0.0 <= a <= 1.0 for a in p):
-            return None
-        layout.fast += 1
-        index = chain if clamping else int(np.argmax(p[1:]))
-        return sec * NS_PER_S + nanosec, clamping, p[0], index, (p[1], p[2], p[3])
-    return None
+    (clamping, chain), layout, stamp_ns, v = got
+    p = v[0:4]
+    if not all(math.isfinite(a) and 0.0 <= a <= 1.0 for a in p):
+        return None
+    layout.fast += 1
+    index = chain if clamping else int(np.argmax(p[1:]))
+    return stamp_ns, clamping, p[0], index, (p[1], p[2], p[3])
 
 
 _read_estimate_msg = reader(ESTIMATE, convert.estimate_from_msg)

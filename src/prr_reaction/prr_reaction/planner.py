@@ -463,6 +463,7 @@ class ReactivePlanner:
             keep = round(cfg.onset_lookback / self.dt) + 1
             del self._history[:-keep]
         free = self.phase in (Phase.TASK, Phase.WAIT_RESUME)  # a contact here is a new one
+        refining, deciding = self._refining(k), self._deciding(k)
         if not react:
             pass
         elif over_g and (free or (not self._zero_g_tried and self.phase != Phase.ZERO_G)):
@@ -475,10 +476,10 @@ class ReactivePlanner:
                 self._enter_zero_g(k, F, x, "zero-g strategy")
             else:
                 self._start_reaction(k, F, x, xd, classification, line)
-        elif self._refining(k) or self._deciding(k):
-            if self._refining(k):
+        elif refining or deciding:
+            if refining:
                 self._refine(k, line)
-            if self._deciding(k):
+            if deciding:
                 self._decide_opening(k, x, classification)
         elif det.contact:
             self._escalate(k, F, x, xd, classification, line)
@@ -605,7 +606,7 @@ class ReactivePlanner:
             )
         )
 
-    def _start_reaction(self, k, F, x, xd, cls: Classification | None, line=None) -> None:
+    def _start_reaction(self, k, F, x, xd, cls: Classification | None, line) -> None:
         cfg = self.reaction
         strategy = cfg.strategy
         opening = strategy in ("structure_opening", "retraction_opening")
@@ -629,7 +630,6 @@ class ReactivePlanner:
         start = self.last if self.last is not None else self._task_setpoint(k)
         target = start.x.copy()
         target[:2] = self._onset[:2]
-        line = F if line is None else line
         if retract:
             target[:2] = x[:2] + cfg.d_react * direction(line)
         if rotation is not None:
@@ -680,7 +680,7 @@ class ReactivePlanner:
         self._seg_k0 = k  # x0 is the state of sample k: the set-point of k + 1 is dt on
         self.phase = Phase.REACTING
 
-    def _escalate(self, k, F, x, xd, cls: Classification | None, line=None) -> None:
+    def _escalate(self, k, F, x, xd, cls: Classification | None, line) -> None:
         """A contact after a reaction step: add the opening Alg. 1 now can, or the next
         step of the ladder once the last step has had its time."""
         cfg = self.reaction
@@ -722,8 +722,7 @@ class ReactivePlanner:
                 self._enter_zero_g(k, F, x, f"escalation {self._steps}: contact persists")
                 return
             rung = 0
-        L = F if line is None else line
-        n = direction(L) if np.hypot(L[0], L[1]) > features.MIN_FORCE else np.zeros(2)
+        n = direction(line) if np.hypot(line[0], line[1]) > features.MIN_FORCE else np.zeros(2)
         target = x.copy()
         target[:2] = x[:2] + cfg.d_react * n
         what = "retraction"
@@ -740,7 +739,7 @@ class ReactivePlanner:
                 what = f"retraction+opening of chain {chain + 1}"
                 opened = chain
         self._plan(k, x, target, np.zeros(3), np.zeros(3))
-        self._mark_step(k, L)
+        self._mark_step(k, line)
         self.events.append(
             Event(
                 k,

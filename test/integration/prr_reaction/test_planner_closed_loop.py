@@ -30,6 +30,12 @@ def events(loop, kind):
     return [e for e in loop.planner.events if e.kind == kind]
 
 
+def contact_span(f):
+    """(first sample with contact force, first sample after it without) of a force log."""
+    start = int(np.argmax(f > 0))
+    return start, start + int(np.argmax(f[start:] == 0))
+
+
 def test_no_reaction_keeps_pushing():
     loop, log = run(collision("none"), 1.3)
     assert loop.planner.events == [] and np.all(log.mode == Mode.NORMAL)
@@ -82,8 +88,7 @@ def test_retraction_direction_is_along_the_line_of_action(source):
 def test_contact_ends_for_each_collision_strategy(strategy):
     loop, log = run(collision(strategy), 1.6)
     f = log.f_contact
-    start = int(np.argmax(f > 0))
-    end = start + int(np.argmax(f[start:] == 0))
+    start, end = contact_span(f)
     (det,) = events(loop, "detection")
     print(
         f"{strategy}: contact {end - start} ms, {end - det.sample} ms after detection, peak {f.max():.1f} N"
@@ -145,9 +150,8 @@ def test_clamping_structure_opening_opens_the_right_chain(params, classifier, ch
     qp_before = kin.inverse(log.x_true[rs.sample], check=False).qp[chain]
     qp_after = kin.inverse(log.x_true[-1], check=False).qp[chain]
     f = log.f_contact
-    start = int(np.argmax(f > 0))
+    start, end = contact_span(f)
     released = f[-1] == 0
-    end = start + int(np.argmax(f[start:] == 0))
     print(
         f"{strategy}, clamp chain {chain + 1}: opening {opening[0].sample - rs.sample} samples after the "
         f"reaction start, opened by {np.rad2deg(qp_before - qp_after):.2f} deg, "
@@ -224,8 +228,7 @@ def test_holds_stay_outside_and_release_comes_only_after_the_contact(base, strat
     from prr_sim.plant import Plant, Realism
 
     loop, f, sps = _clamp_run(base, strategy, speed)
-    start = int(np.argmax(f > 0))
-    end = start + int(np.argmax(f[start:] == 0))
+    start, end = contact_span(f)
     assert end > start and np.all(f[end:] == 0.0)
     probe = Plant(load_params(), Realism.off(), loop.scenario.partner)
     holds = [  # a pose commanded at rest on two samples in a row, not zero-g
@@ -256,8 +259,7 @@ def test_per_axis_detection_retracts_along_its_own_estimate_and_frees_the_contac
     s = load_scenario(Path(__file__).parent / "scenarios" / "per_axis_chain3_link1.yaml")
     loop, log = run(s, s.duration)
     f = log.f_contact
-    start = int(np.argmax(f > 0))
-    end = start + int(np.argmax(f[start:] == 0))
+    start, end = contact_span(f)
     (det,) = events(loop, "detection")
     print(
         f"detection {det.sample - start} ms after start, end {end - start} ms, peak {f.max():.0f} N"
