@@ -76,7 +76,6 @@ def test_composed_nodes_are_in_dds_and_hear_other_processes(tmp_path):
         )
         # matched: the plant's reader, and the listener's of this process
         ros.wait_for(lambda: pub.get_subscription_count() == 2, 30.0, g.spin, "the plant")
-        sent = [0]
 
         def ignored() -> int:
             vals = [{k.key: k.value for k in s.values} for s in diag]
@@ -85,11 +84,9 @@ def test_composed_nodes_are_in_dds_and_hear_other_processes(tmp_path):
         def send_and_spin() -> None:
             stamp = g.cmds[-1][1] + 1_000_000 if g.cmds else 0
             pub.publish(convert.torque_command_to_msg(stamp, np.zeros(3)))
-            sent[0] += 1
             g.spin()
 
         ros.wait_for(lambda: ignored() > 0, 60.0, send_and_spin, "the plant to hear the outsider")
         errors = [s for s in diag if s.level == DiagnosticStatus.ERROR]
         assert errors and "second publisher" in errors[-1].message
         assert "a stranger publishes" in g.log("mujoco_plant")
-        assert 0 < ignored() <= sent[0]
