@@ -124,3 +124,54 @@ def test_shut_down_of_the_default_context_lets_rclpy_init_again():
         shut_down(nodes, rclpy.get_default_context())
         assert nodes == []
         assert not rclpy.ok()
+
+
+class _Clock:
+    """A node clock whose reads are counted; ``t`` (ns) is set by the test."""
+
+    def __init__(self):
+        self.t, self.reads = 0, 0
+        self.handle = self
+
+    def get_now(self):
+        self.reads += 1
+        return self
+
+    @property
+    def nanoseconds(self) -> int:
+        return self.t
+
+
+class _Logger:
+    def warning(self, text: str) -> None:
+        pass
+
+
+def test_the_sample_gate_reads_the_clock_only_where_it_can_change_the_verdict():
+    """NodeGate.admit gives the verdicts of a gate that reads the clock for every sample,
+    on stamps that run ahead of, behind and level with a clock that jumps forward."""
+    import random
+
+    from prr_runtime.gate import SampleGate
+    from prr_runtime.node_tools import FaultCounter, NodeGate
+
+    clock = _Clock()
+    node = type("N", (), {"get_clock": lambda self: clock})()
+    gate = NodeGate(node, FaultCounter(_Logger()), 0.2)
+    reference = SampleGate(round(0.2e9))
+    rng = random.Random(5)
+    verdicts = set()
+    for k in range(20000):
+        clock.t += rng.choice([0, 1_000_000, 1_000_000, 50_000_000])
+        stamp = clock.t + rng.choice([-3, -1, 0, 0, 0, 1, 150, 199, 201, 900]) * 1_000_000
+        if k % 7 == 0 and reference.last >= 0:
+            stamp = reference.last  # a re-sent sample
+        want = reference.check(stamp, clock.t)
+        assert gate.admit(stamp, "sample") is want, (k, stamp, clock.t)
+        verdicts.add(want)
+        if want.name == "NEW":
+            gate.accept(stamp)
+            reference.accept(stamp)
+    assert {v.name for v in verdicts} == {"NEW", "RESENT", "STALE", "FUTURE"}
+    assert gate.gate.rejected_future == reference.rejected_future > 0
+    assert clock.reads < 20000 * 0.6  # in-tolerance stamps (most) need no read
