@@ -9,7 +9,8 @@ or a clamping of any chain, and a random direction of motion, with the contact g
 :mod:`prr_experiments.dataset`. The run then starts 0.2 s before contact at a task speed of
 0.05-0.42 m/s (as the campaigns do, :func:`prr_experiments.experiments.derive`), with a
 partner of 75 N/mm (every other case) or 10-100 N/mm, and strategy retraction (collisions)
-or structure opening (clampings). Each row is checked against the campaign's targets.
+or structure opening (clampings). Each row is checked against the campaign's targets;
+``f_detect_N`` is the true contact force (N) at the detection sample.
 ``--reaction`` merges a mapping of scenario ``reaction:`` keys into every case (a key
 replaces the case's value whole, a ``detection`` mapping too). A case whose loop fails
 (the plant leaves the working mode, a core refuses its input) is a row with its error.
@@ -102,10 +103,14 @@ def run_one(item) -> dict:
         "iso": c.below_iso,
     }
     ms = lambda v: None if v is None else round(v * 1e3)  # noqa: E731
+    at_detection = None  # the true contact force of the detection sample (N)
+    if c.detection is not None:
+        at_detection = round(float(np.interp(c.detection, r.t, r.f)), 1)
     return {
         **row,
         "peak_N": round(c.peak_force, 1),
         "detect_ms": ms(c.detection_delay),
+        "f_detect_N": at_detection,
         "end_after_detect_ms": ms(c.end_after_detection),
         "duration_ms": ms(c.duration),
         **{f"{k}_ok": v for k, v in ok.items()},
@@ -144,7 +149,7 @@ def main(argv=None) -> int:
         w.writeheader()
         w.writerows(rows)
     cols = ["case", "speed_m_s", "k_N_mm", "strategy", "bound_N", "peak_N", "detect_ms",
-            "end_after_detect_ms", "duration_ms", "released_ok", "all_ok"]  # fmt: skip
+            "f_detect_N", "end_after_detect_ms", "duration_ms", "released_ok", "all_ok"]  # fmt: skip
     print("| " + " | ".join(cols) + " |")
     print("|" + "---|" * len(cols))
     for r in rows:
