@@ -2,6 +2,7 @@
 
 import os
 import random
+import shutil
 import signal
 import tempfile
 import time
@@ -22,10 +23,21 @@ def _free_domain() -> int:
 # temp dir.
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.setdefault("ROS_DOMAIN_ID", str(_free_domain()))
-os.environ["ROS_LOG_DIR"] = tempfile.mkdtemp(prefix="prr_ros_log_")
+LOG_DIR = os.environ["ROS_LOG_DIR"] = tempfile.mkdtemp(prefix="prr_ros_log_")
 SESSION = "PRR_TEST_SESSION"
 """Environment variable that every process this session starts inherits (orphans too)."""
 os.environ[SESSION] = uuid.uuid4().hex
+
+
+def pytest_sessionfinish(session, exitstatus):
+    """A passing session takes its ROS logs with it; a failing one keeps them."""
+    if exitstatus == 0:
+        shutil.rmtree(LOG_DIR, ignore_errors=True)
+
+
+def pytest_terminal_summary(terminalreporter, exitstatus):
+    if exitstatus != 0:
+        terminalreporter.write_line(f"ROS logs of this session: {LOG_DIR}")
 
 
 @pytest.fixture(scope="session")
