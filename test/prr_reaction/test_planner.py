@@ -371,3 +371,31 @@ def test_reaction_limits_and_line_of_action_from_a_scenario():
     ):
         with pytest.raises(ValueError, match=msg):
             reaction_from_dict(raw)
+
+
+def test_a_zero_g_hold_is_judged_along_the_detecting_signal():
+    """Zero-g at a residual detection: the hold is tested against the onset along F^_fast,
+    the retraction's line, not along the 20 1/s F^_ext, which at detection carries a few
+    newtons in any direction. Here F^_ext points 76 deg off the contact normal and would
+    call the hold, 0.5 mm deeper than the onset, outside."""
+    p = _planner("zero_g", dwell=0.0)
+    path = [np.array([1e-5 * k, 0.0, 0.0]) for k in range(100)]
+    for k in range(80):
+        p.step(k, np.zeros(3), path[k], None, None, *QUIET)
+    p.step(
+        80,
+        np.array([0.5, 2.0, 0.0]),
+        path[80],
+        None,
+        None,
+        np.array([-10.0, 0.0, 0.0]),
+        np.zeros(3),
+    )
+    assert p.phase == Phase.ZERO_G
+    for k in (81, 82):
+        p.step(k, np.zeros(3), path[80], None, None, *QUIET)
+    kinds = [(e.sample, e.kind) for e in p.events]
+    assert (80, "zero_g") in kinds and (82, "hold_moved") in kinds, kinds
+    (moved,) = [e for e in p.events if e.kind == "hold_moved"]
+    np.testing.assert_allclose(moved.target[:2], p._onset[:2], atol=1e-12)
+    assert moved.target[0] < path[80][0] - 4e-4  # back to the onset, against the motion

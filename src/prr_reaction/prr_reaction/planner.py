@@ -469,11 +469,11 @@ class ReactivePlanner:
         elif over_g and (free or (not self._zero_g_tried and self.phase != Phase.ZERO_G)):
             if free:
                 self._new_contact(k, F, det)
-            self._enter_zero_g(k, F, x, "|F^| over eps_g")
+            self._enter_zero_g(k, line, x, "|F^| over eps_g")
         elif free and det.contact:
             self._new_contact(k, F, det)
             if cfg.strategy == "zero_g":
-                self._enter_zero_g(k, F, x, "zero-g strategy")
+                self._enter_zero_g(k, line, x, "zero-g strategy")
             else:
                 self._start_reaction(k, F, x, xd, classification, line)
         elif refining or deciding:
@@ -525,11 +525,11 @@ class ReactivePlanner:
         self._resume_requested = False
         self._retraction = None
 
-    def _enter_zero_g(self, k: int, F: np.ndarray, x: np.ndarray, why: str) -> None:
+    def _enter_zero_g(self, k: int, line: np.ndarray, x: np.ndarray, why: str) -> None:
         self.phase = Phase.ZERO_G
         self._hold = Setpoint(k + 1, x.copy(), np.zeros(3), np.zeros(3), Impedance(Mode.ZERO_G))
         self._quiet = 0
-        self._mark_step(k, F)
+        self._mark_step(k, line)
         self._zero_g_tried = True
         self.events.append(Event(k, "zero_g", why))
 
@@ -719,7 +719,7 @@ class ReactivePlanner:
         rung = (self._steps - 1) % 3
         if rung == 2 or (self.phase == Phase.ZERO_G and rung != 0):
             if self.phase != Phase.ZERO_G:
-                self._enter_zero_g(k, F, x, f"escalation {self._steps}: contact persists")
+                self._enter_zero_g(k, line, x, f"escalation {self._steps}: contact persists")
                 return
             rung = 0
         n = direction(line) if np.hypot(line[0], line[1]) > features.MIN_FORCE else np.zeros(2)
