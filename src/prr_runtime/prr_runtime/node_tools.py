@@ -386,14 +386,8 @@ class NodeGate:
         return self._peak
 
     def admit(self, stamp: int, what: str, count_stale: bool = True):
-        """The gate's verdict on ``stamp`` [ns]; future (and ``count_stale``) ones counted.
-
-        The clock is read only for a stamp beyond the latest reading plus the tolerance:
-        the clock never reads less than that, so below it the verdict is the same without.
-        """
-        now = self._peak
-        if stamp > now + self.gate.tolerance_ns:
-            now = self.now_ns()
+        """The gate's verdict on ``stamp`` [ns]; future (and ``count_stale``) ones counted."""
+        now = self.now_ns()
         verdict = self.gate.check(stamp, now)
         if verdict is _FUTURE or (verdict is _STALE and count_stale):
             self.faults(
