@@ -11,14 +11,16 @@ tests, besides the shipped six channels, the statistic
     s_i = S_i^T Sigma^-1 z / sqrt(S_i^T Sigma^-1 S_i),  z = tau_fast / (floor eps growth)
 
 with S_i the signature scaled like z, Sigma the covariance of z in free motion, the floor
-the shipped joint thresholds / ``--margin``, and the growth that of the shipped joint
-channels (acceleration, joints near rest). Its threshold is ``--margin`` times the largest
+the shipped joint thresholds / 1.9 (the calibration's margin; s_i does not change with that
+scale), and the growth that of the shipped joint channels (acceleration, joints near rest). Its threshold is ``--margin`` times the largest
 s_i of ``--free`` free-motion runs (the calibration's seeds 0..), one-sided (a squeeze
 opens the elbow). The clamp cases are those of ``bench/unseen_contacts.py`` for each seed,
 run with the shipped reaction; the matched test only reads them, up to the shipped
-detection (after it the reaction changes the run). Prints per case the shipped and the
-matched detection delay (ms after contact start; None: not before the shipped one) and the
-true force (N) at each, and writes ``results/matched_clamp.json``.
+detection (after it the reaction changes the run), from contact start; samples of the
+approach where the matched test would have fired are counted (``matched_before_contact``,
+false alarms). Prints per case the shipped and the matched detection delay (ms after
+contact start; None: not at or before the shipped one) and the true force (N) at each, and
+writes ``results/matched_clamp.json``.
 """
 
 from __future__ import annotations
@@ -122,8 +124,9 @@ def main(argv=None) -> int:
         start = int(np.argmax(f > 0))
         shipped = next(s for s, kind in events if kind == "detection")
         s = statistic(Z, S, Sigma_inv)
-        hit = np.nonzero((s[WARM : shipped + 1] >= a.margin * floor).any(axis=1))[0]
-        matched = int(hit[0]) + WARM if len(hit) else None
+        hit = np.nonzero((s[start : shipped + 1] >= a.margin * floor).any(axis=1))[0]
+        early = np.nonzero((s[WARM:start] >= a.margin * floor).any(axis=1))[0]
+        matched = int(hit[0]) + start if len(hit) else None
         rows.append(
             {
                 "seed": seed,
@@ -135,6 +138,7 @@ def main(argv=None) -> int:
                 "shipped_f_N": round(float(f[shipped]), 1),
                 "matched_ms": None if matched is None else matched - start,
                 "matched_f_N": None if matched is None else round(float(f[matched]), 1),
+                "matched_before_contact": len(early),
             }
         )
     cols = list(rows[0])

@@ -50,6 +50,7 @@ class SeparateGraph:
         self.plant = process_of(self.specs, "mujoco_plant")
         self.procs: dict[str, subprocess.Popen] = {}
         self.cmds: list[tuple[float, int, np.ndarray]] = []
+        self.unreadable: list[str] = []  # torque commands heard that do not convert
         self.joint_state = None  # the last joint-state message heard
         self.heard = 0  # messages heard on every topic
 
@@ -126,7 +127,11 @@ class SeparateGraph:
         return counted
 
     def _on_cmd(self, data: bytes) -> None:
-        stamp, tau = convert.torque_command_from_msg(wire.TORQUE_COMMAND.message(data))
+        try:
+            stamp, tau = convert.torque_command_from_msg(wire.TORQUE_COMMAND.message(data))
+        except convert.MessageError as exc:  # a malformed command, e.g. a test's own
+            self.unreadable.append(str(exc))
+            return
         self.cmds.append((time.monotonic(), stamp, tau))
         self.heard += 1
 

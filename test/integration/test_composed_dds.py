@@ -3,8 +3,9 @@
 The graph runs in its two containers. This test process, an outside tool, finds every
 composed node and its subscriptions with the rclpy calls ``ros2 node list`` and ``ros2
 topic info`` make, and a message it publishes to a topic that a composed node reads reaches
-that node: the plant counts the outsider's torque command as ignored (a second publisher
-on its command topic) and says so on /diagnostics at ERROR.
+that node: the plant rejects the outsider's malformed torque command (one with positions,
+which only the outsider sends), ignores commands while a second publisher is on its
+command topic, and says so on /diagnostics at ERROR.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from helpers.graph import SeparateGraph
 from prr_msgs_py import convert, topics
 
 IGNORED = "torque command ignored: a stranger publishes commands"
+REJECTED = "rejected torque command"
 
 
 def _subscribers(node, topic: str) -> list[str]:
@@ -77,16 +79,25 @@ def test_composed_nodes_are_in_dds_and_hear_other_processes(tmp_path):
         # matched: the plant's reader, and the listener's of this process
         ros.wait_for(lambda: pub.get_subscription_count() == 2, 30.0, g.spin, "the plant")
 
-        def ignored() -> int:
+        def count(reason: str) -> int:
             vals = [{k.key: k.value for k in s.values} for s in diag]
-            return max((int(v.get(IGNORED, 0)) for v in vals), default=0)
+            return max((int(v.get(reason, 0)) for v in vals), default=0)
 
         def send_and_spin() -> None:
             stamp = g.cmds[-1][1] + 1_000_000 if g.cmds else 0
             pub.publish(convert.torque_command_to_msg(stamp, np.zeros(3)))
+            marked = convert.torque_command_to_msg(stamp, np.zeros(3))
+            marked.position = [0.0, 0.0, 0.0]  # only the outsider sends this: rejected
+            pub.publish(marked)
             g.spin()
 
-        ros.wait_for(lambda: ignored() > 0, 60.0, send_and_spin, "the plant to hear the outsider")
+        ros.wait_for(
+            lambda: count(IGNORED) > 0 and count(REJECTED) > 0,
+            60.0,
+            send_and_spin,
+            "the plant to hear the outsider",
+        )
         errors = [s for s in diag if s.level == DiagnosticStatus.ERROR]
         assert errors and "second publisher" in errors[-1].message
         assert "a stranger publishes" in g.log("mujoco_plant")
+        assert "rejected torque command" in g.log("mujoco_plant")
