@@ -10,7 +10,9 @@ node's code, fed each run's samples in order as the node is) on the held-out
 configurations (``TEST_CONFIGS``) at each of those samples, one sample per run,
 and prints the collision row, the clamping row, the head-on platform hits' row and the
 chain rows. The planner reads the class of the sample ``classify_delay`` - 1 ms after
-detection (marked); its classification before detection is the ``-1`` row.
+detection (marked); its classification before detection is the ``-1`` row. ``--wrong``
+also lists the held-out runs whose collision-or-clamping class is wrong at that sample:
+case, configuration, body and p(clamping).
 """
 
 from __future__ import annotations
@@ -35,6 +37,7 @@ def main(argv=None) -> int:
     )
     ap.add_argument("--data", type=Path, default=Path("results/classifier/dataset.npz"))
     ap.add_argument("--out", type=Path, default=Path("results/classification"))
+    ap.add_argument("--wrong", action="store_true", help="list the misclassified runs")
     a = ap.parse_args(argv)
     d = dict(np.load(a.data))
     clf = ContactClassifier.load(Kinematics(load_params()))
@@ -68,6 +71,15 @@ def main(argv=None) -> int:
             f"{', '.join(f'{c:.3f}' for c in rows['chain'])} ({rows['runs']} runs){mark}"
         )
         print(lines[-1], flush=True)
+    if a.wrong:
+        idx = np.nonzero(test & (d["since_detection"] == PLANNER_SINCE))[0]
+        for i in idx:
+            c = got_at[i]
+            if bool(c.clamping) != bool(d["clamping"][i]):
+                print(
+                    f"wrong at the planner's sample: case {int(d['case'][i])}, configuration "
+                    f"{int(d['config'][i])}, {d['body'][i]}, p(clamping) {c.p_clamping:.3f}"
+                )
     a.out.mkdir(parents=True, exist_ok=True)
     (a.out / "at_detection.json").write_text(json.dumps(out, indent=1))
     return 0

@@ -14,7 +14,6 @@ the growth. A term that made the floor would lower it when it is off.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import multiprocessing as mp
 
 import numpy as np
@@ -28,33 +27,14 @@ VARIANTS = {
     "no quantization": {"quantization": False},
     "no cogging, friction of the model": {"cogging": 0.0, "friction_scale": 1.0},
 }
-WARM = 50  # samples: the observer's start, as the calibration skips
 
 
 def floor(job: tuple[int, str]) -> tuple[str, np.ndarray, np.ndarray]:
     """(variant, largest |r| / growth (6,), largest |r| (6,)) of one free-motion run."""
-    from prr_experiments.calibrate import free_motion_scenario
-    from prr_experiments.loop import InProcessLoop
-    from prr_reaction.detection import ContactDetector
-    from prr_reaction.planner import ReactionConfig
+    from prr_experiments.calibrate import residual_peaks
 
     seed, name = job
-    sc = free_motion_scenario(seed, strategy="none")
-    sc = dataclasses.replace(sc, realism=dataclasses.replace(sc.realism, **VARIANTS[name]))
-    loop = InProcessLoop(sc)
-    shipped = ReactionConfig().detection
-    unit = ContactDetector(dataclasses.replace(shipped, wrench=(1.0,) * 3, joint=(1.0,) * 3))
-    unit.reset_time(loop.plant.dt)
-    grown, flat = np.zeros(6), np.zeros(6)
-    for k in range(round(sc.duration / loop.plant.dt)):
-        xdd = loop.setpoint.xdd
-        _, obs, _ = loop.step()
-        growth = unit.thresholds(obs.xd, xdd, obs.qd)
-        unit.advance(xdd, obs.qd)
-        if k >= WARM:
-            r = np.abs(np.concatenate([obs.F_fast, obs.tau_fast]))
-            grown, flat = np.maximum(grown, r / growth), np.maximum(flat, r)
-    return name, grown, flat
+    return name, *residual_peaks(seed, VARIANTS[name])
 
 
 def main(argv=None) -> int:

@@ -7,7 +7,8 @@ evaluator) with ``mujoco_plant.mode=realtime`` and ``impedance_controller.sync=l
 the demo scenario. The plant measures, per sample, the wall time from publishing the joint
 state to receiving the torque command stamped with that sample, and counts a deadline
 miss for each step taken without its own sample's command. ``--fifo P`` runs the
-``prr_loop`` container under SCHED_FIFO at priority P (graph.yaml ``fifo:``).
+``prr_loop`` container under SCHED_FIFO at priority P (graph.yaml ``fifo:``); ``--nice N``
+runs ``prr_estimation`` at nice N instead of the shipped value (graph.yaml ``nice:``).
 Each repeat runs the whole graph and then, as its reference in the same minutes, the
 ``prr_loop`` container alone (plant, controller, FTS evaluator): without a planner the
 controller answers every sample with the safe state, so this times the plant's in-process
@@ -41,9 +42,10 @@ PATTERN = re.compile(
 )
 
 
-def edited_graph(fifo: int, loop_only: bool) -> str:
+def edited_graph(fifo: int, loop_only: bool, nice: int | None = None) -> str:
     """The shipped graph.yaml with ``prr_loop`` under SCHED_FIFO at ``fifo`` (if not 0),
-    and (``loop_only``) without the other containers and their nodes."""
+    ``prr_estimation`` at ``nice`` (if given), and (``loop_only``) without the other
+    containers and their nodes."""
     import yaml
 
     from prr_bringup.graph import share_dir
@@ -52,6 +54,8 @@ def edited_graph(fifo: int, loop_only: bool) -> str:
     loop = next(c for c in g["containers"] if c["name"] == "prr_loop")
     if fifo:
         loop["fifo"] = fifo
+    if nice is not None:
+        next(c for c in g["containers"] if c["name"] == "prr_estimation")["nice"] = nice
     if loop_only:
         g["containers"] = [loop]
         g["nodes"] = [n for n in g["nodes"] if n["executable"] in loop["nodes"]]
@@ -60,10 +64,13 @@ def edited_graph(fifo: int, loop_only: bool) -> str:
     return str(path)
 
 
-def run(seconds: float, scenario: str, fifo: int = 0, loop_only: bool = False) -> dict:
+def run(
+    seconds: float, scenario: str, fifo: int = 0, loop_only: bool = False, nice: int | None = None
+) -> dict:
     """One real-time run; the plant's latency figures."""
     env = dict(os.environ, ROS_LOG_DIR=tempfile.mkdtemp(prefix="prr_rt_"))
-    graph = ["--graph", edited_graph(fifo, loop_only)] if fifo or loop_only else []
+    edited = fifo or loop_only or nice is not None
+    graph = ["--graph", edited_graph(fifo, loop_only, nice)] if edited else []
     out = subprocess.run(
         [
             sys.executable,
@@ -105,6 +112,7 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--scenario", default="platform_collision")
     ap.add_argument("--fifo", type=int, default=0, help="SCHED_FIFO priority of prr_loop")
+    ap.add_argument("--nice", type=int, default=None, help="nice of prr_estimation (0-19)")
     ap.add_argument("--loop-only", action="store_true", help="the prr_loop container alone")
     ap.add_argument("--out", type=Path, default=Path("results/bench_realtime.json"))
     a = ap.parse_args()
@@ -113,7 +121,7 @@ def main() -> None:
     runs: dict[str, list[dict]] = {k: [] for k in kinds}
     for _ in range(a.repeats):  # alternating: both see the same machine
         for kind in kinds:
-            runs[kind].append(run(a.seconds, a.scenario, a.fifo, kind == "loop_only"))
+            runs[kind].append(run(a.seconds, a.scenario, a.fifo, kind == "loop_only", a.nice))
     keys = ("latency_p50_ms", "latency_p99_ms", "deadline_miss_percent")
     med = {k: {key: statistics.median(r[key] for r in v) for key in keys} for k, v in runs.items()}
     res = {
@@ -122,6 +130,7 @@ def main() -> None:
         "scenario": a.scenario,
         "seconds": a.seconds,
         "fifo": a.fifo,
+        "nice": a.nice,
         "machine": {"before": before, "after": calibrate()},
     }
     a.out.parent.mkdir(parents=True, exist_ok=True)

@@ -100,4 +100,5 @@ def test_composed_nodes_are_in_dds_and_hear_other_processes(tmp_path):
         errors = [s for s in diag if s.level == DiagnosticStatus.ERROR]
         assert errors and "second publisher" in errors[-1].message
         assert "a stranger publishes" in g.log("mujoco_plant")
-        assert "rejected torque command" in g.log("mujoco_plant")
+        assert REJECTED in g.log("mujoco_plant")
+        assert g.unreadable  # this listener heard the marked commands as well

@@ -77,18 +77,23 @@ def free_motion_scenario(
     return Scenario(f"free_{seed}", poses[0], task, None, realism, reaction, duration)
 
 
-def _floor(seed: int) -> np.ndarray:
-    """Largest |F_fast|, |tau_fast| (6,) of one run, each sample divided by its threshold
-    growth (the shipped gains on unit base thresholds), after the observer's first 50 ms."""
+def residual_peaks(seed: int, realism: dict | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Largest |F_fast|, |tau_fast| (6,) of one free-motion run after the observer's first
+    50 ms: each sample divided by its threshold growth (the shipped gains on unit base
+    thresholds), and as measured. ``realism``: fields of the run's
+    :class:`~prr_sim.plant.Realism` to change (``bench/floor_parts.py``)."""
     from prr_reaction.detection import ContactDetector
 
-    loop = InProcessLoop(free_motion_scenario(seed, strategy="none"))
+    sc = free_motion_scenario(seed, strategy="none")
+    if realism:
+        sc = dataclasses.replace(sc, realism=dataclasses.replace(sc.realism, **realism))
+    loop = InProcessLoop(sc)
     unit = ContactDetector(
         dataclasses.replace(ReactionConfig().detection, wrench=(1.0,) * 3, joint=(1.0,) * 3)
     )
     unit.reset_time(loop.plant.dt)
     n = round(loop.scenario.duration / loop.plant.dt)
-    peak = np.zeros(6)
+    grown, flat = np.zeros(6), np.zeros(6)
     for k in range(n):
         xdd = loop.setpoint.xdd
         _, obs, _ = loop.step()
@@ -96,8 +101,14 @@ def _floor(seed: int) -> np.ndarray:
         unit.advance(xdd, obs.qd)
         if k >= 50:
             r = np.abs(np.concatenate([obs.F_fast, obs.tau_fast]))
-            peak = np.maximum(peak, r / growth)
-    return peak
+            grown, flat = np.maximum(grown, r / growth), np.maximum(flat, r)
+    return grown, flat
+
+
+def _floor(seed: int) -> np.ndarray:
+    """Largest |F_fast|, |tau_fast| (6,) of one run, each sample divided by its threshold
+    growth (:func:`residual_peaks`)."""
+    return residual_peaks(seed)[0]
 
 
 def reaction_moves(seed: int, moves: int = 12) -> tuple[float, float]:
