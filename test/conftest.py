@@ -11,17 +11,25 @@ import uuid
 import pytest
 from helpers import dds
 
+_USED_DOMAINS: set[int] = set()
+
 
 def _free_domain() -> int:
-    """A random ROS domain in 1..101 that no process on this host uses now."""
+    """A random ROS domain in 1..101 that no process on this host uses now, and that no
+    earlier module of this session used while another is left."""
     domains = list(range(1, 102))
     random.SystemRandom().shuffle(domains)
-    return next((d for d in domains if not dds.in_use(d)), domains[0])
+    free = [d for d in domains if not dds.in_use(d)] or domains
+    d = next((d for d in free if d not in _USED_DOMAINS), free[0])
+    _USED_DOMAINS.add(d)
+    return d
 
 
 # DDS isolation for every test session: loopback only, a random free domain, logs in a
-# temp dir.
+# temp dir. A domain set by hand stays for the whole session; else each test module gets
+# a fresh one (_no_participant_outlives_its_module).
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+PINNED_DOMAIN = "ROS_DOMAIN_ID" in os.environ
 os.environ.setdefault("ROS_DOMAIN_ID", str(_free_domain()))
 LOG_DIR = os.environ["ROS_LOG_DIR"] = tempfile.mkdtemp(prefix="prr_ros_log_")
 SESSION = "PRR_TEST_SESSION"
@@ -72,7 +80,14 @@ def _no_participant_outlives_its_module():
 
     Rather than a slow cascade through every later graph test (from the 33rd participant on,
     nobody discovers anybody), the module that leaked fails.
+
+    Unless the domain was set by hand, the module runs on a domain of its own. What a
+    module's killed processes leave behind, such as Fast DDS shared-memory ports (named by
+    domain and participant id) whose lock a SIGKILLed process held, then meets no later
+    module's participants.
     """
+    if not PINNED_DOMAIN:
+        os.environ["ROS_DOMAIN_ID"] = str(_free_domain())
     yield
     domain, me = int(os.environ["ROS_DOMAIN_ID"]), os.getpid()
     end = time.monotonic() + LEFT_OVER_WAIT

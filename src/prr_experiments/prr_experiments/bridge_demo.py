@@ -56,6 +56,8 @@ METRICS = (
     ("peak_force", "peak force", lambda c: c["peak_force"]),
 )
 SAMPLE = 1e-3
+FIRST_SAMPLE = "stamp epoch"
+"""What the bridge logs with the target's first sample (then the epoch in ns)."""
 
 
 def _sub(a, b):
@@ -213,6 +215,7 @@ def run_bridge(
     ready_timeout: float = 120.0,
     timeout: float | None = None,
     compose: bool = True,
+    start_timeout: float = 60.0,
 ) -> dict:
     """The graph with ``hardware_bridge`` + ``udp_device``; contacts, summaries, logs.
 
@@ -221,6 +224,9 @@ def run_bridge(
     the controller (as ``bringup --hardware``); else one process per node.
     ``ready_timeout``: wall s for the graph's readers and writers to match before the device
     starts (a graph not ready by then is stopped, and the error gives its logs).
+    ``start_timeout``: wall s for the bridge to take the target's first sample once the
+    device runs; past it every process dumps its threads' stacks to its log (SIGUSR1) and
+    the run stops with an error that names the logs.
     """
     metrics = out / "bridge_contacts.json"
     metrics.unlink(missing_ok=True)
@@ -284,12 +290,13 @@ def run_bridge(
             out / "logs" / "udp_device.log",
         )
         t0 = time.monotonic()
+        _wait_first_sample(procs[bridge], dev, [*procs.values()], start_timeout)
         dev.wait(timeout=600 + 10 * duration * s)
         time.sleep(0.2)
     finally:
         stop_all([p for p in (dev, *procs.values()) if p is not None])
     text = Path(procs[bridge].log_path).read_text()
-    m = re.search(r"stamp epoch (\d+) ns", text)
+    m = re.search(FIRST_SAMPLE + r" (\d+) ns", text)
     epoch = int(m.group(1)) * 1e-9 if m else 0.0
     line = next((ln for ln in text.splitlines() if "hardware_bridge: " in ln), "")
     return {
@@ -300,6 +307,27 @@ def run_bridge(
         "device": json.loads(summary.read_text()) if summary.exists() else {},
         "bridge": line,
     }
+
+
+def _wait_first_sample(bridge, dev, procs: list, timeout: float) -> None:
+    """Wait (wall s) until the bridge's log says it took the target's first sample, or the
+    device has ended; else dump every process's stacks and raise."""
+    end = time.monotonic() + timeout
+    log = Path(bridge.log_path)
+    while FIRST_SAMPLE not in log.read_text():
+        if dev.poll() is not None:
+            return  # its exit code and summary say what happened
+        if time.monotonic() > end:
+            for p in (dev, *procs):
+                if p.poll() is None:
+                    p.send_signal(signal.SIGUSR1)  # faulthandler: all threads' stacks
+            time.sleep(2.0)
+            logs = ", ".join(str(p.log_path) for p in (dev, *procs))
+            raise RuntimeError(
+                f"hardware_bridge took no sample from udp_device within {timeout:.0f} s of "
+                f"the device's start; every process's stacks are in its log: {logs}"
+            )
+        time.sleep(0.1)
 
 
 def compare(ref: dict, got: dict, tolerance: float) -> list[dict]:

@@ -37,6 +37,7 @@ from __future__ import annotations
 import argparse
 import collections
 import dataclasses
+import faulthandler
 import heapq
 import json
 import math
@@ -275,6 +276,7 @@ def run_device(a: argparse.Namespace) -> dict:
     stop = []
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.append(1))
+    faulthandler.register(signal.SIGUSR1, all_threads=True)  # a hung device says where
     out_q: list[tuple[float, int, bytes]] = []  # (send time, order, datagram), a heap
     in_q: list[tuple[float, int, bytes]] = []
     order = 0
