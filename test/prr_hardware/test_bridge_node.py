@@ -210,3 +210,30 @@ def test_foreign_senders_and_garbage_are_counted_not_published(rig):
         assert len(states(n)) == 1
     finally:
         stranger.close()
+
+
+def test_samples_wait_for_the_joint_state_subscribers_and_are_counted():
+    target = FakeTarget()
+    port = free_port()
+    try:
+        with InProcessNode(
+            BridgeNode, port=port, peer_port=target.port, timeout=1.0, min_subscribers=2
+        ) as n:
+            js = n.node.pub_js
+            for _ in range(5):  # one subscriber (the capture) of the two it waits for
+                target.send(None, port)
+                time.sleep(0.002)
+            wait_for(lambda: n.node.held_back == 5, 2.0, what="5 samples held back")
+            assert states(n) == []
+            n.node.publish_diagnostics()
+            vals = {kv.key: kv.value for kv in n.sent["/diagnostics"][-1].status[0].values}
+            assert vals["held_back_for_subscribers"] == "5"
+            js.get_subscription_count = lambda: 2  # the second subscriber matches
+            target.send(None, port)
+            wait_for(lambda: len(states(n)) == 1, 2.0, what="the first published sample")
+            assert n.node.held_back == 5
+            assert stamps.stamp_to_ns(states(n)[0].header.stamp) == (
+                n.node.core.epoch_ns + target.last_sample * 1_000_000
+            )
+    finally:
+        target.close()

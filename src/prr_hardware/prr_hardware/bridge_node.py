@@ -234,6 +234,12 @@ class BridgeNode(Node):
         if samples and not self._subscribed:
             self._subscribed = self.pub_js.get_subscription_count() >= self.min_subscribers
             if not self._subscribed:
+                if self.held_back == 0:
+                    self.get_logger().info(
+                        f"holding samples back until {self.min_subscribers} joint-state "
+                        f"subscribers match (min_subscribers; "
+                        f"{self.pub_js.get_subscription_count()} now)"
+                    )
                 self.held_back += len(samples)
                 return
             self.get_logger().info(
@@ -325,6 +331,7 @@ class BridgeNode(Node):
             trip_delays = list(self.core.trip_delays)
         values |= {k: f"{v:.1f}" for k, v in self.latency_stats().items()}
         values["reader_wake_delay_max_us"] = f"{self.wake_delay_max * 1e6:.0f}"
+        values["held_back_for_subscribers"] = self.held_back
         if trip_delays:
             values["last_trip_after_ms"] = f"{trip_delays[-1] * 1e3:.2f}"
         link = values["link"]

@@ -551,7 +551,7 @@ class ReactivePlanner:
                         k,
                         "opening_ineffective",
                         f"chain {chain + 1}: dq_p/dx_r = {grad:.3g}, opening "
-                        f"{math.degrees(opening):.2g} deg < {math.degrees(cfg.min_opening):.2g} "
+                        f"{math.degrees(opening):.3g} deg < {math.degrees(cfg.min_opening):.3g} "
                         "deg: retraction instead",
                         chain=chain,
                         opening=float(opening),

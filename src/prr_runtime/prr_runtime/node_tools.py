@@ -51,6 +51,10 @@ duration: the starter then stops the other processes at once (``prr_bringup.brin
 they take the missing samples for a lost neighbour."""
 
 
+class NodeGaveUpError(RuntimeError):
+    """A node's own loop cannot go on (it has logged why): the process exits with 1."""
+
+
 class ParameterError(ValueError):
     """A parameter value the node refuses to start with."""
 
@@ -557,7 +561,8 @@ def run_nodes(
     ``intra_process``: messages between these nodes are delivered by a direct call
     (:mod:`prr_runtime.intra`) instead of through DDS. A node with a ``spin()`` method of its
     own (the plant) drives the others (:func:`drive`); the process ends when it returns.
-    Returns 1 (with one clear line on stderr) when a node refuses its parameters.
+    Returns 1 when a node refuses its parameters (with one clear line on stderr), or when
+    its own loop gives up (:class:`NodeGaveUpError`, logged by the node).
     """
     from prr_runtime import intra
 
@@ -588,6 +593,8 @@ def run_nodes(
         (spin or spin_nodes)(nodes)
     except (ParameterError, ParameterException) as exc:
         print(f"error: {exc}".replace("\n", " "), file=sys.stderr)
+        code = 1
+    except NodeGaveUpError:
         code = 1
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

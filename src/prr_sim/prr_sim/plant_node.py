@@ -12,9 +12,14 @@ Modes:
   discovery cannot lose it). The plant waits for as long as the controller is alive by DDS
   liveliness (:mod:`prr_runtime.liveness`), so a loaded host changes nothing; once the
   controller has been gone for ``lockstep_timeout`` (wall s), a sample that waited that
-  long too is a counted miss: the plant steps with zero torque and says so.
-- ``realtime``: one step per ``sample_time`` of wall clock with the latest command; no
-  valid command for ``command_timeout`` (wall s) means zero torque, logged. The plant
+  long too is a counted miss: the plant steps with zero torque and says so. A sample left
+  unanswered for ``stall_timeout`` while the controller is alive (the observer refusing
+  every joint state, say) ends the run: an error naming the sample, exit code 1.
+- ``realtime``: one step per ``sample_time`` of wall clock with the latest command, by the
+  rules of ``udp_device``'s target (:mod:`prr_sim.command_rules`): a command older than
+  the one held is refused, and no valid command for ``command_timeout`` (wall s), or one
+  that answers a sample more than ``max_command_age`` samples old, means zero torque,
+  logged. The plant
   measures the latency from publishing a joint state to receiving its command, and
   counts a deadline miss for every step taken without the command of its own sample
   (the summary line and /diagnostics give p50/p99 and the share). A sample's ground truth
@@ -42,6 +47,7 @@ from prr_runtime.liveness import Liveliness
 from prr_runtime.node_tools import (
     END_LINE,
     FaultCounter,
+    NodeGaveUpError,
     ParameterError,
     declare,
     hardware_id,
@@ -53,6 +59,7 @@ from prr_runtime.node_tools import (
     status_name,
     subscription,
 )
+from prr_sim import command_rules as rules
 from prr_sim.plant import Plant, Realism
 from prr_sim.scenario import ScenarioError, load_scenario
 
@@ -101,6 +108,23 @@ class PlantNode(Node):
             "wall s without a valid command before zero torque (realtime)",
             1e-4,
             1.0,
+        )
+        self.stall_timeout = declare(
+            self,
+            "stall_timeout",
+            60.0,
+            "lockstep: wall s a sample may wait for its command while the controller is alive "
+            "before the plant gives up and exits with 1 (0: forever)",
+            0.0,
+            1e6,
+        )
+        self.max_command_age = declare(
+            self,
+            "max_command_age",
+            20,
+            "samples: a held command answering an older sample means zero torque (realtime)",
+            0,
+            100000,
         )
         self.duration = declare(
             self, "duration", -1.0, "simulated s to run (-1: the scenario's, 0: forever)", -1.0, 1e6
@@ -241,9 +265,17 @@ class PlantNode(Node):
                 return
             self.cmd = tau
         else:
-            if stamp > self.stamp_ns:
+            held = None if self.latest_cmd_stamp < 0 else self.latest_cmd_stamp // self.dt_ns
+            why = rules.refusal(stamp // self.dt_ns, self.plant.sample, held)
+            if why == rules.FUTURE:
                 self.faults(
                     "future torque command ignored", f"stamp {stamp} ns > sample {self.stamp_ns} ns"
+                )
+                return
+            if why == rules.OLDER:
+                self.faults(
+                    "stale torque command ignored",
+                    f"stamp {stamp} ns older than the held {self.latest_cmd_stamp} ns",
                 )
                 return
             now = time.monotonic()
@@ -259,18 +291,21 @@ class PlantNode(Node):
         current sample.
 
         ``fill=False`` re-sends the messages of the sample without measuring again, so a
-        re-send draws no new sensor noise; it re-sends the clock of the sample too, whatever
-        the clock period: a node whose ``/clock`` reader matched after the last clock went
-        out would otherwise wait for a clock the stalled lockstep never sends, refusing the
-        sample as ahead of its clock.
+        re-send draws no new sensor noise. It re-sends the last ``/clock`` too (at most a
+        clock period behind the sample, within every sample gate's tolerance): a node whose
+        ``/clock`` reader matched after that clock went out would otherwise wait for a clock
+        the stalled lockstep never sends, refusing the sample as ahead of its clock. The
+        clock's stamps stay on the clock period, however often the host makes it re-send.
         """
         m = self._msgs
         if fill:
             ns = self.stamp_ns
-            stamps.clock_msg(ns, m["clock"])
             meas = self.plant.measure()
             m["js"] = wire.joint_state_to_raw(ns, meas.q, meas.qd, meas.tau)
-        if not fill or self.plant.sample % self.clock_period == 0:
+            if self.plant.sample % self.clock_period == 0:
+                stamps.clock_msg(ns, m["clock"])
+                self.pub_clock.publish(m["clock"])
+        else:
             self.pub_clock.publish(m["clock"])
         self.pub_js.publish(m["js"])
         if self.mode == "realtime":
@@ -373,7 +408,7 @@ class PlantNode(Node):
                 self.get_logger().error(
                     f"no command within startup_timeout {self.startup_timeout} s: giving up"
                 )
-                return
+                raise NodeGaveUpError("no first command")
             ex.spin_once(timeout_sec=0.01)
         while ok(self.context) and not self.done():
             tau, self.cmd = self.cmd, None
@@ -416,7 +451,7 @@ class PlantNode(Node):
                 break
             if self.startup_timeout > 0 and time.monotonic() - t0 > self.startup_timeout:
                 self.get_logger().error(f"only {', '.join(short)}: giving up")
-                return False
+                raise NodeGaveUpError("too few subscribers")
             ex.spin_once(timeout_sec=0.01)
         return True
 
@@ -441,6 +476,13 @@ class PlantNode(Node):
                 return None
             if min(self.controller.gone_for(now), now - t0) > self.lockstep_timeout:
                 return None
+            if 0 < self.stall_timeout < now - t0:
+                self.get_logger().error(
+                    f"sample {self.plant.sample} unanswered for {self.stall_timeout:g} s while "
+                    "the controller is alive: the graph has stopped answering (its nodes' "
+                    "faults say why); giving up. " + self.summary()
+                )
+                raise NodeGaveUpError("lockstep stalled")
             if self._ignored and not self.cmd_guard.present:
                 self._ignored = False  # the stranger left: ask the controller again
                 self.publish_sample(fill=False, ground_truth=False)
@@ -471,16 +513,22 @@ class PlantNode(Node):
             if truth_due:  # its command is late
                 self.publish_ground_truth()
             now = time.monotonic()
-            fresh = now - self.latest_cmd_wall <= self.command_timeout
+            late = now - self.latest_cmd_wall > self.command_timeout
+            held = self.latest_cmd_stamp // self.dt_ns
+            old = rules.too_old(self.plant.sample, held, self.max_command_age)
+            fresh = not late and not old
             if not fresh and not self._in_timeout:
                 self.timeout_episodes += 1
                 self._spell_logged = now - self._timeout_logged >= TIMEOUT_LOG_PERIOD
                 if self._spell_logged:  # a log line costs loop time: one per period at most
                     self._timeout_logged = now
-                    self.get_logger().warning(
-                        f"no valid command for {self.command_timeout * 1e3:.1f} ms: zero "
-                        f"torque (spell {self.timeout_episodes})"
+                    why = (
+                        f"no valid command for {self.command_timeout * 1e3:.1f} ms"
+                        if late
+                        else f"the newest command answers sample {held} at sample "
+                        f"{self.plant.sample}, more than {self.max_command_age} samples old"
                     )
+                    self.get_logger().warning(f"{why}: zero torque (spell {self.timeout_episodes})")
             elif fresh and self._in_timeout and self._spell_logged:
                 self.get_logger().info("commands back")
             self._in_timeout = not fresh

@@ -53,6 +53,7 @@ import numpy as np
 from prr_hardware import udp_protocol as proto
 from prr_hardware.udp_protocol import DUPLICATE, OLD, SequenceTracker
 from prr_model.params import load_params
+from prr_sim import command_rules as rules
 from prr_sim.plant import Plant, Realism
 from prr_sim.scenario import ScenarioError, load_scenario
 
@@ -144,12 +145,12 @@ class DeviceCore:
         if verdict in (DUPLICATE, OLD):
             self.rejects[verdict] += 1
             return verdict
-        if msg.sample > self.plant.sample:
-            self.rejects["future sample"] += 1
-            return "future sample"
-        if self.cmd is not None and msg.sample < self.cmd.sample:
-            self.rejects["older than the applied command"] += 1
-            return "older than the applied command"
+        why = rules.refusal(
+            msg.sample, self.plant.sample, None if self.cmd is None else self.cmd.sample
+        )
+        if why is not None:
+            self.rejects[why] += 1
+            return why
         self.cmd = msg
         self.cmd_time = now
         self.accepted += 1
@@ -167,7 +168,7 @@ class DeviceCore:
             return zero, proto.STATE_TORQUE_OFF | proto.STATE_COMMAND_TIMEOUT, -1
         if c.safe_stop:
             return zero, proto.STATE_TORQUE_OFF | proto.STATE_SAFE_STOP, c.sample
-        if self.plant.sample - c.sample > self.cfg.max_command_age:
+        if rules.too_old(self.plant.sample, c.sample, self.cfg.max_command_age):
             return zero, proto.STATE_TORQUE_OFF | proto.STATE_COMMAND_TIMEOUT, -1
         return np.array(c.tau), 0, c.sample
 

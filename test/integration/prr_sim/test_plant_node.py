@@ -22,7 +22,9 @@ class Commander:
     Its writer's liveliness is asserted by its commands only (MANUAL_BY_TOPIC), like the
     controller's: silent for longer than the lease, it is gone. ``delay_from`` ..
     ``delay_until``: those samples are answered ``delay`` s late, while a steady timer
-    keeps the writer alive (a slow controller on a loaded host)."""
+    keeps the writer alive (a slow controller on a loaded host). From sample ``lag_from`` on,
+    sample k is answered with a command for sample k - ``lag`` (a controller that works on
+    old states)."""
 
     def __init__(self, node, torque=(0.0, 0.0, 0.0)):
         self.node = node
@@ -33,6 +35,7 @@ class Commander:
         self.nan_at = None
         self.delay_from = self.delay_until = None
         self.delay = 0.0
+        self.lag_from, self.lag = None, 0
         self.drop_once_at = None  # this sample's first delivery goes unanswered (a lost command)
         self.pub = node.create_publisher(
             topics.TOPIC_TYPES[topics.JOINT_COMMAND],
@@ -80,6 +83,9 @@ class Commander:
         if k == self.drop_once_at:
             self.drop_once_at = None
             self.node.create_timer(0.05, self.pub.assert_liveliness)
+            return
+        if self.lag_from is not None and k >= self.lag_from:
+            self._answer(stamp - self.lag * 1_000_000)
             return
         if self.delay_from is not None and self.delay_from <= k < self.delay_until:
             self._answer_later(stamp)
@@ -161,11 +167,8 @@ def test_lockstep_clock_stamps_and_states(ros_node):
     assert code == 0, out
     stamps_ = sorted({s[0] for s in cmd.states})
     assert stamps_ == [k * 1_000_000 for k in range(501)]  # samples 0..500, none missing
-    clock = sorted(set(cmd.clock))  # every clock_period = 10 samples (and a re-sent one's)
-    regular = [c for c in clock if c % 10_000_000 == 0]
-    assert regular == [k * 10_000_000 for k in range(51)]
-    if len(regular) < len(clock):
-        assert "re-sent samples 0" not in out
+    # every clock_period = 10 samples, a re-sent sample's clock among them
+    assert sorted(set(cmd.clock)) == [k * 10_000_000 for k in range(51)]
     # at rest with zero torque and no gravity in the plane: the pose stays the start pose
     start = load_scenario("free_motion").start_pose
     cfg = Kinematics(_params()).inverse(start)
@@ -202,9 +205,9 @@ def test_a_missing_clock_reader_delays_the_first_step_by_clock_wait_only(ros_nod
 
 def test_a_lost_command_is_asked_for_again(ros_node):
     """Sample 55's command never comes while the commander stays alive: the plant re-sends
-    sample 55 after ``resend_interval``, with its clock (off the 10-sample clock period: a
-    node that missed the last clock would wait for one otherwise), and the run goes on with
-    no miss."""
+    sample 55 after ``resend_interval``, with the last clock (of sample 50: a node that
+    missed it would wait for a clock otherwise; the clock stays on its 10-sample period), and
+    the run goes on with no miss."""
 
     def setup(c):
         c.torque = np.array([0.5, 0.5, 0.5])
@@ -221,7 +224,8 @@ def test_a_lost_command_is_asked_for_again(ros_node):
     received = [s[0] for s in cmd.states]
     assert received.count(55_000_000) >= 2  # sent, then sent again
     assert sorted(set(received)) == [k * 1_000_000 for k in range(101)]
-    assert 55_000_000 in cmd.clock
+    assert cmd.clock.count(50_000_000) >= 2  # sent, then sent again with sample 55
+    assert all(c % 10_000_000 == 0 for c in cmd.clock)
     resent = int(out.split("re-sent samples ")[1].split()[0])
     assert resent >= 1
 
@@ -275,6 +279,60 @@ def test_bad_parameter_refuses_to_start(tmp_path):
     proc = ros.start("prr_sim", "mujoco_plant", {"lockstep_timeout": -1.0}, tmp_path)
     assert proc.wait(30) == 1
     assert "lockstep_timeout" in ros.output(proc)
+
+
+def test_a_stalled_lockstep_ends_the_run_with_an_error(ros_node):
+    """The commander answers samples 0..49, then stays alive without answering (the
+    observer refusing every joint state leaves the controller so): after ``stall_timeout``
+    the plant says which sample waited and exits with 1, instead of waiting for ever."""
+
+    def setup(c):
+        c.torque = np.array([0.2, 0.2, 0.2])
+        c.silent_from, c.silent_until = 50, 10**9
+        c.node.create_timer(0.05, c.pub.assert_liveliness)
+
+    t0 = time.monotonic()
+    cmd, code, out = run_plant(
+        ros_node,
+        setup,
+        {"scenario": "free_motion", "realism": False, "duration": 0.5, "stall_timeout": 2.0},
+    )
+    assert code == 1, out
+    assert "sample 50 unanswered for 2 s while the controller is alive" in out, out
+    assert "simulated 0.050 s in 50 steps" in out
+    assert time.monotonic() - t0 < 30.0
+
+
+def test_realtime_mode_refuses_commands_for_old_samples(ros_node):
+    """From sample 200 the commander answers sample k with a command for k - 30: older than
+    the command held (until k - 30 passes 199), then more than ``max_command_age`` (20)
+    samples old. Either way the plant steps with zero torque to the end, the rules of
+    udp_device's target (before, it applied every command that was not from the future)."""
+
+    def setup(c):
+        c.torque = np.array([0.2, 0.2, 0.2])
+        c.lag_from, c.lag = 200, 30
+
+    cmd, code, out = run_plant(
+        ros_node,
+        setup,
+        {
+            "scenario": "free_motion",
+            "realism": False,
+            "duration": 0.6,
+            "mode": "realtime",
+            "min_subscribers": 1,
+        },
+    )
+    assert code == 0, out
+    final = {kv.key: kv.value for kv in cmd.diag[-1].status[0].values}
+    steps, zero = int(final["steps"]), int(final["zero_torque_steps"])
+    assert steps == 600
+    # samples 200..599 without a fresh command, but the 5 ms the last one is held for; a
+    # loaded host may add steps before the first command, never steps after sample 200
+    assert 395 - 5 <= zero < 600, out
+    assert "stale torque command ignored" in out
+    assert re.search(r"rejected \{[^}]*'stale torque command ignored': \d+", out), out
 
 
 def _params():
