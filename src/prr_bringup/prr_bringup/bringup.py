@@ -2,19 +2,31 @@
 
 This machine has no ``ros2 launch``; this starts the same nodes with the same parameter
 files as ``launch/prr_graph.launch.py``, waits until the plant has simulated its duration,
-then stops the other nodes with SIGINT (``--timeout``: every node after that many wall s,
-a normal end too). Every scenario it passes on is loaded and checked
-(:func:`prr_sim.scenario.load_scenario`) before any process starts; a refused one ends
-bringup with code 2, and so does a ``--set`` value of another kind than the node's
-parameter file has (:func:`check_overrides`). Exit code: the plant's, or 1 when another process failed (ended with
-a non-zero code or by a signal) before the plant's normal end; bringup then stops the graph
-at once and names the process. The nodes listed under
-``container`` in graph.yaml (the plant among them) run in one ``prr_container`` process
-(``--separate``: one process per node). ``--record BAG`` adds the bag recorder to the
-container: it gets every message from the first sample on. ``--namespace NAME`` moves the
-whole graph into ``/NAME`` on its own clock ``/NAME/clock``, so two graphs share a ROS domain;
-``--only PROCESS`` starts one container (or lone node) of it, for a graph over two machines
-(without the plant it runs until Ctrl-C or ``--timeout``, exit 0 unless a process failed).
+then stops the other nodes with SIGINT (``--timeout``: every node after that many wall s).
+Before any process starts, every scenario it passes on is loaded and checked
+(:func:`prr_sim.scenario.load_scenario`), and every ``--set`` must name a node of the graph
+and a parameter of that node's parameter file (or one the scenario expansion sets, or
+rclpy's ``use_sim_time``), with a value of the kind the file has (:func:`check_overrides`).
+
+Exit codes:
+  0  the plant simulated its duration, or ``--timeout`` stopped a graph that has no end
+     of its own (without the plant, ``--only``; the hardware bridge; a plant with
+     ``duration`` 0, forever); every process ended cleanly
+  1  a process other than the plant failed (ended with a non-zero code or by a signal)
+     before the plant's normal end; bringup then stops the graph at once and names it
+  2  refused, nothing started: a scenario, a ``--set`` of an unknown node or parameter
+     (the line names it and close matches) or of another kind, an unknown ``--only``
+  3  ``--timeout`` stopped the graph before the plant had simulated its duration: the
+     run is cut short ("timeout after T s: the plant had not finished")
+  N  the plant's own non-zero code (``128 + n`` for its death by signal n), before all
+
+The nodes listed under ``container`` in graph.yaml (the plant among them) run in one
+``prr_container`` process (``--separate``: one process per node). ``--record BAG`` adds the
+bag recorder to the container: it gets every message from the first sample on.
+``--namespace NAME`` moves the whole graph into ``/NAME`` on its own clock ``/NAME/clock``,
+so two graphs share a ROS domain; ``--only PROCESS`` starts one container (or lone node) of
+it, for a graph over two machines (without the plant it runs until Ctrl-C or ``--timeout``,
+exit 0 unless a process failed).
 
     ros2 run prr_bringup bringup --scenario platform_collision \\
         --set mujoco_plant.duration=2.0 --set momentum_observer.gain=[30.0,30.0,30.0]
@@ -22,8 +34,8 @@ whole graph into ``/NAME`` on its own clock ``/NAME/clock``, so two graphs share
 With ``--hardware`` the plant is ``hardware_bridge`` (prr_hardware) talking to the real-time
 target over UDP, in the plant's place in ``prr_loop`` beside the controller (``--separate``:
 its own process): every node on wall time, the controller in ``sync: latest``; the graph
-runs until Ctrl-C (or ``--timeout``). ``--set hardware_bridge.peer_address=...`` and friends go
-to the bridge.
+runs until Ctrl-C (or ``--timeout``, exit 0 unless a process failed).
+``--set hardware_bridge.peer_address=...`` and friends go to the bridge.
 """
 
 from __future__ import annotations
@@ -41,7 +53,9 @@ import yaml
 from prr_bringup.graph import (
     ContainerSpec,
     NodeSpec,
+    OverrideError,
     executable_path,
+    file_parameters,
     load_graph,
     process_of,
     select,
@@ -50,13 +64,14 @@ from prr_runtime.parent import child_env
 
 
 def parse_overrides(items: list[str]) -> dict[str, dict]:
-    """``node.param=value`` strings (YAML values) to {node: {param: value}}."""
+    """``node.param=value`` strings (YAML values) to {node: {param: value}}. Raises
+    ValueError for one without a node, a parameter or ``=``."""
     out: dict[str, dict] = {}
     for it in items:
-        key, _, val = it.partition("=")
+        key, eq, val = it.partition("=")
         node, _, param = key.partition(".")
-        if not node or not param or not _:
-            raise SystemExit(f"bad --set {it!r}: expected node.param=value")
+        if not node or not param or not eq:
+            raise ValueError(f"bad --set {it!r}: expected node.param=value")
         out.setdefault(node, {})[param] = yaml.safe_load(val)
     return out
 
@@ -95,13 +110,21 @@ def start(
     )
     proc.up = threading.Event()  # type: ignore[attr-defined]
     proc.over = threading.Event()  # type: ignore[attr-defined]
-    threading.Thread(target=_pump, args=(proc, spec.label, quiet), daemon=True).start()
+    proc.pump = threading.Thread(  # type: ignore[attr-defined]
+        target=_pump, args=(proc, spec.label, quiet), daemon=True
+    )
+    proc.pump.start()  # type: ignore[attr-defined]
     return proc
 
 
 GRACE = 0.2
 """Wall s between the plant's end of run and stopping the other processes: the messages
 of its last samples are delivered by then (a node says an input is lost after 0.5 s)."""
+
+
+TIMEOUT_EXIT = 3
+"""bringup's exit code when ``--timeout`` stopped the graph before the plant had simulated
+its duration (a cut run; every process stopped cleanly)."""
 
 
 def exit_status(code: int) -> int:
@@ -120,6 +143,31 @@ def describe_exit(code: int) -> str:
     return f"was killed by {name}"
 
 
+def run_exit_code(plant_code: int | None, failed: bool, cut: bool) -> int:
+    """bringup's exit code for a run with the plant: the plant's status when it failed
+    (``plant_code`` non-zero, ``128 + n`` for its death by signal n); 1 when another
+    process ``failed`` or the plant did not stop (``plant_code`` None); else
+    :data:`TIMEOUT_EXIT` when the run was ``cut`` (``--timeout`` stopped it before the
+    plant had finished); else 0."""
+    if plant_code:
+        return exit_status(plant_code)
+    if failed or plant_code is None:
+        return 1
+    return TIMEOUT_EXIT if cut else 0
+
+
+def runs_until_stopped(spec: NodeSpec | ContainerSpec, plant: str) -> bool:
+    """True when the ``plant`` node of ``spec`` (it, or the container it runs in) has no
+    end of its own: its ``duration`` (simulated s, from its overrides or its parameter
+    file) is 0 (forever), or it has none (the hardware bridge). A ``--timeout`` is then
+    its normal end."""
+    node = next((m for m in spec.members if m.executable == plant), None)
+    if node is None:
+        return True
+    duration = node.params.get("duration", file_parameters(node).get("duration"))
+    return duration is None or duration == 0
+
+
 def _stop(procs: list[subprocess.Popen]) -> None:
     """SIGINT each running process."""
     for p in procs:
@@ -131,16 +179,18 @@ def run_graph(
     specs: list[NodeSpec | ContainerSpec],
     plant: str = "mujoco_plant",
     timeout: float | None = None,
-    quiet=False,
+    quiet: bool = False,
 ) -> int:
-    """Start every node, wait for the plant to finish, stop the rest. Returns the plant's
-    code (``128 + n`` for its death by signal n), or 1 once another process has failed: it
-    ended with a non-zero code or by a signal while the plant still ran. A failure stops
-    the graph at once. When the plant says its run is over (``END_LINE``) the others are
-    stopped at once; at ``timeout`` every process is stopped, the plant's code is that of
-    its stop (0: a normal end)."""
+    """Start every node, wait for the plant to finish, stop the rest; the exit code of
+    :func:`run_exit_code`. A process other than the plant that ends with a non-zero code or
+    by a signal while the plant still runs has failed: that stops the graph at once. When
+    the plant says its run is over (``END_LINE``) the others are stopped at once. At
+    ``timeout`` (wall s) every process is stopped: a cut run (:data:`TIMEOUT_EXIT`) unless
+    the plant runs until stopped (:func:`runs_until_stopped`: the timeout is its normal end,
+    0)."""
     if not any(s.label == plant or plant in getattr(s, "names", ()) for s in specs):
         return _run_without_plant(specs, timeout, quiet)
+    endless = runs_until_stopped(process_of(specs, plant), plant)
     procs = {s.label: start(s, quiet) for s in specs}
     plant = process_of(specs, plant).label
     failed: list[str] = []
@@ -159,7 +209,7 @@ def run_graph(
     try:
         deadline = None if timeout is None else time.monotonic() + timeout
         over = getattr(procs[plant], "over", None)
-        stopping = False
+        stopping = timed_out = False
         while procs[plant].poll() is None and not failed:
             reap()
             if failed:
@@ -170,8 +220,15 @@ def run_graph(
                 _stop([p for n, p in procs.items() if n != plant])
                 break
             if deadline is not None and time.monotonic() > deadline:
-                print("[bringup] timeout: stopping the graph", flush=True)
-                stopping = True
+                if endless:
+                    print("[bringup] timeout: stopping the graph", flush=True)
+                else:
+                    print(
+                        f"[bringup] timeout after {timeout:g} s: the plant had not finished; "
+                        "stopping the graph",
+                        flush=True,
+                    )
+                stopping = timed_out = True
                 _stop(list(procs.values()))
                 break
             time.sleep(0.05)
@@ -187,9 +244,8 @@ def run_graph(
             print(f"[bringup] {plant} {describe_exit(plant_code)}", flush=True)
         if failed:
             print(f"[bringup] failed: {', '.join(failed)}; stopping the graph", flush=True)
-            code = exit_status(plant_code) if plant_code else 1
-        else:
-            code = 1 if plant_code is None else exit_status(plant_code)
+        cut = timed_out and not endless and not _said_over(procs[plant])
+        code = run_exit_code(plant_code, bool(failed), cut)
     except KeyboardInterrupt:
         pass
     finally:
@@ -202,10 +258,22 @@ def run_graph(
     return code
 
 
-def _run_without_plant(specs: list[NodeSpec | ContainerSpec], timeout: float | None, quiet) -> int:
+def _said_over(proc: subprocess.Popen) -> bool:
+    """True when ``proc`` said its run is over (``END_LINE``), once its output is read to
+    the end (at most 1 wall s more): the line may have come just as the timeout did."""
+    pump = getattr(proc, "pump", None)
+    if pump is not None and proc.poll() is not None:
+        pump.join(1.0)
+    over = getattr(proc, "over", None)
+    return over is not None and over.is_set()
+
+
+def _run_without_plant(
+    specs: list[NodeSpec | ContainerSpec], timeout: float | None, quiet: bool
+) -> int:
     """Part of a graph whose plant runs elsewhere (``--only``): until Ctrl-C, ``timeout``
-    or the end of every process. 0, or 1 when a process failed (a non-zero code or a
-    signal) before it was stopped."""
+    (wall s: the intended end, not a cut run) or the end of every process. 0, or 1 when a
+    process failed (a non-zero code or a signal) before it was stopped."""
     procs = {s.label: start(s, quiet) for s in specs}
     failed: list[str] = []
     deadline = None if timeout is None else time.monotonic() + timeout
@@ -279,8 +347,7 @@ def check_overrides(specs: list[NodeSpec | ContainerSpec]) -> str | None:
     for n in nodes:
         if n.params_file is None:
             continue
-        data = yaml.safe_load(n.params_file.read_text(encoding="utf-8")) or {}
-        known = (data.get(n.executable) or data.get("/**") or {}).get("ros__parameters", {})
+        known = file_parameters(n)
         for key, value in n.params.items():
             if key not in known:
                 continue
@@ -333,7 +400,10 @@ def main(argv=None) -> int:
         "--graph", default=None, help="graph description (default: prr_bringup's config/graph.yaml)"
     )
     ap.add_argument(
-        "--timeout", type=float, default=None, help="wall s before the graph is stopped"
+        "--timeout",
+        type=float,
+        default=None,
+        help="wall s before the graph is stopped; exit 3 if the plant had not finished yet",
     )
     ap.add_argument("--quiet", action="store_true", help="do not echo node output")
     ap.add_argument(
@@ -377,65 +447,52 @@ def main(argv=None) -> int:
         "nodes of those processes)",
     )
     a = ap.parse_args(argv)
-    overrides = parse_overrides(a.set)
     if a.record and a.separate:
         ap.error("--record records inside the container; with --separate run prr_bag record")
+    try:
+        overrides = parse_overrides(a.set)
+    except ValueError as exc:
+        return _refuse(str(exc))
     refused = check_scenarios(a.scenario, overrides)
     if refused is not None:
-        print(f"[bringup] refused, nothing started: {refused}", file=sys.stderr, flush=True)
-        return 2
-    if a.dump_params:
-        processes = load_graph(
-            a.scenario,
-            overrides,
-            a.graph,
-            compose=not a.separate,
-            visualize=True,
-            namespace=a.namespace,
-        )
-        if a.only:
-            refused = _unknown_process(processes, a.only)
-            if refused is not None:
-                print(f"[bringup] refused: {refused}", file=sys.stderr, flush=True)
-                return 2
-            processes = select(processes, a.only)
-        specs = [n for s in processes for n in s.members]
-        for path in dump_params(specs, a.dump_params):
-            print(path)
-        return 0
-    if not a.hardware:
+        return _refuse(refused)
+    bridge = None
+    if a.hardware:
+        bridge = overrides.pop("hardware_bridge", {})
+        overrides.setdefault("impedance_controller", {}).setdefault("sync", "latest")
+        overrides.setdefault("reactive_planner", {}).setdefault("sync", "latest")
+    try:
         specs = load_graph(
             a.scenario,
             overrides,
             a.graph,
             compose=not a.separate,
-            record=a.record,
-            visualize=a.visualize,
+            record=None if a.dump_params else a.record,
+            visualize=bool(a.dump_params) or (a.visualize and not a.hardware),
             namespace=a.namespace,
+            hardware=bridge,
         )
-        refused = check_overrides(specs) or _unknown_process(specs, a.only)
+    except OverrideError as exc:
+        return _refuse(f"--set {exc.node}.{exc.param}: {exc}")
+    refused = _unknown_process(specs, a.only)
+    if a.dump_params:
         if refused is not None:
-            print(f"[bringup] refused, nothing started: {refused}", file=sys.stderr, flush=True)
-            return 2
-        return run_graph(select(specs, a.only), timeout=a.timeout, quiet=a.quiet)
-    bridge = overrides.pop("hardware_bridge", {})
-    overrides.setdefault("impedance_controller", {}).setdefault("sync", "latest")
-    overrides.setdefault("reactive_planner", {}).setdefault("sync", "latest")
-    specs = load_graph(
-        a.scenario,
-        overrides,
-        a.graph,
-        compose=not a.separate,
-        record=a.record,
-        namespace=a.namespace,
-        hardware=bridge,
-    )
-    refused = check_overrides(specs) or _unknown_process(specs, a.only)
+            return _refuse(refused)
+        nodes = [n for s in select(specs, a.only) for n in s.members]
+        for path in dump_params(nodes, a.dump_params):
+            print(path)
+        return 0
+    refused = check_overrides(specs) or refused
     if refused is not None:
-        print(f"[bringup] refused, nothing started: {refused}", file=sys.stderr, flush=True)
-        return 2
-    specs = select(specs, a.only)
-    return run_graph(specs, plant="hardware_bridge", timeout=a.timeout, quiet=a.quiet)
+        return _refuse(refused)
+    plant = "mujoco_plant" if bridge is None else "hardware_bridge"
+    return run_graph(select(specs, a.only), plant=plant, timeout=a.timeout, quiet=a.quiet)
+
+
+def _refuse(why: str) -> int:
+    """Say on stderr why bringup starts nothing; its exit code, 2."""
+    print(f"[bringup] refused, nothing started: {why}", file=sys.stderr, flush=True)
+    return 2
 
 
 if __name__ == "__main__":

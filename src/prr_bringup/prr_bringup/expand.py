@@ -8,7 +8,9 @@ and reaction (:func:`prr_reaction.task.planner_parameters`), the FTS evaluator t
 
 from __future__ import annotations
 
-from prr_reaction.task import planner_parameters
+import numpy as np
+
+from prr_reaction.task import Task, planner_parameters
 from prr_sim.scenario import Scenario, load_scenario
 
 READS_SCENARIO = frozenset({"mujoco_plant", "visualizer"})
@@ -26,3 +28,17 @@ def node_parameters(scenario: str | Scenario, executable: str) -> dict:
     if executable == "fts_evaluator":
         return {} if sc.partner is None else {"body_region": sc.partner.body_region}
     return {}
+
+
+def parameter_names(executable: str) -> frozenset[str]:
+    """Every parameter :func:`node_parameters` may give ``executable``, whatever the
+    scenario: its task's for the planner (``start_pose`` and ``waypoints``, which its
+    parameter file only names in a comment, among them). A scenario's reaction keys are the
+    planner's parameter names of its file (:func:`prr_reaction.task.planner_parameters`)."""
+    if executable in READS_SCENARIO:
+        return frozenset({"scenario"})
+    if executable == "reactive_planner":
+        return frozenset(planner_parameters((0.0, 0.0, 0.0), Task(np.zeros((0, 3)))))
+    if executable == "fts_evaluator":
+        return frozenset({"body_region"})
+    return frozenset()

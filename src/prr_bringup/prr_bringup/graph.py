@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import hashlib
 import os
 import tempfile
@@ -10,7 +11,7 @@ from pathlib import Path
 
 import yaml
 
-from prr_bringup.expand import node_parameters
+from prr_bringup.expand import node_parameters, parameter_names
 from prr_msgs_py import topics
 
 
@@ -55,18 +56,61 @@ def _param_args(params: dict, node: str | None = None) -> list[str]:
     return out
 
 
+def file_parameters(spec: NodeSpec) -> dict:
+    """The parameters of ``spec``'s package file (its ``ros__parameters`` under the node's
+    name or ``/**``), ``{}`` without a file."""
+    if spec.params_file is None:
+        return {}
+    data = yaml.safe_load(spec.params_file.read_text(encoding="utf-8")) or {}
+    return dict((data.get(spec.executable) or data.get("/**") or {}).get("ros__parameters", {}))
+
+
+RCLPY_PARAMETERS = frozenset({"use_sim_time", "start_type_description_service"})
+"""Parameters every rclpy node declares itself."""
+
+
+class OverrideError(ValueError):
+    """An override for a node that is not in the graph, or for a parameter the node's
+    parameter file does not list. ``node`` and ``param`` name it."""
+
+    def __init__(self, message: str, node: str, param: str):
+        super().__init__(message)
+        self.node = node
+        self.param = param
+
+
+def _close(name: str, names) -> str:
+    """``"; did you mean a, b?"`` for the names of ``names`` close to ``name``, or ``""``."""
+    near = difflib.get_close_matches(name, sorted(names), n=3)
+    return f"; did you mean {', '.join(near)}?" if near else ""
+
+
+def check_parameter_names(spec: NodeSpec, overrides: dict) -> None:
+    """Raise :class:`OverrideError` for a name in ``overrides`` that ``spec`` has no
+    parameter of: not in its package file, not one the scenario expansion sets
+    (:func:`prr_bringup.expand.parameter_names`), not rclpy's own. rcl would hand it to the
+    node, which never reads it. A node without a package file (the bag recorder) is not
+    checked."""
+    if spec.params_file is None:
+        return
+    known = set(file_parameters(spec)) | parameter_names(spec.executable) | RCLPY_PARAMETERS
+    for key in overrides:
+        if key not in known:
+            raise OverrideError(
+                f"node {spec.executable} has no parameter '{key}' (not in "
+                f"{spec.params_file.name}){_close(key, known)}",
+                spec.executable,
+                key,
+            )
+
+
 def namespaced_file(spec: NodeSpec) -> Path:
     """One ``--params-file`` for ``spec`` in its namespace: its package file's parameters
     and its overrides, keyed by its fully qualified name (``/left/mujoco_plant``; at the
     root ``/mujoco_plant``). rcl matches a file's ``mujoco_plant:`` and a
     ``-p mujoco_plant:key:=value`` only in the root namespace. Named by its content, so
     concurrent graphs never share a half-written one."""
-    values = {}
-    if spec.params_file is not None:
-        data = yaml.safe_load(spec.params_file.read_text(encoding="utf-8")) or {}
-        values = dict(
-            (data.get(spec.executable) or data.get("/**") or {}).get("ros__parameters", {})
-        )
+    values = file_parameters(spec)
     values.update(spec.params)
     doc = {f"{spec.namespace}/{spec.executable}": {"ros__parameters": values}}
     text = yaml.safe_dump(doc, sort_keys=False)
@@ -222,6 +266,8 @@ def load_graph(
     ``hardware``: the real robot: the file's ``hardware`` node (``hardware_bridge``) with
     these parameters takes the place of the node it ``replaces`` (the plant), in its
     container too; the graph then runs on wall time whatever ``use_sim_time`` says.
+    Raises :class:`OverrideError` (a ValueError) for ``overrides`` or ``hardware`` of a node
+    not in the graph or of a parameter its node does not have (:func:`check_parameter_names`).
     """
     ns = namespace_of(namespace)
     path = Path(path) if path else share_dir("prr_bringup") / "config" / "graph.yaml"
@@ -268,9 +314,7 @@ def load_graph(
         params.update(overrides.get(exe, {}))
         file = params_file if params_file.is_file() else None
         out.append(NodeSpec(pkg, exe, file, params, ns))
-    unknown = set(overrides) - {s.executable for s in out}
-    if unknown:
-        raise ValueError(f"overrides for nodes not in the graph: {sorted(unknown)}")
+    _check_overrides(out, overrides, optional, raw.get("hardware"), record is not None)
     boxes = raw.get("containers") or []
     if not compose or not boxes:
         return select(_clock_readers(out, overrides, use_sim_time, optional), only)
@@ -295,6 +339,36 @@ def load_graph(
         )
         out = rest[:first] + [spec] + rest[first:]
     return select(_clock_readers(out, overrides, use_sim_time, optional), only)
+
+
+def _check_overrides(
+    out: list[NodeSpec], overrides: dict, optional: set[str], hw: dict | None, recording: bool
+) -> None:
+    """Raise :class:`OverrideError` for an override of a node not in ``out`` (saying how to
+    have it when it is the graph's ``optional``, ``hardware`` or recorder node) or of a
+    parameter its node does not have (:func:`check_parameter_names`)."""
+    nodes = {s.executable: s for s in out}
+    hw = hw or {}
+    for name, params in overrides.items():
+        if name in nodes:
+            continue
+        if name in optional:
+            how = "; it is optional: visualize=True (bringup --visualize)"
+        elif name == hw.get("executable"):
+            how = "; it runs only on the real robot: hardware= (bringup --hardware)"
+        elif name == hw.get("replaces") and hw.get("executable") in nodes:
+            how = f"; {hw['executable']} runs in its place"
+        elif name == RECORDER and not recording:
+            how = "; it records: record= (bringup --record)"
+        else:
+            how = _close(name, nodes)
+        raise OverrideError(
+            f"node {name} is not in the graph (nodes: {', '.join(nodes)}){how}",
+            name,
+            next(iter(params), ""),
+        )
+    for spec in out:
+        check_parameter_names(spec, overrides.get(spec.executable, {}))
 
 
 def _clock_readers(
