@@ -19,6 +19,8 @@ Exit codes:
   3  ``--timeout`` stopped the graph before the plant had simulated its duration: the
      run is cut short ("timeout after T s: the plant had not finished")
   N  the plant's own non-zero code (``128 + n`` for its death by signal n), before all
+  130  Ctrl-C stopped a plant that had a duration still to run (0 for one without an end
+     of its own: the hardware bridge, ``duration`` 0)
 
 The nodes listed under ``container`` in graph.yaml (the plant among them) run in one
 ``prr_container`` process (``--separate``: one process per node). ``--record BAG`` adds the
@@ -125,6 +127,11 @@ of its last samples are delivered by then (a node says an input is lost after 0.
 TIMEOUT_EXIT = 3
 """bringup's exit code when ``--timeout`` stopped the graph before the plant had simulated
 its duration (a cut run; every process stopped cleanly)."""
+
+
+INTERRUPTED_EXIT = 130
+"""bringup's exit code when Ctrl-C stopped a graph whose plant had a duration still to run
+(128 + SIGINT, as a shell reports an interrupted command)."""
 
 
 def exit_status(code: int) -> int:
@@ -246,8 +253,8 @@ def run_graph(
             print(f"[bringup] failed: {', '.join(failed)}; stopping the graph", flush=True)
         cut = timed_out and not endless and not _said_over(procs[plant])
         code = run_exit_code(plant_code, bool(failed), cut)
-    except KeyboardInterrupt:
-        pass
+    except KeyboardInterrupt:  # Ctrl-C: the normal end of a graph without one of its own
+        code = 0 if endless else INTERRUPTED_EXIT
     finally:
         _stop(list(procs.values()))
         for p in procs.values():

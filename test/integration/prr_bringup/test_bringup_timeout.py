@@ -86,3 +86,21 @@ def test_a_run_that_ends_before_its_timeout_exits_0():
     out = _run_bringup(args, timeout=240)
     assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
     assert "[bringup] timeout" not in out.stdout
+
+
+def _interrupted(monkeypatch, plant_duration: float) -> int:
+    """run_graph on stand-ins, with a Ctrl-C (SIGINT to this process) 1 s in."""
+    import signal
+    import threading
+
+    specs = _fake_graph(monkeypatch, {"mujoco_plant": PLANT_RUNS, "observer": RUNS}, plant_duration)
+    threading.Timer(1.0, os.kill, (os.getpid(), signal.SIGINT)).start()
+    return bringup.run_graph(specs, timeout=30.0)
+
+
+def test_ctrl_c_of_a_run_with_a_duration_to_go_exits_130(monkeypatch):
+    assert _interrupted(monkeypatch, 150.0) == bringup.INTERRUPTED_EXIT
+
+
+def test_ctrl_c_of_a_plant_that_runs_forever_is_its_normal_end(monkeypatch):
+    assert _interrupted(monkeypatch, 0.0) == 0
