@@ -13,8 +13,8 @@ the growth. A term that made the floor would lower it when it is off.
 ``--no-coulomb`` runs everything on a copy of the robot parameter file with every Coulomb
 friction set to 0, for the plant and the model alike (``PRR_ROBOT_PARAMS``). ``--by-speed``
 prints instead, for the shipped realism and for every term off, the p99 and the largest
-|tau_fast| of each active joint over bins of that joint's measured speed (rad/s): where in
-a joint's motion its floor is made.
+|tau_fast| of each active joint over bins of that joint's speed (rad/s, the observer's,
+of the estimated twist): where in a joint's motion its floor is made.
 """
 
 from __future__ import annotations

@@ -37,6 +37,15 @@ SESSION = "PRR_TEST_SESSION"
 os.environ[SESSION] = uuid.uuid4().hex
 
 
+def pytest_report_header(config):
+    if PINNED_DOMAIN:
+        return (
+            f"ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']} set beforehand: every test module "
+            "runs on it (unset it for a domain of each module's own)"
+        )
+    return None
+
+
 def pytest_sessionfinish(session, exitstatus):
     """A passing session takes its ROS logs with it; a failing one keeps them."""
     if exitstatus == 0:

@@ -7,6 +7,7 @@
   <maintainer email="prr@example.org">prr developers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>prr_model</exec_depend>
   <exec_depend>prr_msgs_py</exec_depend>
   <exec_depend>prr_reaction</exec_depend>
   <exec_depend>prr_runtime</exec_depend>

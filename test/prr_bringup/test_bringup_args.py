@@ -170,3 +170,12 @@ def test_a_timeout_ends_only_a_plant_that_runs_until_stopped():
     assert not endless({"mujoco_plant": {"duration": 60}})
     assert endless({"mujoco_plant": {"duration": 0.0}})  # forever
     assert endless(compose=False, hardware={})  # the bridge has no duration
+
+
+def test_a_clock_period_beyond_a_nodes_future_tolerance_is_refused(capsys):
+    code = bringup.main(
+        ["--scenario", "free_motion", "--set", "mujoco_plant.clock_period=500", "--timeout", "1"]
+    )
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "future_tolerance 0.2 s must exceed the plant's /clock period, 0.5 s" in err, err

@@ -16,8 +16,9 @@ Exit codes:
      before the plant's normal end; bringup then stops the graph at once and names it
   2  refused, nothing started: a scenario, a ``--set`` of an unknown node or parameter
      (the line names it and close matches) or of another kind, an unknown ``--only``
-  3  ``--timeout`` stopped the graph before the plant had simulated its duration: the
-     run is cut short ("timeout after T s: the plant had not finished")
+  3  the graph stopped before the plant had simulated its duration: the run is cut short
+     by ``--timeout`` ("timeout after T s: the plant had not finished") or by a signal to
+     the plant from elsewhere ("stopped before its run was over")
   N  the plant's own non-zero code (``128 + n`` for its death by signal n), before all
   130  Ctrl-C stopped a plant that had a duration still to run (0 for one without an end
      of its own: the hardware bridge, ``duration`` 0)
@@ -198,7 +199,7 @@ def run_graph(
     if not any(s.label == plant or plant in getattr(s, "names", ()) for s in specs):
         return _run_without_plant(specs, timeout, quiet)
     endless = runs_until_stopped(process_of(specs, plant), plant)
-    procs = {s.label: start(s, quiet) for s in specs}
+    procs: dict[str, subprocess.Popen] = {}
     plant = process_of(specs, plant).label
     failed: list[str] = []
 
@@ -214,6 +215,8 @@ def run_graph(
 
     code = 1
     try:
+        for s in specs:
+            procs[s.label] = start(s, quiet)
         deadline = None if timeout is None else time.monotonic() + timeout
         over = getattr(procs[plant], "over", None)
         stopping = timed_out = False
@@ -251,10 +254,15 @@ def run_graph(
             print(f"[bringup] {plant} {describe_exit(plant_code)}", flush=True)
         if failed:
             print(f"[bringup] failed: {', '.join(failed)}; stopping the graph", flush=True)
-        cut = timed_out and not endless and not _said_over(procs[plant])
+        # cut: stopped before the plant said its run is over, by the timeout or by a signal
+        # to the plant from elsewhere (a plant stopped so ends with 0 too)
+        cut = not endless and not _said_over(procs[plant]) and (timed_out or plant_code == 0)
+        if cut and not timed_out:
+            print(f"[bringup] {plant} stopped before its run was over", flush=True)
         code = run_exit_code(plant_code, bool(failed), cut)
     except KeyboardInterrupt:  # Ctrl-C: the normal end of a graph without one of its own
-        code = 0 if endless else INTERRUPTED_EXIT
+        done = plant in procs and _said_over(procs[plant])
+        code = 0 if endless or done else INTERRUPTED_EXIT
     finally:
         _stop(list(procs.values()))
         for p in procs.values():
@@ -364,6 +372,31 @@ def check_overrides(specs: list[NodeSpec | ContainerSpec]) -> str | None:
                     f"--set {n.executable}.{key}={value!r}: parameter '{key}' is {want} "
                     f"({n.params_file.name}: {known[key]!r}), not {got}"
                 )
+    return _clock_problem(nodes)
+
+
+def _value(n: NodeSpec, key: str):
+    """A node's parameter as it starts: its override, else its parameter file's (or None)."""
+    return n.params.get(key, file_parameters(n).get(key) if n.params_file else None)
+
+
+def _clock_problem(nodes: list[NodeSpec]) -> str | None:
+    """Why a node's ``future_tolerance`` would refuse samples between two of the plant's
+    ``/clock`` messages (s), or None: it must exceed the clock period."""
+    from prr_model.params import load_params
+
+    plant = next((n for n in nodes if n.executable == "mujoco_plant"), None)
+    period = None if plant is None else _value(plant, "clock_period")
+    if period is None:
+        return None
+    seconds = period * load_params().sample_time
+    for n in nodes:
+        tol = _value(n, "future_tolerance")
+        if tol is not None and not tol > seconds:
+            return (
+                f"{n.executable}.future_tolerance {tol} s must exceed the plant's /clock "
+                f"period, {seconds:g} s (mujoco_plant.clock_period {period} samples)"
+            )
     return None
 
 

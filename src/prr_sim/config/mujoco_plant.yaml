@@ -7,7 +7,7 @@ mujoco_plant:
     lockstep_timeout: 1.0      # wall s with the controller gone (DDS liveliness) before zero torque
     resend_interval: 0.25      # lockstep: wall s between re-sends of an unanswered sample
     startup_timeout: 60.0      # wall s to wait for the first command (0: forever)
-    stall_timeout: 60.0        # lockstep: wall s a sample may stay unanswered with the controller alive (0: forever)
+    stall_timeout: 120.0       # lockstep: wall s a sample may stay unanswered with the controller alive (0: forever)
     command_timeout: 0.005     # realtime: wall s without a command before zero torque
     max_command_age: 20        # realtime: samples a held command may lag before zero torque
     duration: -1.0             # simulated s (-1: the scenario's, 0: forever)

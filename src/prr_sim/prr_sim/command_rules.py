@@ -16,7 +16,8 @@ OLDER = "older than the applied command"
 
 def refusal(answers: int, sample: int, held: int | None) -> str | None:
     """Why a command answering sample ``answers`` may not replace the held one (answering
-    ``held``; None: no command held) at the current sample ``sample``; None if it may."""
+    ``held``; None: no command held) at the current sample ``sample``; None if it may.
+    Samples as counters or as stamps (ns), all three alike."""
     if answers > sample:
         return FUTURE
     if held is not None and answers < held:

@@ -13,7 +13,7 @@ Modes:
   liveliness (:mod:`prr_runtime.liveness`), so a loaded host changes nothing; once the
   controller has been gone for ``lockstep_timeout`` (wall s), a sample that waited that
   long too is a counted miss: the plant steps with zero torque and says so. A sample left
-  unanswered for ``stall_timeout`` while the controller is alive (the observer refusing
+  unanswered for ``stall_timeout`` (wall s the plant ran) while the controller is alive (the observer refusing
   every joint state, say) ends the run: an error naming the sample, exit code 1.
 - ``realtime``: one step per ``sample_time`` of wall clock with the latest command, by the
   rules of ``udp_device``'s target (:mod:`prr_sim.command_rules`): a command older than
@@ -112,7 +112,7 @@ class PlantNode(Node):
         self.stall_timeout = declare(
             self,
             "stall_timeout",
-            60.0,
+            120.0,
             "lockstep: wall s a sample may wait for its command while the controller is alive "
             "before the plant gives up and exits with 1 (0: forever)",
             0.0,
@@ -265,8 +265,8 @@ class PlantNode(Node):
                 return
             self.cmd = tau
         else:
-            held = None if self.latest_cmd_stamp < 0 else self.latest_cmd_stamp // self.dt_ns
-            why = rules.refusal(stamp // self.dt_ns, self.plant.sample, held)
+            held = None if self.latest_cmd_stamp < 0 else self.latest_cmd_stamp
+            why = rules.refusal(stamp, self.stamp_ns, held)  # stamps: ns on one grid
             if why == rules.FUTURE:
                 self.faults(
                     "future torque command ignored", f"stamp {stamp} ns > sample {self.stamp_ns} ns"
@@ -396,8 +396,7 @@ class PlantNode(Node):
         t0 = time.monotonic()
         last_send = -np.inf
         filled = False
-        if not self._wait_for_subscribers(t0):
-            return
+        self._wait_for_subscribers(t0)
         while ok(self.context) and self.cmd is None:  # start-up: re-send sample 0 until answered
             now = time.monotonic()
             if now - last_send > self.resend_interval:
@@ -430,9 +429,9 @@ class PlantNode(Node):
             self.publish_sample()
         self.get_logger().info(self.summary())
 
-    def _wait_for_subscribers(self, t0: float) -> bool:
+    def _wait_for_subscribers(self, t0: float) -> None:
         """Wait until ``min_subscribers`` joint-state and ``min_clock_subscribers`` /clock
-        subscribers are matched."""
+        subscribers are matched; raises :class:`NodeGaveUpError` after ``startup_timeout``."""
         ex = self.executor_
         clock_needed = self.min_clock_subscribers  # none once clock_wait is over
         while ok(self.context):
@@ -453,14 +452,17 @@ class PlantNode(Node):
                 self.get_logger().error(f"only {', '.join(short)}: giving up")
                 raise NodeGaveUpError("too few subscribers")
             ex.spin_once(timeout_sec=0.01)
-        return True
 
     def _wait_command(self) -> np.ndarray | None:
         """The command of the current sample, or None (zero torque): after
         ``lockstep_timeout`` with the controller gone, or with a stranger publishing
-        commands (whose may the one of this sample be?)."""
+        commands (whose may the one of this sample be?). Raises :class:`NodeGaveUpError`
+        once the sample has waited ``stall_timeout`` with the controller alive, counting
+        only time this loop ran (a process stopped by Ctrl-Z or a debugger does not age
+        its sample)."""
         ex = self.executor_
-        t0 = last_send = time.monotonic()
+        t0 = last_send = prev = time.monotonic()
+        waited = 0.0  # wall s of this wait with the controller alive
         while self.cmd is None and ok(self.context):
             now = time.monotonic()
             if now - last_send > self.resend_interval and self.controller.alive():
@@ -476,17 +478,22 @@ class PlantNode(Node):
                 return None
             if min(self.controller.gone_for(now), now - t0) > self.lockstep_timeout:
                 return None
-            if 0 < self.stall_timeout < now - t0:
-                self.get_logger().error(
-                    f"sample {self.plant.sample} unanswered for {self.stall_timeout:g} s while "
-                    "the controller is alive: the graph has stopped answering (its nodes' "
-                    "faults say why); giving up. " + self.summary()
-                )
-                raise NodeGaveUpError("lockstep stalled")
             if self._ignored and not self.cmd_guard.present:
                 self._ignored = False  # the stranger left: ask the controller again
                 self.publish_sample(fill=False, ground_truth=False)
             ex.spin_once(timeout_sec=0.01)
+            after = time.monotonic()
+            if self.controller.alive():
+                waited += min(after - prev, 2 * self.resend_interval)
+            prev = after
+            if self.cmd is None and 0 < self.stall_timeout < waited:
+                self.get_logger().error(
+                    f"sample {self.plant.sample} unanswered for {self.stall_timeout:g} s while "
+                    "the controller is alive: the graph has stopped answering (its nodes' "
+                    "faults say why); giving up (stall_timeout 0 waits for ever, for "
+                    "debugging). " + self.summary()
+                )
+                raise NodeGaveUpError("lockstep stalled")
         tau, self.cmd = self.cmd, None
         return tau
 
@@ -494,8 +501,7 @@ class PlantNode(Node):
         """Real time: step on the wall clock with the latest command (held)."""
         ex = self.executor_
         dt = self.plant.dt
-        if not self._wait_for_subscribers(time.monotonic()):
-            return
+        self._wait_for_subscribers(time.monotonic())
         # the ground truth of a sample goes out once its command is in (or at its deadline):
         # in one process with the controller its publishes would come first otherwise
         self.publish_sample(ground_truth=False)

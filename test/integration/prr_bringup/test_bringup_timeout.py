@@ -89,12 +89,22 @@ def test_a_run_that_ends_before_its_timeout_exits_0():
 
 
 def _interrupted(monkeypatch, plant_duration: float) -> int:
-    """run_graph on stand-ins, with a Ctrl-C (SIGINT to this process) 1 s in."""
+    """run_graph on stand-ins, with a Ctrl-C (SIGINT to this process) 0.5 s after every
+    stand-in has started, inside run_graph's own handling."""
     import signal
     import threading
 
     specs = _fake_graph(monkeypatch, {"mujoco_plant": PLANT_RUNS, "observer": RUNS}, plant_duration)
-    threading.Timer(1.0, os.kill, (os.getpid(), signal.SIGINT)).start()
+    started, real_start = [], bringup.start
+
+    def start(spec, quiet=False, args=None):
+        proc = real_start(spec, quiet, args)
+        started.append(proc)
+        if len(started) == len(specs):
+            threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT)).start()
+        return proc
+
+    monkeypatch.setattr(bringup, "start", start)
     return bringup.run_graph(specs, timeout=30.0)
 
 

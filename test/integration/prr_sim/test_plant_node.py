@@ -292,15 +292,39 @@ def test_a_stalled_lockstep_ends_the_run_with_an_error(ros_node):
         c.node.create_timer(0.05, c.pub.assert_liveliness)
 
     t0 = time.monotonic()
-    cmd, code, out = run_plant(
+    _cmd, code, out = run_plant(
         ros_node,
         setup,
-        {"scenario": "free_motion", "realism": False, "duration": 0.5, "stall_timeout": 2.0},
+        {
+            "scenario": "free_motion",
+            "realism": False,
+            "duration": 0.5,
+            "stall_timeout": 2.0,
+            "lockstep_timeout": 60.0,  # a starved commander's lapsed lease changes nothing
+        },
     )
     assert code == 1, out
     assert "sample 50 unanswered for 2 s while the controller is alive" in out, out
     assert "simulated 0.050 s in 50 steps" in out
     assert time.monotonic() - t0 < 30.0
+
+
+def test_a_plant_without_its_subscribers_gives_up_with_exit_1(tmp_path):
+    """No joint-state reader of the 5 it waits for: after ``startup_timeout`` the plant says
+    how many it had and exits with 1 (before, with 0: a run that never started looked
+    like a complete one)."""
+    proc = ros.start(
+        "prr_sim",
+        "mujoco_plant",
+        {"scenario": "free_motion", "min_subscribers": 5, "startup_timeout": 1.0},
+        tmp_path,
+    )
+    try:
+        assert proc.wait(60) == 1
+    finally:
+        ros.stop(proc)
+    out = ros.output(proc)
+    assert re.search(r"only \d of 5 subscribers: giving up", out), out
 
 
 def test_realtime_mode_refuses_commands_for_old_samples(ros_node):
@@ -328,9 +352,11 @@ def test_realtime_mode_refuses_commands_for_old_samples(ros_node):
     final = {kv.key: kv.value for kv in cmd.diag[-1].status[0].values}
     steps, zero = int(final["steps"]), int(final["zero_torque_steps"])
     assert steps == 600
-    # samples 200..599 without a fresh command, but the 5 ms the last one is held for; a
-    # loaded host may add steps before the first command, never steps after sample 200
-    assert 395 - 5 <= zero < 600, out
+    # from sample 221 on no command is fresh: the held one answers sample 199 at the latest
+    # (the later ones answer older samples until sample 230), and from sample 230 on every
+    # command answers a sample 30 or more samples old. A loaded host can only add zero steps
+    # (before the first command, or later arrivals), so 379 of the 600 at least.
+    assert 379 <= zero < 600, out
     assert "stale torque command ignored" in out
     assert re.search(r"rejected \{[^}]*'stale torque command ignored': \d+", out), out
 
