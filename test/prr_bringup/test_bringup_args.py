@@ -179,3 +179,10 @@ def test_a_clock_period_beyond_a_nodes_future_tolerance_is_refused(capsys):
     assert code == 2
     err = capsys.readouterr().err
     assert "future_tolerance 0.2 s must exceed the plant's /clock period, 0.5 s" in err, err
+
+
+def test_visualize_with_hardware_is_refused(capsys):
+    with pytest.raises(SystemExit) as exc:
+        bringup.main(["--hardware", "--visualize"])
+    assert exc.value.code == 2
+    assert "not with --hardware" in capsys.readouterr().err

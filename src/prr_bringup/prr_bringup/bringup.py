@@ -489,6 +489,8 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     if a.record and a.separate:
         ap.error("--record records inside the container; with --separate run prr_bag record")
+    if a.visualize and a.hardware:
+        ap.error("--visualize starts the visualizer of the simulated plant, not with --hardware")
     try:
         overrides = parse_overrides(a.set)
     except ValueError as exc:
@@ -508,7 +510,7 @@ def main(argv=None) -> int:
             a.graph,
             compose=not a.separate,
             record=None if a.dump_params else a.record,
-            visualize=bool(a.dump_params) or (a.visualize and not a.hardware),
+            visualize=bool(a.dump_params) or a.visualize,
             namespace=a.namespace,
             hardware=bridge,
         )
