@@ -1,10 +1,14 @@
 """Scenario files: the shipped ones load, bad ones fail naming the key."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
 from prr_sim.contact import ClampObject, Obstacle
-from prr_sim.scenario import ScenarioError, load_scenario, scenario_dir
+from prr_sim.plant import Plant
+from prr_sim.realism import Realism
+from prr_sim.scenario import ScenarioError, load_scenario, scenario_dir, start_overlap
 
 
 def test_shipped_scenarios_load():
@@ -63,3 +67,23 @@ def test_save_and_load_round_trip(tmp_path):
         assert (
             back.partner == s.partner and back.realism == s.realism and back.reaction == s.reaction
         )
+
+
+@pytest.mark.parametrize(
+    "name, change",
+    [
+        ("platform_collision", {"center": (0.0, 0.05)}),  # 50 mm into the platform
+        ("link2_collision", {"radius": 0.05}),  # grown into chain 1 link 2
+        ("clamp_chain1", {"radius": 0.04}),  # over link 2 of chain 1
+    ],
+)
+def test_start_overlap_is_the_plants_contact_penetration(params, name, change):
+    s = load_scenario(name)
+    partner = dataclasses.replace(s.partner, **change)
+    depth, body = start_overlap(partner, s.start_pose)
+    assert depth > 0
+    plant = Plant(params, Realism.off(), partner)
+    plant.reset(s.start_pose)
+    deepest = max(plant.contacts, key=lambda c: c.penetration)
+    assert deepest.body == body
+    assert deepest.penetration == pytest.approx(depth, abs=1e-9)

@@ -8,8 +8,10 @@ import math
 
 import numpy as np
 import pytest
+import yaml
 
 from prr_model.kinematics import Kinematics
+from prr_model.params import load_params
 from prr_reaction.task import PATH_STEP, PATH_TURN, Task, _path_points, path_problem, pose_problem
 from prr_sim.scenario import ScenarioError, check_scenario, load_scenario, scenario_dir
 
@@ -36,7 +38,8 @@ def _write(tmp_path, text, name="bad.yaml"):
         ),
         (
             GOOD_TASK + "reaction: {strategy: retraction, eps_r: [10.0, 10.0]}\n",
-            r"clamp_x.yaml: reaction eps_r must be 3 positive numbers, got \[10.0, 10.0\]",
+            r"clamp_x.yaml: reaction.eps_r must be a list of 3 numbers \(N, N, N m\), "
+            r"got \[10.0, 10.0\]",
         ),
         (
             "task: {speed: 0.25, wayponts: [[0.1, 0.0, 0.0]]}\n",
@@ -153,3 +156,213 @@ def test_check_scenario_refuses_a_scenario_built_in_code():
         check_scenario(bad, "built")
     with pytest.raises(ScenarioError, match=r"built: reaction: unknown key 'stratgy'"):
         check_scenario(dataclasses.replace(s, reaction={"stratgy": "none"}), "built")
+
+
+# ---------------------------------------------------------------- values of every section
+# Each bad file is a shipped scenario with one change ("section.key": value).
+PLATFORM, CLAMP = "platform_collision", "clamp_chain1"
+
+
+def _variant(tmp_path, base: str, change: dict):
+    raw = yaml.safe_load((scenario_dir() / f"{base}.yaml").read_text())
+    for dotted, value in change.items():
+        *sections, key = dotted.split(".")
+        d = raw
+        for s in sections:
+            d = d.setdefault(s, {})
+        d[key] = value
+    return _write(tmp_path, yaml.safe_dump(raw), "variant.yaml")
+
+
+def _refused(tmp_path, base, change, needle) -> str:
+    with pytest.raises(ScenarioError, match=needle) as err:
+        load_scenario(_variant(tmp_path, base, change))
+    assert "\n" not in str(err.value)
+    return str(err.value)
+
+
+def _link_point_obstacle(start, chain: int, link: int, depth: float, radius: float = 0.04):
+    """Obstacle centre (m) ``depth`` m into the middle of a link's capsule at ``start``."""
+    kin = Kinematics(load_params())
+    cfg = kin.inverse(np.asarray(start, dtype=float))
+    a, b = ((cfg.A, cfg.B), (cfg.B, cfg.C))[link - 1]
+    a, b = a[chain - 1], b[chain - 1]
+    e = (b - a) / np.linalg.norm(b - a)
+    n = np.array([-e[1], e[0]])
+    return 0.5 * (a + b) + n * (kin.params.link_radius + radius - depth)
+
+
+@pytest.mark.parametrize(
+    "base, change, needle",
+    [
+        # the trial's cases: 5 mm into the platform, an obstacle inside the platform
+        (PLATFORM, {"start_pose": [0.0, 0.135, 0.0]}, r"penetration 5.0 mm into the platform"),
+        (PLATFORM, {"contact.center": [0.0, 0.0]}, r"penetration 120.0 mm into the platform"),
+        # a clamped object that already overlaps link 2
+        (CLAMP, {"contact.radius": 0.04}, r"penetration 7.5 mm into chain 1 link 2"),
+        # a tenth of a millimetre is refused too
+        (PLATFORM, {"start_pose": [0.0, 0.1301, 0.0]}, r"penetration 0.1 mm into the platform"),
+    ],
+)
+def test_a_partner_touching_the_robot_at_the_start_is_refused(tmp_path, base, change, needle):
+    msg = _refused(tmp_path, base, change, needle)
+    assert "contact: the partner already touches the robot at the start pose (" in msg
+    assert msg.endswith("; start it clear of the robot")
+
+
+def test_an_obstacle_in_a_link_is_refused_naming_the_link(tmp_path):
+    centre = _link_point_obstacle([0.0, -0.05, 0.0], chain=1, link=1, depth=0.005)
+    change = {"contact.center": [float(c) for c in centre]}
+    _refused(tmp_path, PLATFORM, change, r"penetration 5.0 mm into chain 1 link 1\)")
+    # just clear of the link: accepted
+    centre = _link_point_obstacle([0.0, -0.05, 0.0], chain=1, link=1, depth=-0.0005)
+    load_scenario(_variant(tmp_path, PLATFORM, {"contact.center": [float(c) for c in centre]}))
+
+
+def test_only_the_bodies_an_obstacle_can_touch_count(tmp_path):
+    # The contact model applies no force between an obstacle and a body it does not list.
+    centre = [float(c) for c in _link_point_obstacle([0.0, -0.05, 0.0], 1, 1, depth=0.005)]
+    change = {"contact.center": centre, "contact.bodies": ["platform"]}
+    load_scenario(_variant(tmp_path, PLATFORM, change))
+    change["contact.bodies"] = ["platform", "chain1_link1"]
+    _refused(tmp_path, PLATFORM, change, r"into chain 1 link 1")
+
+
+def test_check_scenario_refuses_a_partner_in_contact_built_in_code():
+    s = load_scenario(PLATFORM)
+    inside = dataclasses.replace(s, partner=dataclasses.replace(s.partner, center=(0.0, 0.0)))
+    with pytest.raises(ScenarioError, match=r"built: contact: the partner already touches"):
+        check_scenario(inside, "built")
+    bad = dataclasses.replace(s, partner=dataclasses.replace(s.partner, center=(0.0, math.nan)))
+    with pytest.raises(ScenarioError, match=r"built: contact.center\[1\] must be a finite"):
+        check_scenario(bad, "built")
+
+
+@pytest.mark.parametrize(
+    "base, change, needle",
+    [
+        (PLATFORM, {"contact.center": [0.0, math.nan]}, r"contact.center\[1\] must be a finite"),
+        (PLATFORM, {"contact.center": [0.0, math.inf]}, r"contact.center\[1\] must be a finite"),
+        (PLATFORM, {"contact.center": 0.3}, r"contact.center must be a list of 2 numbers"),
+        (PLATFORM, {"contact.center": [0.0]}, r"contact.center must be a list of 2 numbers"),
+        (PLATFORM, {"contact.center": [0.0, 0.3, 0.0]}, r"contact.center must be a list of 2"),
+        (PLATFORM, {"contact.center": [5.0, 0.0]}, r"contact.center .* beyond the robot's reach"),
+        (PLATFORM, {"contact.radius": math.nan}, r"contact.radius must be positive and finite"),
+        (PLATFORM, {"contact.radius": 0.0}, r"contact.radius must be positive"),
+        (PLATFORM, {"contact.radius": 2.0}, r"contact.radius must be .* \(0, 0.5\] m, got 2.0"),
+        (PLATFORM, {"contact.stiffness": math.inf}, r"contact.stiffness must be positive"),
+        (PLATFORM, {"contact.stiffness": 1e9}, r"contact.stiffness .* \(0, 1e\+06\] N/m"),
+        (PLATFORM, {"contact.damping": math.nan}, r"contact.damping must be finite"),
+        (PLATFORM, {"contact.damping": -1.0}, r"contact.damping must be finite, in \[0, 1000\]"),
+        (PLATFORM, {"contact.bodies": []}, r"contact.bodies must be a non-empty list"),
+        (PLATFORM, {"contact.bodies": "platform"}, r"contact.bodies must be a non-empty list"),
+        (PLATFORM, {"contact.bodies": ["platfrom"]}, r"contact.bodies: unknown body 'platfrom'"),
+        (PLATFORM, {"contact.bodies": ["platform"] * 2}, r"contact.bodies names a body twice"),
+        (PLATFORM, {"contact.body_region": ["hand"]}, r"contact.body_region must be one of"),
+        (CLAMP, {"contact.distance_from_elbow": math.nan}, r"distance_from_elbow must be pos"),
+        (
+            CLAMP,
+            {"contact.distance_from_elbow": 5.0},
+            r"elbow .* m \(on link 1 of chain 1\), got 5.0",
+        ),
+        (CLAMP, {"contact.distance_from_elbow": 0.0}, r"distance_from_elbow must be positive"),
+        (CLAMP, {"contact.chain": 4}, r"contact.chain must be in \[1, 3\], got 4"),
+        (PLATFORM, {"start_pose": [0.0, math.nan, 0.0]}, r"start_pose\[1\] must be a finite"),
+        (PLATFORM, {"task.waypoints": [[0.0, 0.25]]}, r"task.waypoints\[0\] must be a list of 3"),
+        (PLATFORM, {"task.waypoints": [[0.0, math.inf, 0.0]]}, r"task.waypoints\[0\]\[1\] must"),
+        (PLATFORM, {"task.waypoints": "abc"}, r"task.waypoints must be a list"),
+        (PLATFORM, {"duration": math.inf}, r"duration must be positive and finite"),
+    ],
+)
+def test_geometry_and_numbers_must_be_finite_shaped_and_in_range(tmp_path, base, change, needle):
+    _refused(tmp_path, base, change, needle)
+
+
+@pytest.mark.parametrize(
+    "base, change, needle",
+    [
+        (PLATFORM, {"seed": "abc"}, r"seed must be an integer, got 'abc'"),
+        (PLATFORM, {"seed": 1.5e30}, r"seed must be an integer"),
+        (PLATFORM, {"seed": -1}, r"seed must be in \[0, 2147483647\], got -1"),
+        (PLATFORM, {"seed": 2**40}, r"seed must be in \[0, 2147483647\]"),
+        (PLATFORM, {"realism.seed": -1}, r"realism.seed must be in \[0, "),
+        (PLATFORM, {"start_pose": "0,0,0"}, r"start_pose must be a list of 3 numbers"),
+        (PLATFORM, {"realism.inertia_scale": math.inf}, r"realism.inertia_scale must be pos"),
+        (PLATFORM, {"realism.torque_noise": math.nan}, r"realism.torque_noise must be finite"),
+        (PLATFORM, {"contact.stiffness": "40 N/mm"}, r"contact.stiffness must be a number"),
+        (CLAMP, {"contact.chain": "two"}, r"contact.chain must be an integer, got 'two'"),
+        (PLATFORM, {"reaction.detection": 5}, r"reaction.detection must be a mapping, got 5"),
+        (PLATFORM, {"reaction.eps_r": "abc"}, r"reaction.eps_r must be a list of 3 numbers"),
+        (PLATFORM, {"reaction.gamma_deg": "x"}, r"reaction.gamma_deg must be a number"),
+        (PLATFORM, {"reaction.strategy": 5}, r"reaction.strategy must be a string"),
+        (PLATFORM, {"reaction.detection": {"wrench": [1, 1]}}, r"detection.wrench must be a l"),
+        (PLATFORM, {"task.speed": 1e-9}, r"task.speed must be .* \[0.0001, 2\] m/s, got 1e-09"),
+        (PLATFORM, {"task.acceleration": 1e-9}, r"task.acceleration must be .* \[0.001, 1000\]"),
+        (PLATFORM, {"task.jerk": 1e-9}, r"task.jerk must be positive and finite"),
+        (PLATFORM, {"task.angular_speed_deg": 1e-9}, r"task.angular_speed_deg must be pos"),
+        (PLATFORM, {"name": ["a"]}, r"name must be a string"),
+        (PLATFORM, {"description": 5}, r"description must be a string"),
+        (PLATFORM, {"contact": 0}, r"contact must be a mapping, got 0"),
+    ],
+)
+def test_bad_values_raise_scenario_error_not_another_exception(tmp_path, base, change, needle):
+    _refused(tmp_path, base, change, needle)
+
+
+@pytest.mark.parametrize(
+    "base, change, needle",
+    [
+        (CLAMP, {"contact.chain": 1.7}, r"contact.chain must be an integer, got 1.7"),
+        (CLAMP, {"contact.chain": True}, r"contact.chain must be an integer, got True"),
+        (PLATFORM, {"reaction.max_escalations": 2.7}, r"max_escalations must be an integer"),
+        (PLATFORM, {"reaction.max_escalations": 101}, r"max_escalations must be in \[0, 100\]"),
+        (PLATFORM, {"realism.cogging_periods": 2.5}, r"cogging_periods must be an integer"),
+        (PLATFORM, {"realism.quantization": "no"}, r"quantization must be true or false"),
+        (PLATFORM, {"realism.quantization": 1}, r"quantization must be true or false"),
+        (PLATFORM, {"reaction.dwell": math.inf}, r"reaction.dwell must be finite, in \[0, 60\]"),
+        (PLATFORM, {"reaction.dwell": 61.0}, r"reaction.dwell must be finite, in \[0, 60\] s"),
+        (PLATFORM, {"reaction.d_react": True}, r"reaction.d_react must be a number, got True"),
+        (PLATFORM, {"task.speed": True}, r"task.speed must be a number, got True"),
+        (PLATFORM, {"contact.radius": True}, r"contact.radius must be a number, got True"),
+        (PLATFORM, {"seed": True}, r"seed must be an integer, got True"),
+        (PLATFORM, {"reaction.eps_g_factor": 1e4}, r"eps_g_factor x eps_r\[0\] must be"),
+        (
+            PLATFORM,
+            {"reaction.detection": {"release_ratio": 1.0}},
+            r"reaction.detection.release_ratio must be .* \[0.001, 0.999\]",
+        ),
+    ],
+)
+def test_no_silent_coercion(tmp_path, base, change, needle):
+    _refused(tmp_path, base, change, needle)
+
+
+@pytest.mark.parametrize(
+    "change, needle",
+    [
+        # inside the node's ranges, but ruckig plans no such move ("-101 is not a valid Result")
+        ({"task.speed": 1e-4}, r"task: the move to task.waypoints\[0\] takes at least 3e\+03 s"),
+        (
+            {"task.angular_speed_deg": 1e-3, "task.waypoints": [[0.0, 0.25, 10.0]]},
+            r"takes at least 1e\+04 s at .* task.angular_speed_deg 0.001 deg/s, limit 600 s",
+        ),
+    ],
+)
+def test_a_move_too_slow_to_plan_is_refused(tmp_path, change, needle):
+    _refused(tmp_path, PLATFORM, change, needle)
+
+
+def test_ranges_are_the_nodes_parameter_ranges():
+    """The planner node declares every range the loader checks a scenario value against."""
+    from helpers.ros import InProcessNode
+
+    from prr_reaction.planner_node import PlannerNode
+    from prr_sim import scenario as sc
+
+    ours = {k: (r.lo, r.hi) for k, r in sc.TASK_RANGES.items()}
+    ours |= {k: (r.lo, r.hi) for k, (_, r) in sc.REACTION_RANGES.items() if k != "eps_g_factor"}
+    ours |= {f"detection_{k}": (r.lo, r.hi) for k, (_, r) in sc.DETECTION_RANGES.items()}
+    ours |= sc.REACTION_INTEGERS
+    with InProcessNode(PlannerNode) as n:  # the ranges its parameter checks use
+        declared = {k: (r.lo, r.hi) for k, r in n.node._prr_rules.items() if k in ours}
+    assert declared == {k: tuple(v) for k, v in ours.items()}

@@ -52,12 +52,12 @@ from prr_reaction.planner import (
     Setpoint,
     reaction_from_dict,
 )
+from prr_reaction.planner_ranges import PLANNER_RANGES
 from prr_reaction.task import (
     DEFAULT_ACCELERATION,
     DEFAULT_ANGULAR_SPEED_DEG,
     DEFAULT_JERK,
     DEFAULT_SPEED,
-    MAX_SPEED,
     path_problem,
     pose_from_deg,
     pose_problem,
@@ -143,19 +143,24 @@ class PlannerNode(Node):
         waypoints = declare_flat(
             self, "waypoints", 3, "task waypoints [x m, y m, x_r deg, ...] (none: hold)"
         )
-        speed = declare(self, "speed", DEFAULT_SPEED, "task speed (m/s)", 1e-4, MAX_SPEED)
+        speed = declare(self, "speed", DEFAULT_SPEED, "task speed (m/s)", *PLANNER_RANGES["speed"])
         angular_speed = declare(
             self,
             "angular_speed_deg",
             DEFAULT_ANGULAR_SPEED_DEG,
             "task rotation speed (deg/s)",
-            1e-3,
-            1e4,
+            *PLANNER_RANGES["angular_speed_deg"],
         )
         acceleration = declare(
-            self, "acceleration", DEFAULT_ACCELERATION, "task acceleration limit (m/s^2)", 1e-3, 1e3
+            self,
+            "acceleration",
+            DEFAULT_ACCELERATION,
+            "task acceleration limit (m/s^2)",
+            *PLANNER_RANGES["acceleration"],
         )
-        jerk = declare(self, "jerk", DEFAULT_JERK, "task jerk limit (m/s^3)", 1e-3, 1e6)
+        jerk = declare(
+            self, "jerk", DEFAULT_JERK, "task jerk limit (m/s^3)", *PLANNER_RANGES["jerk"]
+        )
         strategy = declare(
             self,
             "strategy",
@@ -176,8 +181,7 @@ class PlannerNode(Node):
                 "eps_r",
                 list(D.eps_r),
                 "reaction thresholds (N, N, N m)",
-                1e-3,
-                1e4,
+                *PLANNER_RANGES["eps_r"],
                 apply=self._live("eps_r"),
             ),
             "eps_g": declare(
@@ -185,8 +189,7 @@ class PlannerNode(Node):
                 "eps_g",
                 list(D.eps_g),
                 "zero-g thresholds (N, N, N m), > eps_r",
-                1e-3,
-                1e4,
+                *PLANNER_RANGES["eps_g"],
                 apply=self._live("eps_g"),
             ),
             "d_react": declare(
@@ -194,8 +197,7 @@ class PlannerNode(Node):
                 "d_react",
                 D.d_react,
                 "retraction distance (m)",
-                1e-3,
-                0.3,
+                *PLANNER_RANGES["d_react"],
                 apply=self._live("d_react"),
             ),
             "gamma_deg": declare(
@@ -203,8 +205,7 @@ class PlannerNode(Node):
                 "gamma_deg",
                 math.degrees(D.gamma),
                 "structure opening |gamma| (deg)",
-                0.0,
-                30.0,
+                *PLANNER_RANGES["gamma_deg"],
                 apply=self._live("gamma_deg"),
             ),
             "reaction_stiffness": declare(
@@ -212,8 +213,7 @@ class PlannerNode(Node):
                 "reaction_stiffness",
                 list(D.reaction_stiffness),
                 "K~ during a reaction",
-                0.0,
-                1e5,
+                *PLANNER_RANGES["reaction_stiffness"],
                 apply=self._live("reaction_stiffness"),
             ),
             "release": declare(
@@ -221,8 +221,7 @@ class PlannerNode(Node):
                 "release",
                 list(D.release),
                 "release thresholds (N, N, N m)",
-                1e-3,
-                1e4,
+                *PLANNER_RANGES["release"],
                 apply=self._live("release"),
             ),
             "dwell": declare(
@@ -230,8 +229,7 @@ class PlannerNode(Node):
                 "dwell",
                 D.dwell,
                 "s quiet before waiting for resume",
-                0.0,
-                60.0,
+                *PLANNER_RANGES["dwell"],
                 apply=self._live("dwell"),
             ),
             "escalation_time": declare(
@@ -239,8 +237,7 @@ class PlannerNode(Node):
                 "escalation_time",
                 D.escalation_time,
                 "s a contact may last after a reaction step before the next",
-                1e-3,
-                10.0,
+                *PLANNER_RANGES["escalation_time"],
                 apply=self._live("escalation_time"),
             ),
             "max_escalations": declare(
@@ -248,8 +245,7 @@ class PlannerNode(Node):
                 "max_escalations",
                 D.max_escalations,
                 "escalation steps per contact",
-                0,
-                100,
+                *PLANNER_RANGES["max_escalations"],
                 apply=self._live("max_escalations"),
             ),
             "min_opening_deg": declare(
@@ -257,8 +253,7 @@ class PlannerNode(Node):
                 "min_opening_deg",
                 math.degrees(D.min_opening),
                 "least elbow opening of structure opening, else retraction is added (deg)",
-                0.0,
-                30.0,
+                *PLANNER_RANGES["min_opening_deg"],
                 apply=self._live("min_opening_deg"),
             ),
             "onset_lookback": declare(
@@ -266,8 +261,7 @@ class PlannerNode(Node):
                 "onset_lookback",
                 D.onset_lookback,
                 "s before detection of the onset pose",
-                0.0,
-                0.5,
+                *PLANNER_RANGES["onset_lookback"],
                 apply=self._live("onset_lookback"),
             ),
             "max_lead": declare(
@@ -275,8 +269,7 @@ class PlannerNode(Node):
                 "max_lead",
                 D.max_lead,
                 "task set-point lead limit (m)",
-                1e-4,
-                1.0,
+                *PLANNER_RANGES["max_lead"],
                 apply=self._live("max_lead"),
             ),
             "classify_delay": declare(
@@ -284,8 +277,7 @@ class PlannerNode(Node):
                 "classify_delay",
                 D.classify_delay,
                 "s after detection of the sample whose class decides the opening (0: before)",
-                0.0,
-                0.05,
+                *PLANNER_RANGES["classify_delay"],
                 apply=self._live("classify_delay"),
             ),
             "line_of_action": declare(
@@ -304,8 +296,7 @@ class PlannerNode(Node):
                 D.refine_delay,
                 "s after detection when the first retraction follows the line of action again"
                 " (0: never)",
-                0.0,
-                0.05,
+                *PLANNER_RANGES["refine_delay"],
                 apply=self._live("refine_delay"),
             ),
         }
@@ -333,8 +324,7 @@ class PlannerNode(Node):
                 "detection_wrench",
                 list(DD.wrench),
                 "residual thresholds of F^_fast (N, N, N m)",
-                1e-3,
-                1e4,
+                *PLANNER_RANGES["detection_wrench"],
                 apply=self._live("detection_wrench"),
             ),
             "joint": declare(
@@ -342,8 +332,7 @@ class PlannerNode(Node):
                 "detection_joint",
                 list(DD.joint),
                 "residual thresholds of tau^_fast at the active joints (N m)",
-                1e-3,
-                1e4,
+                *PLANNER_RANGES["detection_joint"],
                 apply=self._live("detection_joint"),
             ),
             "speed_gain": declare(
@@ -351,8 +340,7 @@ class PlannerNode(Node):
                 "detection_speed_gain",
                 DD.speed_gain,
                 "threshold growth per m/s of platform speed",
-                0.0,
-                100.0,
+                *PLANNER_RANGES["detection_speed_gain"],
                 apply=self._live("detection_speed_gain"),
             ),
             "accel_gain": declare(
@@ -360,8 +348,7 @@ class PlannerNode(Node):
                 "detection_accel_gain",
                 DD.accel_gain,
                 "threshold growth per m/s^2 of desired acceleration",
-                0.0,
-                100.0,
+                *PLANNER_RANGES["detection_accel_gain"],
                 apply=self._live("detection_accel_gain"),
             ),
             "accel_memory": declare(
@@ -369,8 +356,7 @@ class PlannerNode(Node):
                 "detection_accel_memory",
                 DD.accel_memory,
                 "s the acceleration envelope of the thresholds decays with",
-                0.0,
-                1.0,
+                *PLANNER_RANGES["detection_accel_memory"],
                 apply=self._live("detection_accel_memory"),
             ),
             "friction_gain": declare(
@@ -378,8 +364,7 @@ class PlannerNode(Node):
                 "detection_friction_gain",
                 DD.friction_gain,
                 "threshold growth at a joint at rest",
-                0.0,
-                100.0,
+                *PLANNER_RANGES["detection_friction_gain"],
                 apply=self._live("detection_friction_gain"),
             ),
             "friction_width": declare(
@@ -387,8 +372,7 @@ class PlannerNode(Node):
                 "detection_friction_width",
                 DD.friction_width,
                 "rad/s joint speed above which the growth at rest is 0",
-                1e-4,
-                10.0,
+                *PLANNER_RANGES["detection_friction_width"],
                 apply=self._live("detection_friction_width"),
             ),
             "friction_memory": declare(
@@ -396,8 +380,7 @@ class PlannerNode(Node):
                 "detection_friction_memory",
                 DD.friction_memory,
                 "s the at-rest envelope of the thresholds decays with",
-                0.0,
-                1.0,
+                *PLANNER_RANGES["detection_friction_memory"],
                 apply=self._live("detection_friction_memory"),
             ),
             "release_ratio": declare(
@@ -405,8 +388,7 @@ class PlannerNode(Node):
                 "detection_release_ratio",
                 DD.release_ratio,
                 "quiet below this fraction of the thresholds",
-                1e-3,
-                0.999,
+                *PLANNER_RANGES["detection_release_ratio"],
                 apply=self._live("detection_release_ratio"),
             ),
         }

@@ -61,7 +61,7 @@ from prr_runtime.node_tools import (
 )
 from prr_sim import command_rules as rules
 from prr_sim.plant import Plant, Realism
-from prr_sim.scenario import ScenarioError, load_scenario
+from prr_sim.scenario import DURATION, SEED_MAX, ScenarioError, load_scenario
 
 TIMEOUT_LOG_PERIOD = 1.0
 """Wall s: real time logs the start of a spell without a valid command at most this often
@@ -127,11 +127,16 @@ class PlantNode(Node):
             100000,
         )
         self.duration = declare(
-            self, "duration", -1.0, "simulated s to run (-1: the scenario's, 0: forever)", -1.0, 1e6
+            self,
+            "duration",
+            -1.0,
+            "simulated s to run (-1: the scenario's, 0: forever)",
+            -1.0,
+            DURATION.hi,
         )
         self.realism_on = declare(self, "realism", True, "sensor and plant imperfections on/off")
         self.seed = declare(
-            self, "seed", -1, "realism random seed (-1: the scenario's)", -1, 2**31 - 1
+            self, "seed", -1, "realism random seed (-1: the scenario's)", -1, SEED_MAX
         )
         self.with_ground_truth = declare(
             self, "publish_ground_truth", True, "publish ground-truth topics"

@@ -18,6 +18,13 @@ them (``prr_reaction.trajectory``, sampled every :data:`PATH_STEP` m and
 and rotation, active joint limits, singularity margins and link distance
 (:meth:`prr_model.kinematics.Kinematics.inverse`). A scenario that breaks any of them is
 refused with the waypoint or the point of the path and the limit named.
+
+Every value has its type and range: numbers are finite YAML numbers (a boolean is not a
+number, an integer field takes no fraction), booleans are YAML booleans, vectors have their
+length. Values the scenario hands to a node parameter (task limits, the reaction block, the
+seed) take that parameter's range, so that a scenario the loader accepts starts everywhere;
+no move of the task may take longer than :data:`MAX_MOVE_TIME`. The contact partner must be
+clear, at the start pose, of every robot body it can touch (:func:`start_overlap`).
 """
 
 from __future__ import annotations
@@ -25,14 +32,18 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+import numbers
 import os
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import yaml
 
-from prr_model.kinematics import Kinematics
+from prr_fts.iso import ISO_BODY_REGIONS
+from prr_model.kinematics import Kinematics, point_segment_distance
 from prr_model.params import load_params
+from prr_reaction.planner_ranges import PLANNER_RANGES
 from prr_reaction.task import (
     DEFAULT_ACCELERATION,
     DEFAULT_ANGULAR_SPEED_DEG,
@@ -44,7 +55,7 @@ from prr_reaction.task import (
     shown,
     task_from_values,
 )
-from prr_sim.contact import ClampObject, Obstacle
+from prr_sim.contact import ROBOT_BODIES, ClampObject, Obstacle, clamp_center
 from prr_sim.realism import Realism
 
 _TOP_KEYS = {
@@ -59,6 +70,104 @@ _TOP_KEYS = {
     "seed",
 }
 _TASK_KEYS = {"speed", "waypoints", "angular_speed_deg", "acceleration", "jerk"}
+
+
+class _Range(NamedTuple):
+    """Accepted values of a number: [lo, hi] (``(lo, hi]`` with ``lo_open``) in ``unit``."""
+
+    lo: float = -math.inf
+    hi: float = math.inf
+    unit: str = ""
+    lo_open: bool = False
+
+    def __contains__(self, v: float) -> bool:
+        return (v > self.lo if self.lo_open else v >= self.lo) and v <= self.hi
+
+    def wanted(self) -> str:
+        """What a value must be, for messages: ``positive and finite, in (0, 0.5] m``."""
+        if self.lo == -math.inf and self.hi == math.inf:
+            return "a finite number"
+        positive = self.lo > 0 or (self.lo == 0 and self.lo_open)
+        return f"{'positive and finite' if positive else 'finite'}, in {self}"
+
+    def __str__(self) -> str:
+        unit = f" {self.unit}" if self.unit else ""
+        return f"{'(' if self.lo_open else '['}{self.lo:g}, {self.hi:g}]{unit}"
+
+
+_ANY = _Range()
+
+# Values that become parameters of the planner node take the ranges it declares.
+_TASK_UNITS = {
+    "speed": "m/s",
+    "angular_speed_deg": "deg/s",
+    "acceleration": "m/s^2",
+    "jerk": "m/s^3",
+}
+TASK_RANGES = {k: _Range(*PLANNER_RANGES[k], unit) for k, unit in _TASK_UNITS.items()}
+MAX_MOVE_TIME = 600.0
+"""Longest move (s) between two task poses. Ruckig plans no segment beyond about 7600 s, and
+the path check samples every move at its speed."""
+SEED_MAX = 2**31 - 1
+"""Largest realism seed (the range of the plant node's ``seed`` parameter)."""
+DURATION = _Range(0.0, 1e6, "s", lo_open=True)
+"""Simulated time of a scenario (the plant node's ``duration`` parameter takes its top)."""
+
+_N_M3 = "N, N, N m"
+_REACTION_SHAPES = {  # key: (count of numbers, unit)
+    "eps_r": (3, _N_M3),
+    "eps_g": (3, _N_M3),
+    "d_react": (1, "m"),
+    "gamma_deg": (1, "deg"),
+    "reaction_stiffness": (3, "N/m, N/m, N m/rad"),
+    "release": (3, _N_M3),
+    "dwell": (1, "s"),
+    "escalation_time": (1, "s"),
+    "min_opening_deg": (1, "deg"),
+    "onset_lookback": (1, "s"),
+    "max_lead": (1, "m"),
+    "classify_delay": (1, "s"),
+    "refine_delay": (1, "s"),
+    "reaction_speed": (1, "m/s"),
+    "reaction_acceleration": (1, "m/s^2"),
+    "reaction_jerk": (1, "m/s^3"),
+}
+REACTION_RANGES: dict[str, tuple[int, _Range]] = {
+    **{k: (n, _Range(*PLANNER_RANGES[k], unit)) for k, (n, unit) in _REACTION_SHAPES.items()},
+    "eps_g_factor": (1, _Range(1.0, 1e4, lo_open=True)),
+}
+REACTION_INTEGERS = {"max_escalations": PLANNER_RANGES["max_escalations"]}
+_DETECTION_SHAPES = {
+    "wrench": (3, _N_M3),
+    "joint": (3, "N m"),
+    "speed_gain": (1, "1/(m/s)"),
+    "accel_gain": (1, "1/(m/s^2)"),
+    "accel_memory": (1, "s"),
+    "friction_gain": (1, ""),
+    "friction_width": (1, "rad/s"),
+    "friction_memory": (1, "s"),
+    "release_ratio": (1, ""),
+}
+DETECTION_RANGES: dict[str, tuple[int, _Range]] = {
+    k: (n, _Range(*PLANNER_RANGES[f"detection_{k}"], unit))
+    for k, (n, unit) in _DETECTION_SHAPES.items()
+}
+_REACTION_TEXT = {"strategy", "line_of_action"}
+_DETECTION_TEXT = {"mode"}
+
+# Stiffness and damping: the plant's 1 ms contact springs stay stable up to these.
+PARTNER_RANGES = {
+    "radius": _Range(0.0, 0.5, "m", lo_open=True),
+    "stiffness": _Range(0.0, 1e6, "N/m", lo_open=True),
+    "damping": _Range(0.0, 1e3, "N s/m"),
+}
+REALISM_RANGES = {
+    "torque_noise": _Range(0.0, 10.0, "N m"),
+    "friction_scale": _Range(0.0, 10.0),
+    "cogging": _Range(0.0, 10.0, "N m"),
+    "inertia_scale": _Range(0.1, 10.0),
+}
+COGGING_PERIODS = (1, 1000)
 
 
 class ScenarioError(ValueError):
@@ -103,24 +212,77 @@ def resolve(name_or_path: str | os.PathLike) -> Path:
     )
 
 
-def _pose(v, where: str) -> np.ndarray:
-    a = np.asarray(v, dtype=float)
-    if a.shape != (3,) or not np.all(np.isfinite(a)):
-        raise ScenarioError(f"{where}: expected [x m, y m, x_r deg], got {v!r}")
-    return np.array([a[0], a[1], np.deg2rad(a[2])])
+def _is_number(v) -> bool:
+    return isinstance(v, numbers.Real) and not isinstance(v, bool | np.bool_)
 
 
-def _positive(raw: dict, key: str, default: float, where: str, prefix: str = "") -> float:
-    """``raw[key]`` (or the default) as a finite positive float; ScenarioError naming it."""
+def _number(v, where: str, limits: _Range = _ANY) -> float:
+    """``v`` as a finite float within ``limits``; ScenarioError naming ``where``."""
+    if not _is_number(v):
+        raise ScenarioError(f"{where} must be a number, got {v!r}")
     try:
-        v = float(raw.get(key, default))
-    except (TypeError, ValueError):
-        raise ScenarioError(
-            f"{where}: {prefix}{key} must be a number, got {raw.get(key)!r}"
-        ) from None
-    if not (math.isfinite(v) and v > 0):
-        raise ScenarioError(f"{where}: {prefix}{key} must be positive and finite, got {v}")
+        f = float(v)
+    except OverflowError:
+        f = math.inf
+    if not (math.isfinite(f) and f in limits):
+        raise ScenarioError(f"{where} must be {limits.wanted()}, got {v!r}")
+    return f
+
+
+def _integer(v, where: str, lo: int, hi: int) -> int:
+    """``v`` as an int in [lo, hi] (a YAML integer, not a bool or a float)."""
+    if not isinstance(v, numbers.Integral) or isinstance(v, bool | np.bool_):
+        raise ScenarioError(f"{where} must be an integer, got {v!r}")
+    if not lo <= v <= hi:
+        raise ScenarioError(f"{where} must be in [{lo}, {hi}], got {v!r}")
+    return int(v)
+
+
+def _boolean(v, where: str) -> bool:
+    """``v`` as a bool (a YAML true or false)."""
+    if not isinstance(v, bool | np.bool_):
+        raise ScenarioError(f"{where} must be true or false, got {v!r}")
+    return bool(v)
+
+
+def _text(v, where: str) -> str:
+    """``v`` as a str."""
+    if not isinstance(v, str):
+        raise ScenarioError(f"{where} must be a string, got {v!r}")
     return v
+
+
+def _vector(v, n: int, where: str, limits: _Range = _ANY) -> tuple[float, ...]:
+    """``v`` as ``n`` finite floats within ``limits``."""
+    if not isinstance(v, list | tuple | np.ndarray) or getattr(v, "ndim", 1) != 1 or len(v) != n:
+        unit = f" ({limits.unit})" if limits.unit else ""
+        raise ScenarioError(f"{where} must be a list of {n} numbers{unit}, got {v!r}")
+    return tuple(_number(a, f"{where}[{i}]", limits) for i, a in enumerate(v))
+
+
+def _values(v, n: int, where: str, limits: _Range):
+    """One number (``n`` 1) or a list of ``n``."""
+    return _number(v, where, limits) if n == 1 else _vector(v, n, where, limits)
+
+
+def _pose(v, where: str) -> np.ndarray:
+    """``[x m, y m, x_r deg]`` as (m, m, rad)."""
+    a = _vector(v, 3, where, _Range(unit="x m, y m, x_r deg"))
+    return np.array([a[0], a[1], math.radians(a[2])])
+
+
+def _waypoints(v, where: str) -> list[tuple[float, ...]]:
+    """Task waypoints: a list of ``[x m, y m, x_r deg]`` (or of numbers, in threes)."""
+    if v is None:
+        return []
+    if not isinstance(v, list | tuple):
+        raise ScenarioError(f"{where} must be a list of [x m, y m, x_r deg], got {v!r}")
+    if v and all(_is_number(a) for a in v):
+        if len(v) % 3:
+            raise ScenarioError(f"{where}: {len(v)} numbers, expected [x m, y m, x_r deg] triples")
+        v = [v[i : i + 3] for i in range(0, len(v), 3)]
+    unit = _Range(unit="x m, y m, x_r deg")
+    return [_vector(w, 3, f"{where}[{i}]", unit) for i, w in enumerate(v)]
 
 
 @functools.lru_cache(maxsize=1)
@@ -136,16 +298,210 @@ def _reachable(x: np.ndarray, where: str) -> None:
         raise ScenarioError(f"{where} {shown(x)} is outside the workspace: {problem}")
 
 
+def _reaction_values(raw: dict, where: str) -> None:
+    """ScenarioError unless every known value of a ``reaction`` mapping has the type and the
+    range of its planner node parameter (unknown keys are ``reaction_from_dict``'s)."""
+    for k, v in raw.items():
+        key = f"{where}reaction.{k}"
+        if k in REACTION_RANGES:
+            n, limits = REACTION_RANGES[k]
+            _values(v, n, key, limits)
+        elif k in REACTION_INTEGERS:
+            _integer(v, key, *REACTION_INTEGERS[k])
+        elif k in _REACTION_TEXT:
+            _text(v, key)
+        elif k == "detection" and v is not None:
+            if not isinstance(v, dict):
+                raise ScenarioError(f"{key} must be a mapping, got {v!r}")
+            for dk, dv in v.items():
+                dkey = f"{key}.{dk}"
+                if dk in DETECTION_RANGES:
+                    n, limits = DETECTION_RANGES[dk]
+                    _values(dv, n, dkey, limits)
+                elif dk in _DETECTION_TEXT:
+                    _text(dv, dkey)
+    if "eps_g_factor" in raw:
+        from prr_reaction.planner import ReactionConfig
+
+        eps_r = raw.get("eps_r", ReactionConfig.eps_r)
+        eps_g = [float(raw["eps_g_factor"]) * float(e) for e in eps_r]
+        _vector(eps_g, 3, f"{where}reaction.eps_g_factor x eps_r", REACTION_RANGES["eps_g"][1])
+
+
 def reaction_problem(raw: dict) -> str | None:
-    """Why the ``reaction`` mapping is refused by ``reaction_from_dict``, or None."""
+    """Why the ``reaction`` mapping is refused by the planner node or by
+    ``reaction_from_dict``, or None."""
     from prr_reaction.planner import reaction_from_dict
 
+    if not isinstance(raw, dict):
+        return f"reaction must be a mapping, got {raw!r}"
     try:
+        _reaction_values(raw, "")
         reaction_from_dict(raw)
+    except ScenarioError as exc:
+        return str(exc)
     except (TypeError, ValueError) as exc:
         msg = str(exc)
         return msg if msg.startswith("reaction") else f"reaction: {msg}"
     return None
+
+
+def _bodies(v, where: str) -> tuple[str, ...]:
+    """An obstacle's robot bodies: a non-empty list of distinct names of ROBOT_BODIES."""
+    if not isinstance(v, list | tuple) or not v:
+        raise ScenarioError(f"{where} must be a non-empty list of {list(ROBOT_BODIES)}, got {v!r}")
+    for b in v:
+        if b not in ROBOT_BODIES:
+            raise ScenarioError(
+                f"{where}: unknown body {b!r}, expected one of {list(ROBOT_BODIES)}"
+            )
+    if len(set(v)) != len(v):
+        raise ScenarioError(f"{where} names a body twice: {list(v)}")
+    return tuple(v)
+
+
+def _robot_reach() -> float:
+    """Farthest distance (m) from the workspace centre of any robot body surface."""
+    kin = _kinematics()
+    return float(np.max(np.linalg.norm(kin.A, axis=1) + kin.l1)) + kin.params.link_radius
+
+
+def _partner(c: dict, where: str) -> Obstacle | ClampObject | None:
+    """The contact partner of a ``contact`` mapping, every value checked."""
+    w = f"{where}: contact"
+    kind = c.get("type", "none")
+    if kind == "none":
+        extra = sorted(set(c) - {"type"})
+        if extra:
+            raise ScenarioError(f"{w}: unknown keys {extra} for type none")
+        return None
+    if kind not in ("obstacle", "clamp"):
+        raise ScenarioError(f"{w}.type must be none, obstacle or clamp, got {kind!r}")
+    kw = _kwargs(Obstacle if kind == "obstacle" else ClampObject, c, w)
+    for k, limits in PARTNER_RANGES.items():
+        if k in kw:
+            kw[k] = _number(kw[k], f"{w}.{k}", limits)
+    region = kw.get("body_region", "hand")
+    if not (isinstance(region, str) and region in ISO_BODY_REGIONS):
+        raise ScenarioError(
+            f"{w}.body_region must be one of {sorted(ISO_BODY_REGIONS)}, got {region!r}"
+        )
+    if kind == "obstacle":
+        if "center" not in kw:
+            raise ScenarioError(f"{w}.center is required for an obstacle ([x m, y m])")
+        kw["center"] = _vector(kw["center"], 2, f"{w}.center", _Range(unit="x m, y m"))
+        radius = kw.get("radius", Obstacle.radius)
+        far, reach = math.hypot(*kw["center"]) - radius, _robot_reach()
+        if far >= reach:
+            raise ScenarioError(
+                f"{w}.center {list(kw['center'])}: the obstacle's nearest point is {far:.3f} m "
+                f"from the workspace centre, beyond the robot's reach ({reach:.3f} m)"
+            )
+        if "bodies" in kw:
+            kw["bodies"] = _bodies(kw["bodies"], f"{w}.bodies")
+        return Obstacle(**kw)
+    chain = _integer(kw.get("chain", 1), f"{w}.chain", 1, 3)  # YAML counts chains from 1
+    kw["chain"] = chain - 1
+    if "distance_from_elbow" in kw:
+        link = float(_kinematics().l1[chain - 1])
+        kw["distance_from_elbow"] = _number(
+            kw["distance_from_elbow"],
+            f"{w}.distance_from_elbow",
+            _Range(0.0, link, f"m (on link 1 of chain {chain})", lo_open=True),
+        )
+    return ClampObject(**kw)
+
+
+def _realism(raw: dict, where: str) -> Realism:
+    """The :class:`Realism` of a ``realism`` mapping, every value checked."""
+    kw = _kwargs(Realism, raw, f"{where}: realism", drop=())
+    for k, v in kw.items():
+        key = f"{where}: realism.{k}"
+        if k == "quantization":
+            kw[k] = _boolean(v, key)
+        elif k == "cogging_periods":
+            kw[k] = _integer(v, key, *COGGING_PERIODS)
+        elif k == "seed":
+            kw[k] = _integer(v, key, 0, SEED_MAX)
+        else:
+            kw[k] = _number(v, key, REALISM_RANGES[k])
+    return Realism(**kw)
+
+
+def _contact_dict(partner: Obstacle | ClampObject | None) -> dict:
+    """The ``contact`` mapping of a partner (chains counted from 1, as in YAML)."""
+    if partner is None:
+        return {"type": "none"}
+    contact = {
+        k: ([_plain(a) for a in v] if isinstance(v, tuple | list) else _plain(v))
+        for k, v in dataclasses.asdict(partner).items()
+    }
+    if isinstance(partner, Obstacle):
+        return {"type": "obstacle", **contact}
+    return {"type": "clamp", **contact, "chain": partner.chain + 1}
+
+
+def _body_name(body: str) -> str:
+    """``chain1_link2`` as ``chain 1 link 2``, ``platform`` as ``the platform``."""
+    if body == "platform":
+        return "the platform"
+    return body.replace("chain", "chain ").replace("_link", " link ")
+
+
+def start_overlap(partner: Obstacle | ClampObject, x: np.ndarray) -> tuple[float, str]:
+    """The deepest overlap (m; negative: the clearance) of ``partner`` with a robot body it
+    can touch at pose ``x`` (m, m, rad), and that body. The geometry of
+    :mod:`prr_sim.contact`: an obstacle against the platform disc and the link capsules of
+    its ``bodies``, a clamped object against link 2 of its chain."""
+    kin = _kinematics()
+    p = kin.params
+    cfg = kin.inverse(np.asarray(x, dtype=float), check=False)
+    segments = {}
+    for i in range(3):
+        segments[f"chain{i + 1}_link1"] = (cfg.A[i], cfg.B[i])
+        segments[f"chain{i + 1}_link2"] = (cfg.B[i], cfg.C[i])
+    if isinstance(partner, ClampObject):
+        i = partner.chain
+        centre, _ = clamp_center(
+            partner, cfg.A[i], cfg.B[i], kin.psi[i] + cfg.qa[i], p.link_radius, p.elbow_sign
+        )
+        body = f"chain{i + 1}_link2"
+        dist = point_segment_distance(centre, *segments[body])
+        return partner.radius + p.link_radius - dist, body
+    c = np.asarray(partner.center, dtype=float)
+    depths = {}
+    for body in partner.bodies:
+        if body == "platform":
+            depths[body] = partner.radius + p.platform_contact_radius - math.dist(c, cfg.x[:2])
+        else:
+            dist = point_segment_distance(c, *segments[body])
+            depths[body] = partner.radius + p.link_radius - dist
+    body = max(depths, key=depths.get)
+    return depths[body], body
+
+
+def _check_task(start: np.ndarray, task: Task, prefix: str) -> None:
+    """ScenarioError unless the task's limits are in the planner node's ranges and no move
+    between two of its poses takes longer than :data:`MAX_MOVE_TIME`."""
+    values = {
+        "speed": task.speed,
+        "angular_speed_deg": math.degrees(task.angular_speed),
+        "acceleration": task.acceleration,
+        "jerk": task.jerk,
+    }
+    for k, v in values.items():
+        _number(v, f"{prefix}task.{k}", TASK_RANGES[k])
+    prev = np.asarray(start, dtype=float)
+    for i, w in enumerate(task.waypoints):
+        _vector(w, 3, f"{prefix}task.waypoints[{i}]")
+        t = max(math.dist(w[:2], prev[:2]) / task.speed, abs(w[2] - prev[2]) / task.angular_speed)
+        if t > MAX_MOVE_TIME:
+            raise ScenarioError(
+                f"{prefix}task: the move to task.waypoints[{i}] takes at least {t:.3g} s at "
+                f"task.speed {task.speed:g} m/s and task.angular_speed_deg "
+                f"{values['angular_speed_deg']:g} deg/s, limit {MAX_MOVE_TIME:g} s"
+            )
+        prev = w
 
 
 @functools.lru_cache(maxsize=32)
@@ -158,14 +514,29 @@ def _installed_path_problem(start: tuple, waypoints: tuple, limits: tuple) -> st
 
 
 def check_scenario(s: Scenario, where: str = "") -> None:
-    """Raise :class:`ScenarioError` unless the reaction block parses and the start pose,
-    the waypoints and the path between them are inside the workspace. For scenarios built
-    in code (experiments, data sets), the checks :func:`load_scenario` makes."""
-    prefix = f"{where or s.source or s.name}: "
+    """Raise :class:`ScenarioError` unless every value of ``s`` is in its range, the contact
+    partner is clear of the robot at the start pose, the reaction block parses and the start
+    pose, the waypoints and the path between them are inside the workspace. For scenarios
+    built in code (experiments, data sets), the checks :func:`load_scenario` makes."""
+    label = where or s.source or s.name
+    prefix = f"{label}: "
+    _vector(s.start_pose, 3, prefix + "start_pose")
     _reachable(s.start_pose, prefix + "start_pose")
+    _number(s.duration, prefix + "duration", DURATION)
+    _realism(dataclasses.asdict(s.realism), label)
+    partner = _partner(_contact_dict(s.partner), label)
+    if partner is not None:
+        depth, body = start_overlap(partner, s.start_pose)
+        if depth >= 0.0:
+            raise ScenarioError(
+                f"{prefix}contact: the partner already touches the robot at the start pose "
+                f"(penetration {depth * 1e3:.1f} mm into {_body_name(body)}); "
+                "start it clear of the robot"
+            )
     problem = reaction_problem(s.reaction)
     if problem is None:
         t = s.task
+        _check_task(s.start_pose, t, prefix)
         problem = _installed_path_problem(
             tuple(map(float, s.start_pose)),
             tuple(tuple(map(float, w)) for w in t.waypoints),
@@ -177,7 +548,9 @@ def check_scenario(s: Scenario, where: str = "") -> None:
 
 def _section(raw: dict, key: str, where: str, default: dict) -> dict:
     """The mapping ``raw[key]`` (``default`` if absent or empty); ScenarioError otherwise."""
-    v = raw.get(key) or default
+    v = raw.get(key)
+    if v is None or v == {}:
+        v = default
     if not isinstance(v, dict):
         raise ScenarioError(f"{where}: {key} must be a mapping, got {v!r}")
     return v
@@ -191,7 +564,7 @@ def _kwargs(cls, raw: dict, where: str, drop=("type",)) -> dict:
             continue
         if k not in fields:
             raise ScenarioError(f"{where}: unknown key '{k}' (known: {sorted(fields)})")
-        out[k] = tuple(v) if isinstance(v, list) else v
+        out[k] = v
     return out
 
 
@@ -208,58 +581,47 @@ def load_scenario(name_or_path: str | os.PathLike) -> Scenario:
     unknown = set(raw) - _TOP_KEYS
     if unknown:
         raise ScenarioError(f"{where}: unknown keys {sorted(unknown)} (known: {sorted(_TOP_KEYS)})")
+    name = _text(raw.get("name", path.stem), f"{where}: name")
+    if "description" in raw:
+        _text(raw["description"], f"{where}: description")
     start = _pose(raw.get("start_pose", [0, 0, 0]), f"{where}: start_pose")
     t = _section(raw, "task", where, {})
     for k in t:
         if k not in _TASK_KEYS:
             raise ScenarioError(f"{where}: task: unknown key '{k}' (known: {sorted(_TASK_KEYS)})")
+    limits = {
+        "speed": DEFAULT_SPEED,
+        "angular_speed_deg": DEFAULT_ANGULAR_SPEED_DEG,
+        "acceleration": DEFAULT_ACCELERATION,
+        "jerk": DEFAULT_JERK,
+    }
+    for k in limits:
+        if k in t:
+            limits[k] = _number(t[k], f"{where}: task.{k}", TASK_RANGES[k])
+    waypoints = _waypoints(t.get("waypoints"), f"{where}: task.waypoints")
     try:
-        task = task_from_values(
-            t.get("waypoints", []),
-            speed=t.get("speed", DEFAULT_SPEED),
-            angular_speed_deg=t.get("angular_speed_deg", DEFAULT_ANGULAR_SPEED_DEG),
-            acceleration=t.get("acceleration", DEFAULT_ACCELERATION),
-            jerk=t.get("jerk", DEFAULT_JERK),
-            where=f"{where}: task",
-        )
+        task = task_from_values(waypoints, **limits, where=f"{where}: task")
     except ValueError as exc:
         raise ScenarioError(str(exc)) from None
-    c = _section(raw, "contact", where, {"type": "none"})
-    kind = c.get("type", "none")
     try:
-        if kind == "none":
-            extra = sorted(set(c) - {"type"})
-            if extra:
-                raise ScenarioError(f"{where}: contact: unknown keys {extra} for type none")
-            partner = None
-        elif kind == "obstacle":
-            partner = Obstacle(**_kwargs(Obstacle, c, f"{where}: contact"))
-        elif kind == "clamp":
-            kw = _kwargs(ClampObject, c, f"{where}: contact")
-            kw["chain"] = int(kw.get("chain", 1)) - 1  # YAML counts chains from 1
-            partner = ClampObject(**kw)
-        else:
-            raise ScenarioError(
-                f"{where}: contact.type must be none, obstacle or clamp, got {kind!r}"
-            )
-        realism = Realism(
-            **_kwargs(Realism, _section(raw, "realism", where, {}), f"{where}: realism")
-        )
+        partner = _partner(_section(raw, "contact", where, {"type": "none"}), where)
+        realism = _realism(_section(raw, "realism", where, {}), where)
     except (TypeError, ValueError) as exc:
         if isinstance(exc, ScenarioError):
             raise
         raise ScenarioError(f"{where}: {exc}") from exc
     if "seed" in raw:
-        realism = dataclasses.replace(realism, seed=int(raw["seed"]))
-    duration = _positive(raw, "duration", 2.0, where)
+        realism = dataclasses.replace(
+            realism, seed=_integer(raw["seed"], f"{where}: seed", 0, SEED_MAX)
+        )
     scenario = Scenario(
-        name=str(raw.get("name", path.stem)),
+        name=name,
         start_pose=start,
         task=task,
         partner=partner,
         realism=realism,
         reaction=dict(_section(raw, "reaction", where, {})),
-        duration=duration,
+        duration=_number(raw.get("duration", 2.0), f"{where}: duration", DURATION),
         source=str(path),
     )
     check_scenario(scenario, where)
@@ -272,17 +634,6 @@ def scenario_to_dict(s: Scenario) -> dict:
     def pose(x):
         return [float(x[0]), float(x[1]), float(np.rad2deg(x[2]))]
 
-    if s.partner is None:
-        contact: dict = {"type": "none"}
-    else:
-        contact = {
-            k: ([_plain(a) for a in v] if isinstance(v, tuple | list) else _plain(v))
-            for k, v in dataclasses.asdict(s.partner).items()
-        }
-        if isinstance(s.partner, Obstacle):
-            contact = {"type": "obstacle", **contact}
-        else:
-            contact = {"type": "clamp", **contact, "chain": s.partner.chain + 1}
     return {
         "name": s.name,
         "start_pose": pose(s.start_pose),
@@ -293,7 +644,7 @@ def scenario_to_dict(s: Scenario) -> dict:
             "acceleration": float(s.task.acceleration),
             "jerk": float(s.task.jerk),
         },
-        "contact": contact,
+        "contact": _contact_dict(s.partner),
         "realism": dataclasses.asdict(s.realism),
         "reaction": dict(s.reaction),
         "duration": float(s.duration),
