@@ -12,6 +12,7 @@
   <exec_depend>prr_reaction</exec_depend>
   <exec_depend>prr_runtime</exec_depend>
   <exec_depend>prr_sim</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>rclpy</exec_depend>
 

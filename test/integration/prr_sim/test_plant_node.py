@@ -340,13 +340,7 @@ def test_realtime_mode_refuses_commands_for_old_samples(ros_node):
     cmd, code, out = run_plant(
         ros_node,
         setup,
-        {
-            "scenario": "free_motion",
-            "realism": False,
-            "duration": 0.6,
-            "mode": "realtime",
-            "min_subscribers": 1,
-        },
+        REALTIME_RUN,
     )
     assert code == 0, out
     final = {kv.key: kv.value for kv in cmd.diag[-1].status[0].values}
@@ -359,6 +353,15 @@ def test_realtime_mode_refuses_commands_for_old_samples(ros_node):
     assert 379 <= zero < 600, out
     assert "stale torque command ignored" in out
     assert re.search(r"rejected \{[^}]*'stale torque command ignored': \d+", out), out
+
+
+REALTIME_RUN = {
+    "scenario": "free_motion",
+    "realism": False,
+    "duration": 0.6,
+    "mode": "realtime",
+    "min_subscribers": 1,
+}
 
 
 def _params():
@@ -375,13 +378,7 @@ def test_realtime_mode_holds_commands_and_times_out_to_zero_torque(ros_node):
     cmd, code, out = run_plant(
         ros_node,
         setup,
-        {
-            "scenario": "free_motion",
-            "realism": False,
-            "duration": 0.6,
-            "mode": "realtime",
-            "min_subscribers": 1,
-        },
+        REALTIME_RUN,
     )
     assert code == 0, out
     assert "no valid command for 5.0 ms: zero torque" in out
