@@ -366,3 +366,35 @@ def test_ranges_are_the_nodes_parameter_ranges():
     with InProcessNode(PlannerNode) as n:  # the ranges its parameter checks use
         declared = {k: (r.lo, r.hi) for k, r in n.node._prr_rules.items() if k in ours}
     assert declared == {k: tuple(v) for k, v in ours.items()}
+
+
+def test_numbers_in_scientific_notation_load_as_ros_reads_them(tmp_path):
+    """YAML 1.1 reads ``1e4`` and ``2.0e1`` as strings; ROS parameter files and this loader
+    read them as numbers."""
+    text = (scenario_dir() / f"{PLATFORM}.yaml").read_text()
+    text += "\nduration: 2e0\n"
+    raw = yaml.safe_load(text)
+    raw["task"] = {**raw["task"], "jerk": "JERK", "acceleration": "ACC"}
+    body = yaml.safe_dump(raw).replace("JERK", "1e4").replace("ACC", "2.0e1")
+    sc = load_scenario(_write(tmp_path, body, "sci.yaml"))
+    assert (sc.task.jerk, sc.task.acceleration, sc.duration) == (1e4, 20.0, 2.0)
+
+
+def test_eps_g_and_its_factor_together_are_refused(tmp_path):
+    change = {"reaction.eps_g": [50.0, 50.0, 5.0], "reaction.eps_g_factor": 3.0}
+    _refused(tmp_path, PLATFORM, change, "give eps_g or eps_g_factor, not both")
+
+
+def test_a_scenario_built_with_numpy_values_saves_and_loads_back(tmp_path):
+    import dataclasses
+
+    from prr_sim.scenario import save_scenario
+
+    sc = load_scenario(PLATFORM)
+    sc = dataclasses.replace(
+        sc,
+        realism=dataclasses.replace(sc.realism, seed=np.int64(5)),
+        reaction={**sc.reaction, "d_react": np.float64(0.04)},
+    )
+    back = load_scenario(save_scenario(sc, tmp_path / "saved.yaml"))
+    assert back.realism.seed == 5 and back.reaction["d_react"] == 0.04

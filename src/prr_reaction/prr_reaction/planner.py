@@ -76,6 +76,7 @@ from prr_reaction import features
 from prr_reaction.classification import Classification
 from prr_reaction.detection import ContactDetector, Detection, DetectionConfig
 from prr_reaction.features import direction
+from prr_reaction.planner_ranges import LIMIT_KEYS, LIMIT_RANGES, PLANNER_RANGES
 from prr_reaction.trajectory import Limits, Segment, TaskTrajectory
 
 STRATEGIES = (
@@ -100,13 +101,6 @@ class Phase(enum.Enum):
 
 DEFAULT_DETECTION = DetectionConfig()
 LINES_OF_ACTION = ("auto", "residual", "estimate")
-LIMIT_KEYS = {  # scenario / node keys of the reaction's translational limits
-    "reaction_speed": "speed",
-    "reaction_acceleration": "acceleration",
-    "reaction_jerk": "jerk",
-}
-LIMIT_RANGES = {"speed": (1e-3, 5.0), "acceleration": (1e-3, 1e3), "jerk": (1e-3, 1e6)}
-"""The accepted range of each translational reaction limit (m/s, m/s^2, m/s^3)."""
 
 REACTION_LIMITS = Limits(
     speed=0.5,
@@ -168,14 +162,15 @@ class ReactionConfig:
             raise ValueError(f"gamma must be in [0, 30] deg, got {math.degrees(self.gamma)}")
         if not self.dwell >= 0:
             raise ValueError(f"dwell must be >= 0 s, got {self.dwell}")
-        for name, lo, hi in (
-            ("escalation_time", 1e-3, 10.0),
-            ("min_opening", 0.0, math.radians(30)),
-            ("onset_lookback", 0.0, 0.5),
-            ("max_lead", 1e-4, 1.0),
-            ("classify_delay", 0.0, 0.05),
-            ("refine_delay", 0.0, 0.05),
-        ):
+        lo, hi = (math.radians(v) for v in PLANNER_RANGES["min_opening_deg"])
+        if not lo <= self.min_opening <= hi:
+            raise ValueError(
+                f"min_opening must be in [{math.degrees(lo):g}, {math.degrees(hi):g}] deg, "
+                f"got {math.degrees(self.min_opening)}"
+            )
+        for name in ("escalation_time", "onset_lookback", "max_lead", "classify_delay",
+                     "refine_delay"):  # fmt: skip
+            lo, hi = PLANNER_RANGES[name]
             v = getattr(self, name)
             if not lo <= v <= hi:
                 raise ValueError(f"{name} must be in [{lo:g}, {hi:g}], got {v}")
@@ -183,8 +178,9 @@ class ReactionConfig:
             v = getattr(self.limits, name)
             if not lo <= v <= hi:
                 raise ValueError(f"reaction_{name} must be in [{lo:g}, {hi:g}], got {v}")
-        if not 0 <= self.max_escalations <= 100:
-            raise ValueError(f"max_escalations must be in [0, 100], got {self.max_escalations}")
+        lo, hi = PLANNER_RANGES["max_escalations"]
+        if not lo <= self.max_escalations <= hi:
+            raise ValueError(f"max_escalations must be in [{lo}, {hi}], got {self.max_escalations}")
         Impedance(Mode.REDUCED, tuple(self.reaction_stiffness)).validated()
 
 

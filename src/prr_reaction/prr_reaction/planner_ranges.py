@@ -5,8 +5,15 @@ scenario the loader accepts also starts the node."""
 
 from __future__ import annotations
 
-from prr_reaction.planner import LIMIT_KEYS, LIMIT_RANGES
 from prr_reaction.task import MAX_SPEED
+
+LIMIT_KEYS = {  # scenario / node keys of the reaction's translational limits
+    "reaction_speed": "speed",
+    "reaction_acceleration": "acceleration",
+    "reaction_jerk": "jerk",
+}
+LIMIT_RANGES = {"speed": (1e-3, 5.0), "acceleration": (1e-3, 1e3), "jerk": (1e-3, 1e6)}
+"""The accepted range of each translational reaction limit (m/s, m/s^2, m/s^3)."""
 
 PLANNER_RANGES: dict[str, tuple[float, float]] = {
     "speed": (1e-4, MAX_SPEED),

@@ -34,6 +34,7 @@ import functools
 import math
 import numbers
 import os
+import re
 from pathlib import Path
 from typing import NamedTuple
 
@@ -320,6 +321,8 @@ def _reaction_values(raw: dict, where: str) -> None:
                     _values(dv, n, dkey, limits)
                 elif dk in _DETECTION_TEXT:
                     _text(dv, dkey)
+    if "eps_g_factor" in raw and "eps_g" in raw:
+        raise ScenarioError(f"{where}reaction: give eps_g or eps_g_factor, not both")
     if "eps_g_factor" in raw:
         from prr_reaction.planner import ReactionConfig
 
@@ -527,7 +530,7 @@ def check_scenario(s: Scenario, where: str = "") -> None:
     partner = _partner(_contact_dict(s.partner), label)
     if partner is not None:
         depth, body = start_overlap(partner, s.start_pose)
-        if depth >= 0.0:
+        if depth > 0.0:
             raise ScenarioError(
                 f"{prefix}contact: the partner already touches the robot at the start pose "
                 f"(penetration {depth * 1e3:.1f} mm into {_body_name(body)}); "
@@ -568,13 +571,26 @@ def _kwargs(cls, raw: dict, where: str, drop=("type",)) -> dict:
     return out
 
 
+class _Loader(yaml.SafeLoader):
+    """YAML 1.1 with YAML 1.2's floats: ``1e4`` and ``2.0e1`` are numbers, as in ROS's own
+    parameter files, not strings."""
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."),
+)
+
+
 def load_scenario(name_or_path: str | os.PathLike) -> Scenario:
     """Load and validate a scenario; raises :class:`ScenarioError` naming what is wrong."""
     path = resolve(name_or_path)
     try:
-        raw = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
+        raw = yaml.load(path.read_text(encoding="utf-8"), Loader=_Loader) or {}
     except yaml.YAMLError as exc:
-        raise ScenarioError(f"{path}: not valid YAML: {exc}") from exc
+        what = " ".join(str(exc).split())
+        raise ScenarioError(f"{path}: not valid YAML: {what}") from exc
     where = f"scenario {path}"
     if not isinstance(raw, dict):
         raise ScenarioError(f"{where}: expected a mapping of sections, got {raw!r}")
@@ -582,7 +598,7 @@ def load_scenario(name_or_path: str | os.PathLike) -> Scenario:
     if unknown:
         raise ScenarioError(f"{where}: unknown keys {sorted(unknown)} (known: {sorted(_TOP_KEYS)})")
     name = _text(raw.get("name", path.stem), f"{where}: name")
-    if "description" in raw:
+    if raw.get("description") is not None:
         _text(raw["description"], f"{where}: description")
     start = _pose(raw.get("start_pose", [0, 0, 0]), f"{where}: start_pose")
     t = _section(raw, "task", where, {})
@@ -652,13 +668,21 @@ def scenario_to_dict(s: Scenario) -> dict:
 
 
 def _plain(v):
-    """A YAML-safe Python scalar from a numpy one."""
-    return v.item() if isinstance(v, np.generic) else v
+    """YAML-safe Python values from numpy ones, through mappings and sequences."""
+    if isinstance(v, np.generic):
+        return v.item()
+    if isinstance(v, np.ndarray):
+        return v.tolist()
+    if isinstance(v, dict):
+        return {k: _plain(x) for k, x in v.items()}
+    if isinstance(v, list | tuple):
+        return [_plain(x) for x in v]
+    return v
 
 
 def save_scenario(s: Scenario, path: str | os.PathLike) -> Path:
     """Write a scenario as YAML that :func:`load_scenario` reads back."""
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
-    p.write_text(yaml.safe_dump(scenario_to_dict(s), sort_keys=False), encoding="utf-8")
+    p.write_text(yaml.safe_dump(_plain(scenario_to_dict(s)), sort_keys=False), encoding="utf-8")
     return p
