@@ -249,7 +249,8 @@ def _boolean(v, where: str) -> bool:
 def _text(v, where: str) -> str:
     """``v`` as a str."""
     if not isinstance(v, str):
-        raise ScenarioError(f"{where} must be a string, got {v!r}")
+        hint = " (quote it in the YAML)" if isinstance(v, int | float) else ""
+        raise ScenarioError(f"{where} must be a string{hint}, got {v!r}")
     return v
 
 
