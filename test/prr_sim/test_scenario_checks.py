@@ -398,3 +398,8 @@ def test_a_scenario_built_with_numpy_values_saves_and_loads_back(tmp_path):
     )
     back = load_scenario(save_scenario(sc, tmp_path / "saved.yaml"))
     assert back.realism.seed == 5 and back.reaction["d_react"] == 0.04
+
+
+def test_a_reaction_stiffness_above_the_impedance_limits_names_the_key(tmp_path):
+    change = {"reaction.reaction_stiffness": [3000.0, 3000.0, 10000.0]}
+    _refused(tmp_path, PLATFORM, change, r"reaction_stiffness: stiffness .* above the limit")

@@ -181,7 +181,10 @@ class ReactionConfig:
         lo, hi = PLANNER_RANGES["max_escalations"]
         if not lo <= self.max_escalations <= hi:
             raise ValueError(f"max_escalations must be in [{lo}, {hi}], got {self.max_escalations}")
-        Impedance(Mode.REDUCED, tuple(self.reaction_stiffness)).validated()
+        try:
+            Impedance(Mode.REDUCED, tuple(self.reaction_stiffness)).validated()
+        except ValueError as exc:
+            raise ValueError(f"reaction_stiffness: {exc}") from None
 
 
 _AXES = ("f_x", "f_y", "m_z")
