@@ -42,7 +42,7 @@ import numpy as np
 import yaml
 
 from prr_fts.iso import ISO_BODY_REGIONS
-from prr_model.kinematics import Kinematics, point_segment_distance
+from prr_model.kinematics import Kinematics
 from prr_model.params import load_params
 from prr_reaction.planner_ranges import PLANNER_RANGES
 from prr_reaction.task import (
@@ -56,7 +56,14 @@ from prr_reaction.task import (
     shown,
     task_from_values,
 )
-from prr_sim.contact import ROBOT_BODIES, ClampObject, Obstacle, clamp_center
+from prr_sim.contact import (
+    ROBOT_BODIES,
+    ClampObject,
+    Obstacle,
+    RobotGeometry,
+    clamp_contacts,
+    obstacle_contacts,
+)
 from prr_sim.realism import Realism
 
 _TOP_KEYS = {
@@ -453,10 +460,10 @@ def _body_name(body: str) -> str:
 
 
 def start_overlap(partner: Obstacle | ClampObject, x: np.ndarray) -> tuple[float, str]:
-    """The deepest overlap (m; negative: the clearance) of ``partner`` with a robot body it
-    can touch at pose ``x`` (m, m, rad), and that body. The geometry of
-    :mod:`prr_sim.contact`: an obstacle against the platform disc and the link capsules of
-    its ``bodies``, a clamped object against link 2 of its chain."""
+    """The deepest penetration (m) of ``partner`` into a robot body at pose ``x`` (m, m,
+    rad), and that body; (0.0, "") when it touches none. The plant's own contact test
+    (:func:`prr_sim.contact.obstacle_contacts`, :func:`~prr_sim.contact.clamp_contacts`)
+    on the configuration at ``x``, at rest."""
     kin = _kinematics()
     p = kin.params
     cfg = kin.inverse(np.asarray(x, dtype=float), check=False)
@@ -464,24 +471,17 @@ def start_overlap(partner: Obstacle | ClampObject, x: np.ndarray) -> tuple[float
     for i in range(3):
         segments[f"chain{i + 1}_link1"] = (cfg.A[i], cfg.B[i])
         segments[f"chain{i + 1}_link2"] = (cfg.B[i], cfg.C[i])
+    geom = RobotGeometry(p.link_radius, p.platform_contact_radius)
+    at_rest = lambda body, point: np.zeros(2)  # noqa: E731
     if isinstance(partner, ClampObject):
-        i = partner.chain
-        centre, _ = clamp_center(
-            partner, cfg.A[i], cfg.B[i], kin.psi[i] + cfg.qa[i], p.link_radius, p.elbow_sign
-        )
-        body = f"chain{i + 1}_link2"
-        dist = point_segment_distance(centre, *segments[body])
-        return partner.radius + p.link_radius - dist, body
-    c = np.asarray(partner.center, dtype=float)
-    depths = {}
-    for body in partner.bodies:
-        if body == "platform":
-            depths[body] = partner.radius + p.platform_contact_radius - math.dist(c, cfg.x[:2])
-        else:
-            dist = point_segment_distance(c, *segments[body])
-            depths[body] = partner.radius + p.link_radius - dist
-    body = max(depths, key=depths.get)
-    return depths[body], body
+        phis = kin.psi + cfg.qa
+        found = clamp_contacts(partner, segments, phis, geom, at_rest, p.elbow_sign)
+    else:
+        found = obstacle_contacts(partner, segments, cfg.x[:2], geom, at_rest)
+    if not found:
+        return 0.0, ""
+    deepest = max(found, key=lambda c: c.penetration)
+    return deepest.penetration, deepest.body
 
 
 def _check_task(start: np.ndarray, task: Task, prefix: str) -> None:
